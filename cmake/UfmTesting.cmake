@@ -1,0 +1,63 @@
+# Test and benchmark registration.
+#
+# Every test carries labels from this fixed set, so that `ctest -L plant` and friends select
+# by concern; an unknown label is a configuration error, not a silently unselectable test.
+set(UFM_TEST_LABELS unit plant controller integration vcan timing faults)
+
+function(_ufm_check_labels name)
+  foreach(l IN LISTS ARGN)
+    if(NOT l IN_LIST UFM_TEST_LABELS)
+      message(FATAL_ERROR "test ${name}: unknown label '${l}' (known: ${UFM_TEST_LABELS})")
+    endif()
+  endforeach()
+  if(NOT ARGN)
+    message(FATAL_ERROR "test ${name}: give it at least one label")
+  endif()
+endfunction()
+
+# ufm_check_test(NAME <name> SOURCES <src...> [LIBS <lib...>] LABELS <label...> [TIMEOUT s])
+# A C unit test built against libcheck and run by CTest.
+function(ufm_check_test)
+  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  _ufm_check_labels(${T_NAME} ${T_LABELS})
+  add_executable(${T_NAME} ${T_SOURCES})
+  ufm_target_defaults(${T_NAME})
+  target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} PkgConfig::CHECK)
+  add_test(NAME ${T_NAME} COMMAND ${T_NAME})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
+  # CK_FORK stays on: a crashing test case is reported as a failure, not a dead suite.
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+                       ENVIRONMENT "CK_VERBOSITY=normal")
+endfunction()
+
+# ufm_command_test(NAME <name> COMMAND <cmd...> LABELS <label...> [TIMEOUT s])
+# Any other test: a script or program whose exit status is the verdict.
+function(ufm_command_test)
+  cmake_parse_arguments(T "" "NAME;TIMEOUT" "COMMAND;LABELS;ENVIRONMENT" ${ARGN})
+  _ufm_check_labels(${T_NAME} ${T_LABELS})
+  add_test(NAME ${T_NAME} COMMAND ${T_COMMAND})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 120)
+  endif()
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+  if(T_ENVIRONMENT)
+    set_tests_properties(${T_NAME} PROPERTIES ENVIRONMENT "${T_ENVIRONMENT}")
+  endif()
+endfunction()
+
+# ufm_add_bench(<target> [ARGS ...]): a benchmark program that prints one JSON object per line,
+# each with a "bench" key. tools/bench runs every registered one from <build>/benchmarks.list;
+# benchmarks are never CTest tests (timing on a shared machine is not a pass/fail matter).
+function(ufm_add_bench target)
+  cmake_parse_arguments(B "" "" "ARGS" ${ARGN})
+  string(JOIN " " args ${B_ARGS})
+  set_property(GLOBAL APPEND PROPERTY UFM_BENCHES "$<TARGET_FILE:${target}> ${args}")
+endfunction()
+
+function(ufm_write_bench_list)
+  get_property(benches GLOBAL PROPERTY UFM_BENCHES)
+  string(JOIN "\n" content ${benches})
+  file(GENERATE OUTPUT ${CMAKE_BINARY_DIR}/benchmarks.list CONTENT "${content}\n")
+endfunction()

@@ -1,0 +1,19 @@
+# Compiler flags every target of ours gets through ufm_target_defaults(). Never -ffast-math: it lets
+# the compiler delete the isnan/isinf guards the safe state depends on (SPEC section 5).
+add_library(ufm_defaults INTERFACE)
+target_compile_options(ufm_defaults INTERFACE
+  -Wall -Wextra -Wshadow -Wformat=2 -Wundef
+  $<$<COMPILE_LANGUAGE:C>:-Wstrict-prototypes -Wmissing-prototypes>
+  -fno-fast-math)
+if(UFM_WERROR)
+  target_compile_options(ufm_defaults INTERFACE -Werror)
+endif()
+if(UFM_SANITIZE)
+  target_compile_options(ufm_defaults INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                         -fno-sanitize-recover=undefined)
+  target_link_options(ufm_defaults INTERFACE -fsanitize=address,undefined)
+endif()
+
+function(ufm_target_defaults target)
+  target_link_libraries(${target} PRIVATE ufm_defaults)
+endfunction()

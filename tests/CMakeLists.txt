@@ -1,0 +1,2 @@
+# Every test of the project, registered with CTest and labelled (see cmake/UfmTesting.cmake).
+add_subdirectory(lcmtypes)

@@ -1,0 +1,4 @@
+add_executable(bench_lcm_codec bench_lcm_codec.c)
+ufm_target_defaults(bench_lcm_codec)
+target_link_libraries(bench_lcm_codec PRIVATE ufm_lcmtypes)
+ufm_add_bench(bench_lcm_codec)
