@@ -37,6 +37,7 @@ pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 enable_testing()
 
 add_subdirectory(lcmtypes)
+add_subdirectory(common)
 add_subdirectory(controller)
 add_subdirectory(plant_sim)
 add_subdirectory(tools)

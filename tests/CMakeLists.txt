@@ -1,2 +1,3 @@
 # Every test of the project, registered with CTest and labelled (see cmake/UfmTesting.cmake).
 add_subdirectory(lcmtypes)
+add_subdirectory(common)
