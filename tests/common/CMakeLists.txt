@@ -1,3 +1,6 @@
 ufm_check_test(NAME test_config SOURCES test_config.c LIBS ufm_common LABELS unit faults)
 target_include_directories(test_config PRIVATE ${PROJECT_SOURCE_DIR}/tests/fixtures)
 target_compile_definitions(test_config PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
+
+ufm_check_test(NAME test_scenario SOURCES test_scenario.c LIBS ufm_common LABELS unit)
+target_compile_definitions(test_scenario PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")

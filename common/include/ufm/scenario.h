@@ -1,0 +1,48 @@
+/* The scenario of a run: duration, reference circle, initial offset and the carrier's motion,
+ * split into the nominal part the controller knows and the disturbance only the plant applies
+ * (paper section 5: X = -0.1 t, Y = 0.01 t, alpha = 0.02 t known; Y_L = 0.02 sin t unknown). */
+#ifndef UFM_SCENARIO_H
+#define UFM_SCENARIO_H
+
+#include <stddef.h>
+
+#include "ufm/config.h"
+#include "ufm/params.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Carrier pose as pose0 + rate t (nominal) plus amp sin(freq t) per axis (disturbance). */
+typedef struct {
+    double pose0[3];     /**< x0 [m], y0 [m], alpha0 [rad] */
+    double rate[3];      /**< [m/s, m/s, rad/s] */
+    double dist_amp[3];  /**< [m, m, rad] */
+    double dist_freq[3]; /**< [rad/s] */
+} ufm_carrier_motion_t;
+
+/** Everything in [scenario], [carrier] and [disturbance]. */
+typedef struct {
+    double duration;        /**< [s] */
+    double window_start;    /**< start of the metrics window [s] */
+    double task_y_joint1;   /**< joint 1 at (0, this) in the task frame [m] */
+    double circle_x, circle_y, circle_r; /**< reference circle in the task frame [m] (eq. 80) */
+    double circle_rate;     /**< [rad/s] */
+    double circle_phase;    /**< [rad] */
+    double theta0_offset[2];/**< initial joint angles minus the reference's [rad] */
+    ufm_carrier_motion_t carrier;
+} ufm_scenario_t;
+
+/** Load and validate the scenario sections from @p path (see ufm_cfg_load for errors). */
+ufm_cfg_status_t ufm_scenario_load(const char *path, ufm_scenario_t *s, char *err, size_t err_len);
+
+/** The carrier's motion at time @p t as the controller knows it (no disturbance). */
+void ufm_carrier_nominal(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *out);
+
+/** The carrier's actual motion at time @p t: nominal plus the disturbance, with exact derivatives. */
+void ufm_carrier_actual(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
