@@ -38,6 +38,7 @@ enable_testing()
 
 add_subdirectory(lcmtypes)
 add_subdirectory(common)
+add_subdirectory(protocol)
 add_subdirectory(controller)
 add_subdirectory(plant_sim)
 add_subdirectory(tools)

@@ -1,3 +1,4 @@
 # Every test of the project, registered with CTest and labelled (see cmake/UfmTesting.cmake).
 add_subdirectory(lcmtypes)
 add_subdirectory(common)
+add_subdirectory(protocol)

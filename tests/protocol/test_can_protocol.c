@@ -1,0 +1,184 @@
+/* The codec's guarantees: round trips within one quantum, no NaN or infinity ever encoded,
+ * out-of-range values clamped (not wrapped), malformed frames refused with a reason, every
+ * single-bit corruption of a CRC-protected frame detected, rolling counters accounted. */
+#include <check.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ufm/can_protocol.h"
+
+START_TEST(test_crc8_check_value)
+{
+    ck_assert_uint_eq(ufm_can_crc8((const uint8_t *)"123456789", 9), 0x4B); /* CRC-8/SAE-J1850 */
+}
+END_TEST
+
+START_TEST(test_torque_round_trip)
+{
+    ufm_can_frame_t f;
+    for (int i = -50; i <= 50; ++i) {
+        ufm_msg_torque_t in = {{i * 123.4567, -i * 7.891}, UFM_TORQUE_MODE_RUN}, out;
+        uint8_t c = 0xFF;
+        ck_assert_int_eq(ufm_can_encode_torque(&in, (uint8_t)i, &f), UFM_CAN_OK);
+        ck_assert_uint_eq(f.id, UFM_CAN_ID_TORQUE_CMD);
+        ck_assert_uint_eq(f.dlc, 8);
+        ck_assert_int_eq(ufm_can_decode_torque(&f, &out, &c), UFM_CAN_OK);
+        ck_assert_double_eq_tol(out.tau[0], in.tau[0], 0.0005 + 1e-9); /* half a quantum */
+        ck_assert_double_eq_tol(out.tau[1], in.tau[1], 0.0005 + 1e-9);
+        ck_assert_uint_eq(out.mode, UFM_TORQUE_MODE_RUN);
+        ck_assert_uint_eq(c, (uint8_t)i & 0x0F);
+    }
+}
+END_TEST
+
+START_TEST(test_sensor_round_trips)
+{
+    ufm_can_frame_t f;
+    uint8_t c;
+    ufm_msg_joints_t j = {{3.4033920413889427, -1.2345678}}, jo;
+    ck_assert_int_eq(ufm_can_encode_joints(&j, 5, &f), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_decode_joints(&f, &jo, &c), UFM_CAN_OK);
+    ck_assert_double_eq_tol(jo.theta[0], j.theta[0], 1e-7 + 1e-12);
+    ck_assert_double_eq_tol(jo.theta[1], j.theta[1], 1e-7 + 1e-12);
+    ck_assert_uint_eq(c, 5);
+
+    ufm_msg_strain_t s = {{2.4e-5, -7.3e-4}, 3}, so;
+    ck_assert_int_eq(ufm_can_encode_strain(&s, 15, &f), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_decode_strain(&f, &so, &c), UFM_CAN_OK);
+    ck_assert_double_eq_tol(so.strain[0], s.strain[0], 5e-10 + 1e-15);
+    ck_assert_double_eq_tol(so.strain[1], s.strain[1], 5e-10 + 1e-15);
+    ck_assert_uint_eq(so.valid_mask, 3);
+
+    ufm_msg_carrier_pose_t p = {-0.6283, 0.0628, 0.1257, 1}, po;
+    ck_assert_int_eq(ufm_can_encode_carrier_pose(&p, 1, &f), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_decode_carrier_pose(&f, &po, &c), UFM_CAN_OK);
+    ck_assert_double_eq_tol(po.x0, p.x0, 5e-4);
+    ck_assert_double_eq_tol(po.alpha, p.alpha, 5e-5);
+
+    ufm_msg_carrier_rate_t r = {-0.1, 0.01 + 0.02, 0.02, 1}, ro;
+    ck_assert_int_eq(ufm_can_encode_carrier_rate(&r, 2, &f), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_decode_carrier_rate(&f, &ro, &c), UFM_CAN_OK);
+    ck_assert_double_eq_tol(ro.vy, r.vy, 5e-5);
+    ck_assert_double_eq_tol(ro.valpha, r.valpha, 5e-6);
+
+    ufm_msg_plant_status_t ps = {UFM_NODE_RUN, 1, 0, 6.283}, pso;
+    ck_assert_int_eq(ufm_can_encode_plant_status(&ps, 3, &f), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_decode_plant_status(&f, &pso, &c), UFM_CAN_OK);
+    ck_assert_double_eq_tol(pso.sim_time, 6.283, 5e-4);
+
+    ufm_msg_ctrl_status_t cs = {UFM_NODE_SAFE, 2, 17, 70000, 0x1234567}, cso;
+    ck_assert_int_eq(ufm_can_encode_ctrl_status(&cs, 4, &f), UFM_CAN_CLAMPED); /* misses saturate */
+    ck_assert_int_eq(ufm_can_decode_ctrl_status(&f, &cso, &c), UFM_CAN_OK);
+    ck_assert_uint_eq(cso.misses, 65535);
+    ck_assert_uint_eq(cso.cycle, 0x234567);
+    ck_assert_uint_eq(cso.fault, 17);
+}
+END_TEST
+
+START_TEST(test_nonfinite_refused)
+{
+    const double bad[] = {NAN, INFINITY, -INFINITY};
+    for (int i = 0; i < 3; ++i) {
+        ufm_can_frame_t f;
+        memset(&f, 0x5A, sizeof f);
+        ufm_msg_torque_t t = {{1.0, bad[i]}, 1};
+        ck_assert_int_eq(ufm_can_encode_torque(&t, 0, &f), UFM_CAN_E_NONFINITE);
+        ufm_msg_joints_t j = {{bad[i], 0.0}};
+        ck_assert_int_eq(ufm_can_encode_joints(&j, 0, &f), UFM_CAN_E_NONFINITE);
+        ufm_msg_strain_t s = {{0.0, bad[i]}, 3};
+        ck_assert_int_eq(ufm_can_encode_strain(&s, 0, &f), UFM_CAN_E_NONFINITE);
+        ufm_msg_carrier_pose_t p = {0, bad[i], 0, 0};
+        ck_assert_int_eq(ufm_can_encode_carrier_pose(&p, 0, &f), UFM_CAN_E_NONFINITE);
+        ufm_msg_carrier_rate_t r = {0, 0, bad[i], 0};
+        ck_assert_int_eq(ufm_can_encode_carrier_rate(&r, 0, &f), UFM_CAN_E_NONFINITE);
+        ufm_msg_plant_status_t ps = {0, 0, 0, bad[i]};
+        ck_assert_int_eq(ufm_can_encode_plant_status(&ps, 0, &f), UFM_CAN_E_NONFINITE);
+    }
+}
+END_TEST
+
+START_TEST(test_out_of_range_clamped_not_wrapped)
+{
+    ufm_can_frame_t f;
+    uint8_t c;
+    ufm_msg_torque_t t = {{1e7, -123456.0}, 1}, to;
+    ck_assert_int_eq(ufm_can_encode_torque(&t, 0, &f), UFM_CAN_CLAMPED);
+    ck_assert_int_eq(ufm_can_decode_torque(&f, &to, &c), UFM_CAN_OK);
+    ck_assert_double_eq_tol(to.tau[0], 8000.0, 1e-9);
+    ck_assert_double_eq_tol(to.tau[1], -8000.0, 1e-9);
+    ufm_msg_joints_t j = {{100.0, -7.0}}, jo;
+    ck_assert_int_eq(ufm_can_encode_joints(&j, 0, &f), UFM_CAN_CLAMPED);
+    ck_assert_int_eq(ufm_can_decode_joints(&f, &jo, &c), UFM_CAN_OK);
+    ck_assert_double_eq_tol(jo.theta[0], 6.7, 1e-6);
+    ck_assert_double_eq_tol(jo.theta[1], -6.7, 1e-6);
+    ufm_msg_torque_t m = {{0, 0}, 9}; /* no such mode: clamped to the last valid one */
+    ck_assert_int_eq(ufm_can_encode_torque(&m, 0, &f), UFM_CAN_CLAMPED);
+    ck_assert_int_eq(ufm_can_decode_torque(&f, &to, &c), UFM_CAN_OK);
+    ck_assert_uint_eq(to.mode, 2);
+}
+END_TEST
+
+START_TEST(test_malformed_refused)
+{
+    ufm_can_frame_t f, g;
+    uint8_t c = 7;
+    ufm_msg_torque_t t = {{10.0, -20.0}, 1}, to = {{-1, -1}, 0};
+    ck_assert_int_eq(ufm_can_encode_torque(&t, 3, &f), UFM_CAN_OK);
+    g = f;
+    g.dlc = 7;
+    ck_assert_int_eq(ufm_can_decode_torque(&g, &to, &c), UFM_CAN_E_DLC);
+    g = f;
+    g.id = UFM_CAN_ID_JOINT_ANGLES;
+    ck_assert_int_eq(ufm_can_decode_torque(&g, &to, &c), UFM_CAN_E_ID);
+    /* Every single-bit error in a CRC-protected frame is caught. */
+    for (int bit = 0; bit < 64; ++bit) {
+        g = f;
+        g.data[bit / 8] ^= (uint8_t)(1u << (bit % 8));
+        ck_assert_int_eq(ufm_can_decode_torque(&g, &to, &c), UFM_CAN_E_CRC);
+    }
+    /* A frame with a valid CRC but a raw value no encoder produces (mode 15) is refused. */
+    g = f;
+    g.data[6] |= 0x0F;
+    g.data[7] = ufm_can_crc8(g.data, 7);
+    ck_assert_int_eq(ufm_can_decode_torque(&g, &to, &c), UFM_CAN_E_RANGE);
+    /* Failed decodes leave the outputs alone. */
+    ck_assert_double_eq(to.tau[0], -1);
+    ck_assert_uint_eq(c, 7);
+    ck_assert_int_eq(ufm_can_decode_torque(NULL, &to, &c), UFM_CAN_E_ARG);
+}
+END_TEST
+
+START_TEST(test_rolling_counter)
+{
+    ufm_can_seq_t s = {0};
+    ck_assert_int_eq(ufm_can_seq_update(&s, 14), 0);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 15), 0);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 0), 0);  /* wraps */
+    ck_assert_int_eq(ufm_can_seq_update(&s, 0), -1); /* duplicate */
+    ck_assert_int_eq(ufm_can_seq_update(&s, 3), 2);  /* 1 and 2 lost */
+    ck_assert_int_eq(ufm_can_seq_update(&s, 2), 14); /* reordered: looks like a long gap */
+    ck_assert_uint_eq(s.received, 5);
+    ck_assert_uint_eq(s.lost, 16);
+    ck_assert_uint_eq(s.repeated, 1);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *su = suite_create("can_protocol");
+    TCase *tc = tcase_create("codec");
+    tcase_add_test(tc, test_crc8_check_value);
+    tcase_add_test(tc, test_torque_round_trip);
+    tcase_add_test(tc, test_sensor_round_trips);
+    tcase_add_test(tc, test_nonfinite_refused);
+    tcase_add_test(tc, test_out_of_range_clamped_not_wrapped);
+    tcase_add_test(tc, test_malformed_refused);
+    tcase_add_test(tc, test_rolling_counter);
+    suite_add_tcase(su, tc);
+    SRunner *sr = srunner_create(su);
+    srunner_run_all(sr, CK_ENV);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}
