@@ -1,0 +1,88 @@
+/* CAN transports behind one small interface, selected by a spec string as given to --can:
+ *
+ *   socketcan:<ifname>          Linux SocketCAN raw socket (e.g. socketcan:vcan0): filters, error
+ *                               frames, kernel receive timestamps, the kernel's drop counter.
+ *   loopback[:<group>:<port>]   for kernels without CAN: the same frames as UDP datagrams on a
+ *                               multicast group bound to 127.0.0.1 with TTL 0 (nothing leaves the
+ *                               host, no multicast route needed). Bus semantics as SocketCAN's
+ *                               default: every other node on the same group sees every frame, in
+ *                               order; a node does not receive its own frames.
+ *
+ * Opening allocates (once); send and receive do not, and never block longer than asked.
+ */
+#ifndef UFM_CAN_BUS_H
+#define UFM_CAN_BUS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ufm/can_protocol.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct ufm_can_bus ufm_can_bus_t;
+
+typedef enum {
+    UFM_BUS_OK = 0,
+    UFM_BUS_TIMEOUT,      /**< nothing received within the timeout */
+    UFM_BUS_E_SPEC,       /**< the --can spec is malformed or names an unknown transport */
+    UFM_BUS_E_NOCAN,      /**< the kernel has no CAN support (EAFNOSUPPORT) */
+    UFM_BUS_E_IFACE,      /**< no such interface, or it is down */
+    UFM_BUS_E_SYS,        /**< another system call failed (errno in the message) */
+    UFM_BUS_E_AGAIN,      /**< send would block: the transmit queue is full; frame not sent */
+    UFM_BUS_E_FRAME       /**< the frame to send is malformed (dlc > 8, id > 0x7FF) */
+} ufm_bus_status_t;
+
+/** Counters of one bus handle, since it was opened. */
+typedef struct {
+    uint64_t tx, tx_failed;     /**< frames sent / refused by the transport */
+    uint64_t rx;                /**< frames received and handed out */
+    uint64_t rx_dropped;        /**< frames the kernel dropped for us (SO_RXQ_OVFL) */
+    uint64_t rx_error_frames;   /**< CAN error frames (SocketCAN) */
+    uint64_t rx_malformed;      /**< datagrams or frames that are not valid CAN frames */
+} ufm_bus_stats_t;
+
+/** Short text for a status code. */
+const char *ufm_bus_strerror(ufm_bus_status_t st);
+
+/**
+ * Open the transport named by @p spec. @p ids / @p n_ids: receive filter (exact 11-bit ids);
+ * n_ids = 0 receives everything. On failure *bus is NULL and @p err says why, with the fix.
+ */
+ufm_bus_status_t ufm_can_bus_open(const char *spec, const uint32_t *ids, size_t n_ids,
+                                  ufm_can_bus_t **bus, char *err, size_t err_len);
+
+/** Close and free; NULL is fine. */
+void ufm_can_bus_close(ufm_can_bus_t *bus);
+
+/** A file descriptor that polls readable when a frame may be waiting. */
+int ufm_can_bus_fd(const ufm_can_bus_t *bus);
+
+/** The interface name for logs ("vcan0", or "lo0" style name for loopback). */
+const char *ufm_can_bus_name(const ufm_can_bus_t *bus);
+
+/** Send one frame without blocking. f->t_ns is ignored. */
+ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f);
+
+/**
+ * Receive one frame, waiting at most @p timeout_ns (0: do not wait; < 0: wait forever).
+ * f->t_ns is the receive timestamp (kernel's where available) on CLOCK_REALTIME.
+ * Error frames and malformed datagrams are counted and skipped, never returned.
+ */
+ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_t timeout_ns);
+
+/** A copy of the handle's counters. */
+ufm_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus);
+
+/**
+ * Format @p f as one line of candump's log format, "(1609779922.655421) vcan0 100#40420F00",
+ * without a newline, into @p out. Returns the length, or -1 if @p out_len is too small.
+ */
+int ufm_can_log_format(const ufm_can_frame_t *f, const char *ifname, char *out, size_t out_len);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,213 @@
+/* The loopback transport has bus semantics (every other node sees every frame, in order, and a
+ * node never sees its own), filters work, garbage is counted and never handed out, bad specs are
+ * refused with a message, and the candump log line is byte-exact. */
+#define _GNU_SOURCE
+#include <arpa/inet.h>
+#include <check.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ufm/can_bus.h"
+
+static char spec[64];
+static unsigned port;
+
+static void setup(void)
+{
+    /* A port of our own: tests may run in parallel with other processes on the default group. */
+    port = 20000u + (unsigned)getpid() % 20000u;
+    snprintf(spec, sizeof spec, "loopback:239.255.76.82:%u", port);
+}
+
+static ufm_can_bus_t *open_ok(const uint32_t *ids, size_t n)
+{
+    ufm_can_bus_t *b = NULL;
+    char err[256];
+    ufm_bus_status_t st = ufm_can_bus_open(spec, ids, n, &b, err, sizeof err);
+    ck_assert_msg(st == UFM_BUS_OK, "%s", err);
+    return b;
+}
+
+START_TEST(test_bus_semantics)
+{
+    ufm_can_bus_t *a = open_ok(NULL, 0), *b = open_ok(NULL, 0), *c = open_ok(NULL, 0);
+    ufm_can_frame_t f, g;
+    enum { N = 2000 };
+    for (int i = 0; i < N; ++i) {
+        f.id = (uint32_t)(0x100 + i % 16);
+        f.dlc = (uint8_t)(i % 9);
+        for (int k = 0; k < 8; ++k)
+            f.data[k] = (uint8_t)(i * 7 + k);
+        ck_assert_int_eq(ufm_can_bus_send(a, &f), UFM_BUS_OK);
+        for (int r = 0; r < 2; ++r) {
+            ufm_can_bus_t *rx = r ? c : b;
+            ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 100000000), UFM_BUS_OK);
+            ck_assert_uint_eq(g.id, f.id);
+            ck_assert_uint_eq(g.dlc, f.dlc);
+            ck_assert_int_eq(memcmp(g.data, f.data, f.dlc), 0);
+            for (int k = f.dlc; k < 8; ++k)
+                ck_assert_uint_eq(g.data[k], 0); /* bytes past dlc carry nothing */
+            ck_assert_int_gt(g.t_ns, 0);
+        }
+    }
+    ck_assert_int_eq(ufm_can_bus_recv(a, &g, 0), UFM_BUS_TIMEOUT); /* never its own */
+    ufm_bus_stats_t sa = ufm_can_bus_stats(a), sb = ufm_can_bus_stats(b);
+    ck_assert_uint_eq(sa.tx, N);
+    ck_assert_uint_eq(sa.rx, 0);
+    ck_assert_uint_eq(sb.rx, N);
+    ck_assert_uint_eq(sb.rx_dropped, 0);
+    /* B answers: A sees it, B does not. */
+    f.id = 0x80;
+    f.dlc = 8;
+    ck_assert_int_eq(ufm_can_bus_send(b, &f), UFM_BUS_OK);
+    ck_assert_int_eq(ufm_can_bus_recv(a, &g, 100000000), UFM_BUS_OK);
+    ck_assert_uint_eq(g.id, 0x80);
+    ck_assert_int_eq(ufm_can_bus_recv(b, &g, 0), UFM_BUS_TIMEOUT);
+    ufm_can_bus_close(a);
+    ufm_can_bus_close(b);
+    ufm_can_bus_close(c);
+}
+END_TEST
+
+START_TEST(test_filter_and_garbage)
+{
+    const uint32_t ids[] = {0x110};
+    ufm_can_bus_t *tx = open_ok(NULL, 0), *rx = open_ok(ids, 1);
+    ufm_can_frame_t f = {.dlc = 8}, g;
+    f.id = 0x120;
+    ufm_can_bus_send(tx, &f);
+    f.id = 0x110;
+    f.data[0] = 42;
+    ufm_can_bus_send(tx, &f);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 100000000), UFM_BUS_OK);
+    ck_assert_uint_eq(g.id, 0x110);
+    ck_assert_uint_eq(g.data[0], 42);
+
+    /* Datagrams that are not our frames: short, wrong magic, dlc 9, extended id. */
+    int s = socket(AF_INET, SOCK_DGRAM, 0);
+    struct in_addr lo = {.s_addr = htonl(INADDR_LOOPBACK)};
+    unsigned char ttl = 0;
+    setsockopt(s, IPPROTO_IP, IP_MULTICAST_IF, &lo, sizeof lo);
+    setsockopt(s, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
+    struct sockaddr_in to = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
+    inet_pton(AF_INET, "239.255.76.82", &to.sin_addr);
+    uint8_t good[28] = {0x55, 0x43, 0x41, 0x4e, 1, 8, 0, 0, 9, 9, 9, 9, 0, 0, 0, 0, 0x10, 0x01};
+    uint8_t bad[4][28];
+    for (int i = 0; i < 4; ++i)
+        memcpy(bad[i], good, sizeof good);
+    bad[1][0] = 0;       /* magic */
+    bad[2][5] = 9;       /* dlc */
+    bad[3][18] = 0x01;   /* id 0x10110 > 11 bits */
+    sendto(s, good, 10, 0, (struct sockaddr *)&to, sizeof to); /* short */
+    for (int i = 1; i < 4; ++i)
+        sendto(s, bad[i], sizeof bad[i], 0, (struct sockaddr *)&to, sizeof to);
+    sendto(s, good, sizeof good, 0, (struct sockaddr *)&to, sizeof to); /* a valid one last */
+    close(s);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 100000000), UFM_BUS_OK);
+    ck_assert_uint_eq(g.id, 0x110);
+    ck_assert_uint_eq(ufm_can_bus_stats(rx).rx_malformed, 4);
+    ufm_can_bus_close(tx);
+    ufm_can_bus_close(rx);
+}
+END_TEST
+
+START_TEST(test_timeout_and_bad_frames)
+{
+    ufm_can_bus_t *a = open_ok(NULL, 0);
+    ufm_can_frame_t f = {.id = 0x800, .dlc = 8}, g;
+    ck_assert_int_eq(ufm_can_bus_send(a, &f), UFM_BUS_E_FRAME);
+    f.id = 0x100;
+    f.dlc = 9;
+    ck_assert_int_eq(ufm_can_bus_send(a, &f), UFM_BUS_E_FRAME);
+    ck_assert_uint_eq(ufm_can_bus_stats(a).tx_failed, 2);
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    ck_assert_int_eq(ufm_can_bus_recv(a, &g, 3000000), UFM_BUS_TIMEOUT);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double dt = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    ck_assert_double_ge(dt, 3e-3); /* waits at least as long as asked; never an upper bound */
+    ufm_can_bus_close(a);
+}
+END_TEST
+
+START_TEST(test_bad_specs)
+{
+    const char *bad[] = {"", "foo", "can0", "loopback:", "loopback:1.2.3.4:7000",
+                         "loopback:239.1.1.1:0", "loopback:239.1.1.1:70000", "loopback:239.1.1.1",
+                         "loopback:239.1.1.1:7000x", "socketcan:", "socketcan:waytoolonginterfacename0"};
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; ++i) {
+        ufm_can_bus_t *b = (ufm_can_bus_t *)1;
+        char err[256] = "";
+        ck_assert_msg(ufm_can_bus_open(bad[i], NULL, 0, &b, err, sizeof err) == UFM_BUS_E_SPEC,
+                      "spec '%s' was not refused", bad[i]);
+        ck_assert_ptr_null(b);
+        ck_assert_int_gt((int)strlen(err), 10);
+    }
+    ufm_can_bus_t *b = NULL;
+    ck_assert_int_eq(ufm_can_bus_open(NULL, NULL, 0, &b, NULL, 0), UFM_BUS_E_SPEC);
+}
+END_TEST
+
+START_TEST(test_socketcan_open_explains)
+{
+    /* On a kernel without CAN the error says so; on one with CAN an absent interface says that. */
+    int s = socket(PF_CAN, SOCK_RAW, 1);
+    int nocan = s < 0 && errno == EAFNOSUPPORT;
+    if (s >= 0)
+        close(s);
+    ufm_can_bus_t *b = NULL;
+    char err[256];
+    ufm_bus_status_t st = ufm_can_bus_open("socketcan:ufmnope0", NULL, 0, &b, err, sizeof err);
+    ck_assert_ptr_null(b);
+    if (nocan) {
+        ck_assert_int_eq(st, UFM_BUS_E_NOCAN);
+        ck_assert_ptr_nonnull(strstr(err, "no CAN support"));
+    } else {
+        ck_assert_int_eq(st, UFM_BUS_E_IFACE);
+        ck_assert_ptr_nonnull(strstr(err, "ufmnope0"));
+    }
+}
+END_TEST
+
+START_TEST(test_candump_log_format)
+{
+    ufm_can_frame_t f = {.id = 0x100, .dlc = 8, .data = {0x40, 0x42, 0x0F, 0x00, 0x80, 0x84, 0x1E, 0x00},
+                         .t_ns = 1609779922655421000LL};
+    char line[64];
+    ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, sizeof line), 46);
+    ck_assert_str_eq(line, "(1609779922.655421) vcan0 100#40420F0080841E00");
+    f.dlc = 0;
+    f.id = 0x7;
+    f.t_ns = 5000;
+    ufm_can_log_format(&f, "vcan0", line, sizeof line);
+    ck_assert_str_eq(line, "(0.000005) vcan0 007#");
+    ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, 10), -1);
+}
+END_TEST
+
+int main(void)
+{
+    setup();
+    Suite *su = suite_create("can_bus");
+    TCase *tc = tcase_create("loopback");
+    tcase_set_timeout(tc, 30);
+    tcase_add_test(tc, test_bus_semantics);
+    tcase_add_test(tc, test_filter_and_garbage);
+    tcase_add_test(tc, test_timeout_and_bad_frames);
+    tcase_add_test(tc, test_bad_specs);
+    tcase_add_test(tc, test_socketcan_open_explains);
+    tcase_add_test(tc, test_candump_log_format);
+    suite_add_tcase(su, tc);
+    SRunner *sr = srunner_create(su);
+    srunner_set_fork_status(sr, CK_NOFORK); /* one process: the port is ours for the whole suite */
+    srunner_run_all(sr, CK_ENV);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}
