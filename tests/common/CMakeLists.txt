@@ -4,3 +4,5 @@ target_compile_definitions(test_config PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE
 
 ufm_check_test(NAME test_scenario SOURCES test_scenario.c LIBS ufm_common LABELS unit)
 target_compile_definitions(test_scenario PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
+
+ufm_check_test(NAME test_rt SOURCES test_rt.c LIBS ufm_common LABELS unit timing)
