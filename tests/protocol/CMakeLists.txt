@@ -13,4 +13,4 @@ ufm_command_test(NAME test_can_bus_load
   COMMAND ${UFM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/busload.py --dbc ${UFM_DBC} --max 0.5
   LABELS unit)
 
-ufm_check_test(NAME test_can_bus SOURCES test_can_bus.c LIBS ufm_protocol LABELS unit faults)
+ufm_check_test(NAME test_can_bus SOURCES test_can_bus.c LIBS ufm_protocol LABELS unit faults NETNS)
