@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ufm/can_mailbox.h"
 #include "ufm/can_protocol.h"
 
 START_TEST(test_crc8_check_value)
@@ -164,6 +165,44 @@ START_TEST(test_rolling_counter)
 }
 END_TEST
 
+START_TEST(test_mailbox_classifies)
+{
+    ufm_can_mailbox_t mb;
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN));
+    ufm_can_frame_t f, g;
+    ufm_msg_torque_t t = {{1, 2}, 1};
+    ufm_can_encode_torque(&t, 0, &f);
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), -1); /* valid, but not for this node */
+    f.id = 0x555;
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), -1);
+    ck_assert_uint_eq(mb.unknown_id, 2);
+
+    ufm_msg_joints_t j = {{3.1, 0.2}};
+    ufm_can_encode_joints(&j, 4, &f);
+    f.t_ns = 123;
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), UFM_MSG_JOINTS);
+    ck_assert_uint_eq(mb.fresh, UFM_MSG_BIT(UFM_MSG_JOINTS));
+    ck_assert_int_eq(mb.t_ns[UFM_MSG_JOINTS], 123);
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), -1); /* duplicate counter */
+    g = f;
+    g.data[0] ^= 1;
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &g), -1);
+    g = f;
+    g.dlc = 6;
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &g), -1);
+    ck_assert_uint_eq(mb.bad_crc, 1);
+    ck_assert_uint_eq(mb.bad_dlc, 1);
+    ck_assert_double_eq_tol(mb.joints.theta[0], 3.1, 1e-6); /* refused frames changed nothing */
+
+    j.theta[0] = 3.3;
+    ufm_can_encode_joints(&j, 7, &f); /* counters 5 and 6 lost */
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), UFM_MSG_JOINTS);
+    ck_assert_double_eq_tol(mb.joints.theta[0], 3.3, 1e-6);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&mb), 2);
+    ck_assert_uint_eq(ufm_can_mailbox_repeated(&mb), 1);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("can_protocol");
@@ -175,6 +214,7 @@ int main(void)
     tcase_add_test(tc, test_out_of_range_clamped_not_wrapped);
     tcase_add_test(tc, test_malformed_refused);
     tcase_add_test(tc, test_rolling_counter);
+    tcase_add_test(tc, test_mailbox_classifies);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);
     srunner_run_all(sr, CK_ENV);

@@ -1,0 +1,63 @@
+/* Receive side of the protocol for one node: every frame goes through ufm_can_mailbox_put, which
+ * decodes it, keeps the latest value of each message with its receive time and counter, and
+ * classifies what it refuses (unknown or unexpected id, wrong length, CRC, raw range, duplicate
+ * counter). A refused frame never changes a value. No allocation, no I/O. */
+#ifndef UFM_CAN_MAILBOX_H
+#define UFM_CAN_MAILBOX_H
+
+#include <stdint.h>
+
+#include "ufm/can_protocol.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Message slots of the mailbox, in DBC order. */
+typedef enum {
+    UFM_MSG_TORQUE = 0,
+    UFM_MSG_JOINTS,
+    UFM_MSG_STRAIN,
+    UFM_MSG_CARRIER_POSE,
+    UFM_MSG_CARRIER_RATE,
+    UFM_MSG_CTRL_STATUS,
+    UFM_MSG_PLANT_STATUS,
+    UFM_MSG_COUNT
+} ufm_msg_slot_t;
+
+/** Bit for slot s in an accept mask. */
+#define UFM_MSG_BIT(s) (1u << (s))
+
+typedef struct {
+    uint32_t accept;            /**< UFM_MSG_BIT of the slots this node expects */
+    ufm_msg_torque_t torque;
+    ufm_msg_joints_t joints;
+    ufm_msg_strain_t strain;
+    ufm_msg_carrier_pose_t carrier_pose;
+    ufm_msg_carrier_rate_t carrier_rate;
+    ufm_msg_ctrl_status_t ctrl_status;
+    ufm_msg_plant_status_t plant_status;
+    int64_t t_ns[UFM_MSG_COUNT];    /**< receive time of the latest accepted frame, 0 = never */
+    uint8_t counter[UFM_MSG_COUNT]; /**< its rolling counter */
+    uint64_t fresh;                 /**< bit s set when slot s was updated since last cleared */
+    ufm_can_seq_t seq[UFM_MSG_COUNT];
+    uint64_t unknown_id, bad_dlc, bad_crc, bad_range;
+} ufm_can_mailbox_t;
+
+/** Empty mailbox accepting the slots in @p accept. */
+void ufm_can_mailbox_init(ufm_can_mailbox_t *mb, uint32_t accept);
+
+/**
+ * Take one frame. Returns the slot it updated, or -1 if it was refused (and counted):
+ * unknown or not-accepted id, wrong length, CRC, raw range, or a repeated counter.
+ */
+int ufm_can_mailbox_put(ufm_can_mailbox_t *mb, const ufm_can_frame_t *f);
+
+/** Frames lost according to the rolling counters, and duplicates, summed over all slots. */
+uint64_t ufm_can_mailbox_lost(const ufm_can_mailbox_t *mb);
+uint64_t ufm_can_mailbox_repeated(const ufm_can_mailbox_t *mb);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

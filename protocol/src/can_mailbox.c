@@ -1,0 +1,91 @@
+#include "ufm/can_mailbox.h"
+
+#include <string.h>
+
+void ufm_can_mailbox_init(ufm_can_mailbox_t *mb, uint32_t accept)
+{
+    memset(mb, 0, sizeof *mb);
+    mb->accept = accept;
+}
+
+static int slot_of(uint32_t id)
+{
+    switch (id) {
+    case UFM_CAN_ID_TORQUE_CMD: return UFM_MSG_TORQUE;
+    case UFM_CAN_ID_JOINT_ANGLES: return UFM_MSG_JOINTS;
+    case UFM_CAN_ID_STRAIN: return UFM_MSG_STRAIN;
+    case UFM_CAN_ID_CARRIER_POSE: return UFM_MSG_CARRIER_POSE;
+    case UFM_CAN_ID_CARRIER_RATE: return UFM_MSG_CARRIER_RATE;
+    case UFM_CAN_ID_CTRL_STATUS: return UFM_MSG_CTRL_STATUS;
+    case UFM_CAN_ID_PLANT_STATUS: return UFM_MSG_PLANT_STATUS;
+    }
+    return -1;
+}
+
+int ufm_can_mailbox_put(ufm_can_mailbox_t *mb, const ufm_can_frame_t *f)
+{
+    int s = slot_of(f->id);
+    if (s < 0 || !(mb->accept & UFM_MSG_BIT(s))) {
+        mb->unknown_id++;
+        return -1;
+    }
+    /* Decode into a scratch copy: a refused frame must not touch the latest good value. */
+    union {
+        ufm_msg_torque_t torque;
+        ufm_msg_joints_t joints;
+        ufm_msg_strain_t strain;
+        ufm_msg_carrier_pose_t pose;
+        ufm_msg_carrier_rate_t rate;
+        ufm_msg_ctrl_status_t cs;
+        ufm_msg_plant_status_t ps;
+    } m;
+    uint8_t c = 0;
+    ufm_can_status_t st = UFM_CAN_E_ID;
+    switch (s) {
+    case UFM_MSG_TORQUE: st = ufm_can_decode_torque(f, &m.torque, &c); break;
+    case UFM_MSG_JOINTS: st = ufm_can_decode_joints(f, &m.joints, &c); break;
+    case UFM_MSG_STRAIN: st = ufm_can_decode_strain(f, &m.strain, &c); break;
+    case UFM_MSG_CARRIER_POSE: st = ufm_can_decode_carrier_pose(f, &m.pose, &c); break;
+    case UFM_MSG_CARRIER_RATE: st = ufm_can_decode_carrier_rate(f, &m.rate, &c); break;
+    case UFM_MSG_CTRL_STATUS: st = ufm_can_decode_ctrl_status(f, &m.cs, &c); break;
+    case UFM_MSG_PLANT_STATUS: st = ufm_can_decode_plant_status(f, &m.ps, &c); break;
+    }
+    switch (st) {
+    case UFM_CAN_OK: break;
+    case UFM_CAN_E_DLC: mb->bad_dlc++; return -1;
+    case UFM_CAN_E_CRC: mb->bad_crc++; return -1;
+    case UFM_CAN_E_RANGE: mb->bad_range++; return -1;
+    default: mb->unknown_id++; return -1;
+    }
+    if (ufm_can_seq_update(&mb->seq[s], c) < 0)
+        return -1; /* a repeat of the frame we already have */
+    switch (s) {
+    case UFM_MSG_TORQUE: mb->torque = m.torque; break;
+    case UFM_MSG_JOINTS: mb->joints = m.joints; break;
+    case UFM_MSG_STRAIN: mb->strain = m.strain; break;
+    case UFM_MSG_CARRIER_POSE: mb->carrier_pose = m.pose; break;
+    case UFM_MSG_CARRIER_RATE: mb->carrier_rate = m.rate; break;
+    case UFM_MSG_CTRL_STATUS: mb->ctrl_status = m.cs; break;
+    case UFM_MSG_PLANT_STATUS: mb->plant_status = m.ps; break;
+    }
+    mb->t_ns[s] = f->t_ns;
+    mb->counter[s] = c;
+    mb->fresh |= UFM_MSG_BIT(s);
+    return s;
+}
+
+uint64_t ufm_can_mailbox_lost(const ufm_can_mailbox_t *mb)
+{
+    uint64_t n = 0;
+    for (int s = 0; s < UFM_MSG_COUNT; ++s)
+        n += mb->seq[s].lost;
+    return n;
+}
+
+uint64_t ufm_can_mailbox_repeated(const ufm_can_mailbox_t *mb)
+{
+    uint64_t n = 0;
+    for (int s = 0; s < UFM_MSG_COUNT; ++s)
+        n += mb->seq[s].repeated;
+    return n;
+}
