@@ -2,3 +2,4 @@
 add_subdirectory(lcmtypes)
 add_subdirectory(common)
 add_subdirectory(protocol)
+add_subdirectory(controller)

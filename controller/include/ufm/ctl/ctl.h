@@ -1,0 +1,98 @@
+/* UFM-HIL control library: the composite controller of the paper (slow law + fast law) behind
+ * one interface, in the style of OSQP / MuJoCo:
+ *
+ *   ufm_ctl_params_t p;  (filled, then ufm_ctl_params_validate(&p, msg, len) == UFM_CTL_OK)
+ *   ufm_ctl_state_t  x;  ufm_ctl_init(&p, &x);
+ *   every period:        st = ufm_ctl_step(&p, &x, &in, &out);  if (st) -> safe state
+ *
+ * Pure: no clock (time and dt are inputs), no I/O, no allocation, no globals. The step is a fixed
+ * sequence: check inputs -> reference -> estimates -> slow law -> fast law -> guard (saturation,
+ * finite check) -> commit state. On any error the output torque is zero, out.status says why,
+ * and the state is left as it was before the call (the step works on a copy and commits last).
+ *
+ * The reference is computed inside the step from p->ref and in->t unless in->ref is given: the
+ * reference is configuration, its analytic derivatives must match the geometry the metrics use,
+ * and the process then has nothing to get wrong; the override serves tests and other trajectories.
+ */
+#ifndef UFM_CTL_CTL_H
+#define UFM_CTL_CTL_H
+
+#include "ufm/ctl/hosm.h"
+#include "ufm/ctl/params.h"
+#include "ufm/ctl/reference.h"
+#include "ufm/ctl/sta.h"
+#include "ufm/slow_terms.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Mutable state of the controller (caller-owned, fixed size). */
+typedef struct {
+    int initialised;      /**< set by ufm_ctl_init */
+    int primed;           /**< observers seeded from the first measurement */
+    long long n_steps;    /**< successful steps since init */
+    ufm_hosm_t obs[2];    /**< slow observer per joint: x1_hat, x2_hat, x3_hat (eq. 46) */
+    ufm_hosm_t fobs[2];   /**< fast observer per mode: zeta1_hat, zeta2_hat, zeta3_hat (eq. 52) */
+    ufm_sta_t sta[2];     /**< adaptive STA per joint: K1, w (eqs. 43-44) */
+    double I6[2], I7[2];  /**< IFTSMC integrals of sig^Gamma6(z), sig^Gamma7(z) (eq. 84) */
+    double tau_prev[2];   /**< torque applied in the last step [N m] */
+} ufm_ctl_state_t;
+
+/** Inputs of one step. */
+typedef struct {
+    double t;          /**< time since the start of the run [s] (reference time) */
+    double theta[2];   /**< measured joint angles [rad] (encoders; rates are not measured) */
+    double q[2];       /**< modal coordinates of link 2 from the strain gauges [m] */
+    const ufm_slow_terms_t *slow; /**< model terms at q = 0 (C_r at the rates the caller chose,
+                                       normally the previous output's x2_hat) */
+    const ufm_ctl_ref_t *ref;     /**< NULL: computed from p->ref at t; else used as given */
+} ufm_ctl_input_t;
+
+/** Outputs of one step: the torque and everything telemetry wants. */
+typedef struct {
+    int status;            /**< ufm_ctl_status_t of this step */
+    double tau[2];         /**< torque to apply, saturated [N m] (0 on error) */
+    double tau_cmd[2];     /**< tau_slow + tau_fast before saturation [N m] */
+    double tau_slow[2];    /**< slow law, eq. (48)/(83)/(86)/(89) [N m] */
+    double tau_fast[2];    /**< fast law, eq. (54) [N m] */
+    int sat[2];            /**< 1 where |tau_cmd| exceeded tau_max */
+    int aw_w[2];           /**< 1 where the integration of w was frozen (anti-windup) */
+    int aw_K1[2];          /**< 1 where growth of K1 was frozen */
+    ufm_ctl_ref_t ref;     /**< reference used */
+    double e[2];           /**< joint error [rad] */
+    double edot[2];        /**< joint error rate from x2_hat [rad/s] */
+    double s[2];           /**< sliding variable of the selected law */
+    double K1[2], K2[2];   /**< adaptive gains after the step */
+    double w[2];           /**< super-twisting integral after the step [rad/s^2] */
+    double x1_hat[2], x2_hat[2], x3_hat[2]; /**< slow observer estimates used in this step
+                                                [rad, rad/s, rad/s^2] */
+    double x2_hat_next[2]; /**< x2_hat predicted for the next step [rad/s]: the rates at which to
+                                evaluate the next step's C_r */
+    double zeta1[2];       /**< measured fast variable xi - xi_bar (eq. 34) */
+    double xi_bar[2];      /**< boundary-layer term (eq. 33) */
+    double zeta1_hat[2], zeta2_hat[2], zeta3_hat[2]; /**< fast observer estimates used */
+    double s_f[2];         /**< fast surface (eq. 50) */
+} ufm_ctl_output_t;
+
+/**
+ * Reset the state for parameters p: K1 = K1_0, w = 0, observers unprimed (seeded from the first
+ * measurement). Returns UFM_CTL_E_PARAMS, leaving x not initialised, if p fails validation.
+ */
+ufm_ctl_status_t ufm_ctl_init(const ufm_ctl_params_t *p, ufm_ctl_state_t *x);
+
+/**
+ * One control period. p must be the validated parameters x was initialised with (tau_max may be
+ * changed between steps). Returns the status also stored in out->status; on error out->tau is
+ * zero and x is unchanged.
+ */
+ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
+                              const ufm_ctl_input_t *in, ufm_ctl_output_t *out);
+
+/** Display name of a law ("ANFSMC", ...), "?" if out of range. */
+const char *ufm_ctl_law_name(int law);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,349 @@
+/* The composite controller: one fixed sequence of stages for every law (see ctl.h). */
+#include "ufm/ctl/ctl.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "ufm/ctl/numeric.h"
+#include "ufm/ctl/surface.h"
+
+_Static_assert(sizeof(ufm_slow_terms_t) % sizeof(double) == 0,
+               "ufm_slow_terms_t is checked as an array of doubles");
+
+const char *ufm_ctl_law_name(int law)
+{
+    switch (law) {
+    case UFM_CTL_ANFSMC: return "ANFSMC";
+    case UFM_CTL_NFTSMC: return "NFTSMC";
+    case UFM_CTL_IFTSMC: return "IFTSMC";
+    case UFM_CTL_NFSMC: return "NFSMC";
+    default: return "?";
+    }
+}
+
+ufm_ctl_status_t ufm_ctl_init(const ufm_ctl_params_t *p, ufm_ctl_state_t *x)
+{
+    if (!p || !x)
+        return UFM_CTL_E_NULL;
+    memset(x, 0, sizeof *x);
+    /* validation is the gate; init refuses what it would refuse, so a step never runs on it */
+    if (ufm_ctl_params_validate(p, NULL, 0) != UFM_CTL_OK)
+        return UFM_CTL_E_PARAMS;
+    /* NFSMC has no adaptive gain; K1 stays 0 there so telemetry does not show a stale value. */
+    const double K1 = p->law == UFM_CTL_NFSMC ? 0.0 : p->sta.K1_0;
+    for (int i = 0; i < 2; ++i) {
+        x->sta[i].K1 = K1;
+        x->sta[i].w = 0.0;
+    }
+    x->initialised = 1;
+    return UFM_CTL_OK;
+}
+
+/* All fields of the model terms must be finite (a NaN from the model must not reach the bus). */
+static int slow_terms_ok(const ufm_slow_terms_t *st)
+{
+    const double *d = (const double *)(const void *)st;
+    int ok = 1;
+    for (size_t i = 0; i < sizeof *st / sizeof(double); ++i)
+        ok &= isfinite(d[i]) != 0;
+    return ok && st->eps > 0.0 && st->K_q[0] > 0.0 && st->K_q[1] > 0.0;
+}
+
+static int finite2(const double v[2])
+{
+    return isfinite(v[0]) && isfinite(v[1]);
+}
+
+static int state_ok(const ufm_ctl_state_t *x)
+{
+    int ok = 1;
+    for (int i = 0; i < 2; ++i) {
+        ok &= isfinite(x->obs[i].z0) && isfinite(x->obs[i].z1) && isfinite(x->obs[i].z2);
+        ok &= isfinite(x->fobs[i].z0) && isfinite(x->fobs[i].z1) && isfinite(x->fobs[i].z2);
+        ok &= isfinite(x->sta[i].K1) && isfinite(x->sta[i].w);
+        ok &= isfinite(x->I6[i]) && isfinite(x->I7[i]);
+    }
+    return ok;
+}
+
+static ufm_ctl_status_t fail(ufm_ctl_output_t *out, ufm_ctl_status_t st)
+{
+    out->tau[0] = out->tau[1] = 0.0;
+    out->status = (int)st;
+    return st;
+}
+
+ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
+                              const ufm_ctl_input_t *in, ufm_ctl_output_t *out)
+{
+    if (!out)
+        return UFM_CTL_E_NULL;
+    memset(out, 0, sizeof *out);
+    if (!p || !x || !in || !in->slow)
+        return fail(out, UFM_CTL_E_NULL);
+    if (!x->initialised)
+        return fail(out, UFM_CTL_E_NOT_INIT);
+
+    /* ---- stage 1: inputs ---- */
+    if (!isfinite(in->t) || !finite2(in->theta) || !finite2(in->q))
+        return fail(out, UFM_CTL_E_INPUT);
+    const ufm_slow_terms_t *st = in->slow;
+    if (!slow_terms_ok(st))
+        return fail(out, UFM_CTL_E_SLOW_TERMS);
+    if (in->ref && !(finite2(in->ref->theta) && finite2(in->ref->dtheta) &&
+                     finite2(in->ref->ddtheta)))
+        return fail(out, UFM_CTL_E_INPUT);
+    double Minv[2][2];
+    if (ufm_inv2(st->M_thth, Minv, p->det_tol) != 0)
+        return fail(out, UFM_CTL_E_SINGULAR);
+
+    ufm_ctl_state_t n = *x; /* worked on, committed at the end */
+    const double dt = p->dt;
+
+    /* ---- stage 2: reference ---- */
+    ufm_ctl_ref_t ref;
+    if (in->ref)
+        ref = *in->ref;
+    else
+        ufm_ctl_reference(&p->ref, in->t, &ref);
+
+    /* ---- stage 3: estimates (prior of the slow observer, eq. 46) ---- */
+    if (!n.primed)
+        for (int i = 0; i < 2; ++i) {
+            n.obs[i].z0 = in->theta[i];
+            n.obs[i].z1 = 0.0;
+            n.obs[i].z2 = 0.0;
+        }
+    double x1h[2], x2h[2], x3h[2], e[2], ed[2];
+    for (int i = 0; i < 2; ++i) {
+        x1h[i] = n.obs[i].z0;
+        x2h[i] = n.obs[i].z1; /* joint rates are not measured: the observer's estimate */
+        x3h[i] = n.obs[i].z2; /* lumped disturbance M^-1 F_L + F_o */
+        e[i] = (p->obs.e_from_x1_hat ? x1h[i] : in->theta[i]) - ref.theta[i];
+        ed[i] = x2h[i] - ref.dtheta[i];
+    }
+
+    /* ---- stage 4: slow law -> s, acceleration command a = a_eq + a_re ---- */
+    double s[2], a[2], tau0[2] = {0.0, 0.0}, zi[2] = {0.0, 0.0};
+    const int uses_sta = p->law != UFM_CTL_NFSMC;
+    switch (p->law) {
+    case UFM_CTL_ANFSMC:
+    case UFM_CTL_NFSMC: {
+        ufm_fts_consts_t c;
+        ufm_fts_consts(p->anfsmc.sigma, &c);
+        const double G3 = p->anfsmc.Gamma3;
+        for (int i = 0; i < 2; ++i) {
+            double f, h, sg3, pg3;
+            ufm_fts_terms(&c, G3, e[i], &f, &h, &sg3, &pg3);
+            const double C1 = p->anfsmc.C1[i], C2 = p->anfsmc.C2[i];
+            s[i] = ed[i] + C1 * f + C2 * sg3; /* eq. (41) */
+            /* eq. (48) with the corrected sdot of eq. (42): Gamma3 C2 |e|^(Gamma3-1) edot */
+            a[i] = ref.ddtheta[i] - C1 * h * ed[i] - G3 * C2 * pg3 * ed[i] - x3h[i];
+        }
+        if (p->law == UFM_CTL_NFSMC) {
+            /* eq. (89) */
+            for (int i = 0; i < 2; ++i) {
+                const double r = -p->nfsmc.C10[i] * ufm_sig(s[i], p->nfsmc.Gamma8) -
+                                 p->nfsmc.C11[i] * ufm_sig(s[i], p->nfsmc.Gamma9);
+                if (p->nfsmc.M_scaled)
+                    a[i] += r;
+                else
+                    tau0[i] = r;
+            }
+        }
+        break;
+    }
+    case UFM_CTL_NFTSMC: {
+        const double G4 = p->nftsmc.Gamma4, G5 = p->nftsmc.Gamma5;
+        for (int i = 0; i < 2; ++i) {
+            const double C5 = p->nftsmc.C5[i], C6 = p->nftsmc.C6[i];
+            /* eq. (81), read with sig^Gamma5(edot) (SPEC section 5) */
+            s[i] = e[i] + C5 * ufm_sig(e[i], G4) + C6 * ufm_sig(ed[i], G5);
+            /* eq. (83): the edd that makes sdot of eq. (82) zero,
+             * edd = -(Gamma5 C6)^-1 (1 + Gamma4 C5 |e|^(Gamma4-1)) sig^(2-Gamma5)(edot) */
+            a[i] = ref.ddtheta[i] +
+                   (-1.0 - G4 * C5 * ufm_abspow(e[i], G4 - 1.0)) / (G5 * C6) *
+                       ufm_sig(ed[i], 2.0 - G5) -
+                   x3h[i];
+        }
+        break;
+    }
+    case UFM_CTL_IFTSMC:
+    default: {
+        const double G6 = p->iftsmc.Gamma6, G7 = p->iftsmc.Gamma7;
+        for (int i = 0; i < 2; ++i) {
+            const double C7 = p->iftsmc.C7[i], C8 = p->iftsmc.C8[i], C9 = p->iftsmc.C9[i];
+            zi[i] = ed[i] + C9 * e[i];                             /* eq. (84) */
+            s[i] = zi[i] + C7 * n.I6[i] + C8 * n.I7[i];           /* eq. (84) */
+            /* eq. (86) as derived from eq. (85): sdot = edd + C9 edot + C7 sig^G6(z) + C8 sig^G7(z) */
+            a[i] = ref.ddtheta[i] - C9 * ed[i] - C7 * ufm_sig(zi[i], G6) -
+                   C8 * ufm_sig(zi[i], G7) - x3h[i];
+        }
+        break;
+    }
+    }
+    if (uses_sta)
+        for (int i = 0; i < 2; ++i)
+            a[i] += ufm_sta_u(&n.sta[i], s[i]); /* tau_re of eq. (48) */
+
+    double tau_slow[2];
+    ufm_mul2(st->M_thth, a, tau_slow);
+    for (int i = 0; i < 2; ++i)
+        tau_slow[i] += st->C_r[i] - st->F_theta[i] + tau0[i]; /* eq. (48) */
+
+    /* ---- stage 5: fast law (eqs. 33, 50, 52, 54) ---- */
+    double tau_f[2] = {0.0, 0.0}, zeta1[2] = {0.0, 0.0}, xi_bar[2] = {0.0, 0.0};
+    double sf[2] = {0.0, 0.0};
+    double Nqq_inv[2][2], Nqth_inv[2][2], NK[2][2] = {{0.0, 0.0}, {0.0, 0.0}};
+    const double eps = st->eps, eps2 = eps * eps;
+    if (p->fast.enabled) {
+        if (ufm_inv2(st->N_qq, Nqq_inv, p->det_tol) != 0)
+            return fail(out, UFM_CTL_E_SINGULAR);
+        const double Kt[2] = {eps2 * st->K_q[0], eps2 * st->K_q[1]}; /* K~_q = eps^2 K_q */
+        /* eq. (33): xi_bar = -K~^-1 [N_qq^-1 N_qth (C_r - tau_slow - F_th) + C_f - F_q] */
+        const double r[2] = {st->C_r[0] - tau_slow[0] - st->F_theta[0],
+                             st->C_r[1] - tau_slow[1] - st->F_theta[1]};
+        double t1[2], t2[2];
+        ufm_mul2(st->N_qth, r, t1);
+        ufm_mul2(Nqq_inv, t1, t2);
+        for (int i = 0; i < 2; ++i) {
+            xi_bar[i] = -(t2[i] + st->C_f[i] - st->F_q[i]) / Kt[i];
+            zeta1[i] = in->q[i] / eps2 - xi_bar[i]; /* eq. (34), xi = q / eps^2 */
+            for (int j = 0; j < 2; ++j)
+                NK[i][j] = st->N_qq[i][j] * Kt[j];
+        }
+        if (!n.primed)
+            for (int i = 0; i < 2; ++i) {
+                n.fobs[i].z0 = zeta1[i];
+                n.fobs[i].z1 = 0.0;
+                n.fobs[i].z2 = 0.0;
+            }
+        /* eq. (54) corrected (SPEC): v = N_qq K~ zeta1 - C3 zeta2_hat - C4 sgn(s_f) */
+        double nkz[2], v[2];
+        ufm_mul2(NK, zeta1, nkz);
+        for (int i = 0; i < 2; ++i) {
+            sf[i] = n.fobs[i].z1 + p->fast.C3[i] * zeta1[i]; /* eq. (50), e_f = zeta1 */
+            v[i] = nkz[i] - p->fast.C3[i] * n.fobs[i].z1 - p->fast.C4[i] * ufm_sgn(sf[i]);
+        }
+        if (p->fast.n_modes == 2) {
+            if (ufm_inv2(st->N_qth, Nqth_inv, p->det_tol) != 0)
+                return fail(out, UFM_CTL_E_SINGULAR);
+            ufm_mul2(Nqth_inv, v, tau_f);
+        } else {
+            /* mode 1 only: minimum-norm torque with (N_qth tau_f)_1 = v_1 */
+            const double r0 = st->N_qth[0][0], r1 = st->N_qth[0][1];
+            const double nn = r0 * r0 + r1 * r1;
+            const double m = fmax(fmax(fabs(st->N_qth[0][0]), fabs(st->N_qth[0][1])),
+                                  fmax(fabs(st->N_qth[1][0]), fabs(st->N_qth[1][1])));
+            if (!(nn > p->det_tol * m * m))
+                return fail(out, UFM_CTL_E_SINGULAR);
+            tau_f[0] = r0 * v[0] / nn;
+            tau_f[1] = r1 * v[0] / nn;
+        }
+        for (int i = 0; i < 2; ++i)
+            tau_f[i] = ufm_clamp_sym(tau_f[i], p->fast.tau_max);
+    }
+
+    /* ---- stage 6: guard: saturation ---- */
+    double tau_cmd[2], tau[2], dsat[2];
+    int any_sat = 0;
+    for (int i = 0; i < 2; ++i) {
+        tau_cmd[i] = tau_slow[i] + tau_f[i];
+        tau[i] = ufm_clamp_sym(tau_cmd[i], p->tau_max[i]);
+        out->sat[i] = fabs(tau_cmd[i]) > p->tau_max[i];
+        dsat[i] = out->sat[i] ? ufm_sgn(tau_cmd[i]) : 0.0;
+        any_sat |= out->sat[i];
+    }
+
+    /* ---- stage 7: state updates ---- */
+    if (uses_sta)
+        for (int i = 0; i < 2; ++i) {
+            /* Conditional integration (the windup at 500 N m, SPEC section 5). w_i moves tau_j by
+             * M_ji dw_i: an increment that pushes a saturated joint further out is blocked; and
+             * while any joint is saturated the commanded acceleration vector is not realised, so
+             * the surface of an unsaturated joint does not follow the law either (measured: w_2
+             * wound up at full rate while only joint 1 saturated): |w| may then only shrink. */
+            const double dir = -ufm_sgn(s[i]);
+            int block = any_sat && dir * n.sta[i].w >= 0.0;
+            for (int j = 0; j < 2; ++j)
+                block |= dsat[j] * st->M_thth[j][i] * dir > 0.0;
+            out->aw_w[i] = block;
+            out->aw_K1[i] = any_sat;
+            ufm_sta_update(&p->sta, &n.sta[i], s[i], dt, block ? (int)dir : 0, any_sat);
+        }
+    if (p->law == UFM_CTL_IFTSMC)
+        for (int i = 0; i < 2; ++i)
+            if (!any_sat) {
+                n.I6[i] = ufm_clamp_sym(n.I6[i] + dt * ufm_sig(zi[i], p->iftsmc.Gamma6),
+                                        p->iftsmc.I_max);
+                n.I7[i] = ufm_clamp_sym(n.I7[i] + dt * ufm_sig(zi[i], p->iftsmc.Gamma7),
+                                        p->iftsmc.I_max);
+            }
+
+    /* Slow observer with the applied torque (fast part included): x3_hat then holds no
+     * saturation error, and the slow law does not fight tau_fast through -x3_hat. Measured on
+     * the flexible test arm: feeding tau - tau_fast instead let the joints run away. */
+    ufm_hosm_gains_t g;
+    ufm_hosm_gains(p->obs.L, &g);
+    const ufm_hosm_limits_t lim = {p->obs.x2_max, p->obs.x3_max};
+    double rhs[2], u[2];
+    for (int i = 0; i < 2; ++i)
+        rhs[i] = -st->C_r[i] + tau[i] + st->F_theta[i];
+    ufm_mul2(Minv, rhs, u); /* eq. (46): M^-1 (-C_r + tau + F_theta) */
+    for (int i = 0; i < 2; ++i)
+        ufm_hosm_step(&g, &lim, &n.obs[i], dt, in->theta[i], u[i]);
+
+    double zh[3][2] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
+    if (p->fast.enabled) {
+        for (int i = 0; i < 2; ++i) {
+            zh[0][i] = n.fobs[i].z0;
+            zh[1][i] = n.fobs[i].z1;
+            zh[2][i] = n.fobs[i].z2;
+        }
+        /* eq. (52) in fast time with the stiffness on zeta1 (SPEC): input -N_qq K~ zeta1 +
+         * N_qth tau_f, tau_f the part of the applied torque beyond the slow law */
+        ufm_hosm_gains_t gf;
+        ufm_hosm_gains(p->fast.L, &gf);
+        const ufm_hosm_limits_t limf = {p->fast.zeta2_max, p->fast.zeta3_max};
+        const double tf_app[2] = {tau[0] - tau_slow[0], tau[1] - tau_slow[1]};
+        double nkz[2], nt[2];
+        ufm_mul2(NK, zeta1, nkz);
+        ufm_mul2(st->N_qth, tf_app, nt);
+        for (int i = 0; i < 2; ++i)
+            ufm_hosm_step(&gf, &limf, &n.fobs[i], dt / eps, zeta1[i], -nkz[i] + nt[i]);
+    }
+    n.primed = 1;
+
+    /* ---- stage 8: finite check, outputs, commit ---- */
+    if (!finite2(tau) || !finite2(tau_cmd) || !state_ok(&n))
+        return fail(out, UFM_CTL_E_NONFINITE);
+
+    out->ref = ref;
+    for (int i = 0; i < 2; ++i) {
+        out->tau[i] = tau[i];
+        out->tau_cmd[i] = tau_cmd[i];
+        out->tau_slow[i] = tau_slow[i];
+        out->tau_fast[i] = tau_f[i];
+        out->e[i] = e[i];
+        out->edot[i] = ed[i];
+        out->s[i] = s[i];
+        out->K1[i] = n.sta[i].K1;
+        out->K2[i] = uses_sta ? ufm_sta_K2(&p->sta, n.sta[i].K1) : 0.0;
+        out->w[i] = n.sta[i].w;
+        out->x1_hat[i] = x1h[i];
+        out->x2_hat[i] = x2h[i];
+        out->x3_hat[i] = x3h[i];
+        out->x2_hat_next[i] = n.obs[i].z1;
+        out->zeta1[i] = zeta1[i];
+        out->xi_bar[i] = xi_bar[i];
+        out->zeta1_hat[i] = zh[0][i];
+        out->zeta2_hat[i] = zh[1][i];
+        out->zeta3_hat[i] = zh[2][i];
+        out->s_f[i] = sf[i];
+        n.tau_prev[i] = tau[i];
+    }
+    n.n_steps++;
+    *x = n;
+    out->status = UFM_CTL_OK;
+    return UFM_CTL_OK;
+}

@@ -1,0 +1,24 @@
+# Tests of the pure control library (label: controller). fixture.c holds the closed-form rigid arm
+# and the closed-loop runner several tests share.
+add_library(ufm_ctl_test_fixture STATIC fixture.c)
+ufm_target_defaults(ufm_ctl_test_fixture)
+target_include_directories(ufm_ctl_test_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ufm_ctl_test_fixture PUBLIC ufm_ctl)
+
+ufm_check_test(NAME test_ctl_laws SOURCES test_ctl_laws.c LIBS ufm_ctl_test_fixture
+               LABELS controller TIMEOUT 300)
+ufm_check_test(NAME test_ctl_numeric SOURCES test_ctl_numeric.c LIBS ufm_ctl_test_fixture
+               LABELS controller unit)
+ufm_check_test(NAME test_ctl_reference SOURCES test_ctl_reference.c LIBS ufm_ctl_test_fixture
+               LABELS controller unit)
+ufm_check_test(NAME test_ctl_observer SOURCES test_ctl_observer.c LIBS ufm_ctl
+               LABELS controller unit)
+ufm_check_test(NAME test_ctl_sta SOURCES test_ctl_sta.c LIBS ufm_ctl_test_fixture
+               LABELS controller unit)
+ufm_check_test(NAME test_ctl_guards SOURCES test_ctl_guards.c LIBS ufm_ctl_test_fixture
+               LABELS controller faults TIMEOUT 300)
+# Every heap call of the step's code resolves to the counting __wrap_* of the test.
+target_link_options(test_ctl_guards PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
+                    -Wl,--wrap=realloc -Wl,--wrap=free)
+ufm_check_test(NAME test_ctl_fast SOURCES test_ctl_fast.c LIBS ufm_ctl_test_fixture
+               LABELS controller TIMEOUT 300)

@@ -1,0 +1,281 @@
+/* The fast subsystem (eqs. 33, 50, 52, 54 with SPEC's zeta1 correction) and the composite torque
+ * on a linear two-joint, two-mode flexible arm written here: constant 4x4 mass matrix (joint
+ * block of the rigid arm at theta2 = 0.3 rad, modal coupling and modal masses of a plausible
+ * clamped-free link with tip mass), modal stiffness K_q = diag(1.6e5, 6e6) N/m (eps = 2.5e-3, the
+ * SPEC figure; free-joint mode frequencies 35.8 Hz and 175.6 Hz), structural damping 1 %, no gravity.
+ * The slow law (ANFSMC) holds the joints at a fixed reference from an initial deflection
+ * q(0) = (5e-4, 2e-5) m. Stated result (test_fast_damps_mode1): mode-1 action cuts the RMS of q1
+ * over [0.2, 2] s at least 4x against the slow law alone, with the joints back within 5e-3 rad
+ * after 1.5 s. Measured and printed, not asserted: acting on both modes at 1 kHz (worse: N_qtheta
+ * is nearly singular here and mode 2 is at a third of Nyquist), and C4 = 1 against SPEC's 0.05
+ * (the stiffness term of eq. (54) cancels the elastic force, so zeta1 returns to 0 only through
+ * C4 sgn(s_f), at C4 / eps per second).
+ * This toy arm does not settle the SPEC section 5 question for the real plant; it exercises the
+ * law and shows the trend. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fixture.h"
+#include "ufm/ctl/numeric.h"
+
+static double M4[4][4], N4[4][4];
+static const double KQ[2] = {1.6e5, 6.0e6};
+static const double Q0[2] = {5e-4, 2e-5}; /* initial deflection [m] */
+
+static void inv4(double a[4][4], double out[4][4])
+{
+    double m[4][8];
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 8; ++j)
+            m[i][j] = j < 4 ? a[i][j] : (j - 4 == i);
+    for (int c = 0; c < 4; ++c) {
+        int piv = c;
+        for (int r = c + 1; r < 4; ++r)
+            if (fabs(m[r][c]) > fabs(m[piv][c]))
+                piv = r;
+        for (int j = 0; j < 8; ++j) {
+            const double t = m[c][j];
+            m[c][j] = m[piv][j];
+            m[piv][j] = t;
+        }
+        const double d = m[c][c];
+        for (int j = 0; j < 8; ++j)
+            m[c][j] /= d;
+        for (int r = 0; r < 4; ++r)
+            if (r != c) {
+                const double f = m[r][c];
+                for (int j = 0; j < 8; ++j)
+                    m[r][j] -= f * m[c][j];
+            }
+    }
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            out[i][j] = m[i][j + 4];
+}
+
+static void build_model(ufm_slow_terms_t *st)
+{
+    const fx_arm_t arm = fx_arm_nominal();
+    const double th[2] = {3.0, 0.3}, dth[2] = {0.0, 0.0};
+    double M[2][2], cg[2];
+    fx_arm_terms(&arm, th, dth, M, cg);
+    const double Mthq[2][2] = {{3.0, 0.5}, {2.5, 0.4}}; /* M4 positive definite */
+    const double Mqq[2] = {5.0, 5.0};
+    memset(M4, 0, sizeof M4);
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j) {
+            M4[i][j] = M[i][j];
+            M4[i][2 + j] = M4[2 + j][i] = Mthq[i][j];
+        }
+    M4[2][2] = Mqq[0];
+    M4[3][3] = Mqq[1];
+    inv4(M4, N4);
+    memset(st, 0, sizeof *st);
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j) {
+            st->M_thth[i][j] = M4[i][j];
+            st->M_thq[i][j] = M4[i][2 + j];
+            st->M_qq[i][j] = M4[2 + i][2 + j];
+            st->N_thth[i][j] = N4[i][j];
+            st->N_thq[i][j] = N4[i][2 + j];
+            st->N_qth[i][j] = N4[2 + i][j];
+            st->N_qq[i][j] = N4[2 + i][2 + j];
+        }
+    st->K_q[0] = KQ[0];
+    st->K_q[1] = KQ[1];
+    st->eps = 1.0 / sqrt(KQ[0]);
+}
+
+/* y = (th1, th2, q1, q2, and rates) */
+static void rhs(const double y[8], const double tau[2], double dy[8])
+{
+    const double om[2] = {sqrt(KQ[0] / 5.0), sqrt(KQ[1] / 5.0)};
+    double f[4] = {tau[0], tau[1], -KQ[0] * y[2] - 2 * 0.01 * om[0] * 5.0 * y[6],
+                   -KQ[1] * y[3] - 2 * 0.01 * om[1] * 5.0 * y[7]};
+    for (int i = 0; i < 4; ++i) {
+        dy[i] = y[4 + i];
+        dy[4 + i] = 0.0;
+        for (int j = 0; j < 4; ++j)
+            dy[4 + i] += N4[i][j] * f[j];
+    }
+}
+
+typedef struct {
+    double q1_rms, th_max, th_max_late, tau_peak, z2_err_rms, z2_rms;
+    int status;
+} fast_run_t;
+
+static fast_run_t run_L(int enabled, int n_modes, double C4, double L)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    p.fast.enabled = enabled;
+    p.fast.n_modes = n_modes;
+    p.fast.C4[0] = p.fast.C4[1] = C4;
+    p.fast.L = L;
+    char msg[256];
+    ck_assert_msg(ufm_ctl_params_validate(&p, msg, sizeof msg) == UFM_CTL_OK, "%s", msg);
+    ufm_ctl_state_t x;
+    ufm_ctl_init(&p, &x);
+    ufm_slow_terms_t st;
+    build_model(&st);
+    const ufm_ctl_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    double y[8] = {3.0, 0.3, Q0[0], Q0[1], 0, 0, 0, 0};
+    const int sub = 100;
+    const double h = p.dt / sub, eps = st.eps;
+    fast_run_t r = {0, 0, 0, 0, 0, 0, 0};
+    int nw = 0, nz = 0;
+    for (int k = 0; k < 2000; ++k) {
+        const double t = k * p.dt;
+        ufm_ctl_input_t in = {.t = t, .slow = &st, .ref = &ref};
+        in.theta[0] = y[0];
+        in.theta[1] = y[1];
+        in.q[0] = y[2];
+        in.q[1] = y[3];
+        ufm_ctl_output_t out;
+        const ufm_ctl_status_t s = ufm_ctl_step(&p, &x, &in, &out);
+        if (s != UFM_CTL_OK) {
+            r.status = (int)s;
+            return r;
+        }
+        if (getenv("FAST_TRACE") && enabled == 1 && n_modes == 1 && k % 20 == 0 && C4 < 0.1)
+            printf("t %.3f th_err %.4f %.4f q %.2e %.2e zeta1 %.2f %.2f xi_bar %.2f %.2f "
+                   "z2hat %.2f z2 %.2f sf %.2f tau_s %.1f %.1f tau_f %.1f %.1f\n", t,
+                   y[0] - ref.theta[0], y[1] - ref.theta[1], y[2], y[3], out.zeta1[0],
+                   out.zeta1[1], out.xi_bar[0], out.xi_bar[1], out.zeta2_hat[0], y[6] / eps,
+                   out.s_f[0], out.tau_slow[0], out.tau_slow[1], out.tau_fast[0],
+                   out.tau_fast[1]);
+        if (t >= 0.2) {
+            r.q1_rms += y[2] * y[2];
+            ++nw;
+        }
+        if (enabled && t >= 0.1) {
+            /* zeta2 = eps xidot = qdot / eps (xi_bar quasi-constant here) */
+            const double d = out.zeta2_hat[0] - y[6] / eps;
+            r.z2_err_rms += d * d;
+            r.z2_rms += y[6] / eps * y[6] / eps;
+            ++nz;
+        }
+        for (int i = 0; i < 2; ++i) {
+            r.th_max = fmax(r.th_max, fabs(y[i] - ref.theta[i]));
+            if (t >= 1.5)
+                r.th_max_late = fmax(r.th_max_late, fabs(y[i] - ref.theta[i]));
+            r.tau_peak = fmax(r.tau_peak, fabs(out.tau[i]));
+        }
+        for (int j = 0; j < sub; ++j) {
+            double k1[8], k2[8], k3[8], k4[8], yt[8];
+            rhs(y, out.tau, k1);
+            for (int m = 0; m < 8; ++m) yt[m] = y[m] + 0.5 * h * k1[m];
+            rhs(yt, out.tau, k2);
+            for (int m = 0; m < 8; ++m) yt[m] = y[m] + 0.5 * h * k2[m];
+            rhs(yt, out.tau, k3);
+            for (int m = 0; m < 8; ++m) yt[m] = y[m] + h * k3[m];
+            rhs(yt, out.tau, k4);
+            for (int m = 0; m < 8; ++m) y[m] += h / 6.0 * (k1[m] + 2 * k2[m] + 2 * k3[m] + k4[m]);
+        }
+        if (!isfinite(y[2]) || fabs(y[2]) > 1.0) {
+            r.status = -1;
+            return r;
+        }
+    }
+    r.q1_rms = sqrt(r.q1_rms / nw);
+    r.z2_err_rms = nz ? sqrt(r.z2_err_rms / nz) : 0.0;
+    r.z2_rms = nz ? sqrt(r.z2_rms / nz) : 0.0;
+    return r;
+}
+
+static fast_run_t run(int enabled, int n_modes, double C4)
+{
+    return run_L(enabled, n_modes, C4, 1.0);
+}
+
+START_TEST(test_fast_damps_mode1)
+{
+    const fast_run_t off = run(0, 1, 0.05), on1 = run(1, 1, 0.05), on2 = run(1, 2, 0.05);
+    const fast_run_t on1c = run(1, 1, 1.0);
+    printf("fast subsystem (C3 = 1, C4 = 0.05): RMS q1 on [0.2, 2] s: slow only %.3e m, fast "
+           "mode 1 %.3e m (%.2fx), fast both modes %.3e m (%.1fx, status %d)\n",
+           off.q1_rms, on1.q1_rms, on1.q1_rms / off.q1_rms, on2.q1_rms, on2.q1_rms / off.q1_rms,
+           on2.status);
+    printf("fast subsystem: max |theta err| slow only / mode 1 / both: %.2e / %.2e / %.2e rad "
+           "(on [1.5, 2] s: %.2e / %.2e / %.2e); peak tau %.0f / %.0f / %.0f N m; RMS zeta2_hat "
+           "error (mode 1) %.3f against RMS zeta2 %.3f\n",
+           off.th_max, on1.th_max, on2.th_max, off.th_max_late, on1.th_max_late,
+           on2.th_max_late, off.tau_peak, on1.tau_peak, on2.tau_peak, on1.z2_err_rms,
+           on1.z2_rms);
+    printf("fast subsystem, mode 1 with C4 = 1: RMS q1 %.3e m (%.2fx), max |theta err| %.2e rad "
+           "(on [1.5, 2] s %.2e), peak tau %.0f N m\n",
+           on1c.q1_rms, on1c.q1_rms / off.q1_rms, on1c.th_max, on1c.th_max_late, on1c.tau_peak);
+    /* the fast observer's L at tau_eps = dt/eps = 0.4: printed, not asserted */
+    const double Ls[] = {0.1, 10.0, 100.0};
+    for (int i = 0; i < 3; ++i) {
+        const fast_run_t rl = run_L(1, 1, 0.05, Ls[i]);
+        printf("fast subsystem, mode 1, fast.L = %g (test default 1): RMS q1 %.3e m (%.2fx), "
+               "max |theta err| on [1.5, 2] s %.2e rad, peak tau %.0f N m, status %d\n",
+               Ls[i], rl.q1_rms, rl.q1_rms / off.q1_rms, rl.th_max_late, rl.tau_peak, rl.status);
+    }
+    fflush(stdout);
+    ck_assert_int_eq(off.status, 0);
+    ck_assert_int_eq(on1.status, 0);
+    ck_assert_int_eq(on1c.status, 0);
+    /* stated: mode-1 action at SPEC's gains cuts the vibration at least 4x, the joints are back
+     * within 5e-3 rad after 1.5 s, and the peak torque stays below 200 N m */
+    ck_assert_double_lt(on1.q1_rms, 0.25 * off.q1_rms);
+    ck_assert_double_lt(on1.th_max_late, 5e-3);
+    ck_assert_double_lt(on1.tau_peak, 200.0);
+}
+END_TEST
+
+START_TEST(test_xi_bar_static)
+{
+    /* eq. (33) against the static deflection of the full model under a torque: K_q q = -(M^-1
+     * blocks)...; here directly: with qdd = 0 and thdd free, N_qth tau - N_qq K_q q = 0. */
+    ufm_slow_terms_t st;
+    build_model(&st);
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    p.fast.enabled = 1;
+    ufm_ctl_state_t x;
+    ufm_ctl_init(&p, &x);
+    const ufm_ctl_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref};
+    in.theta[0] = 3.05;
+    in.theta[1] = 0.25;
+    ufm_ctl_output_t out;
+    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+    /* q_bar = eps^2 xi_bar must satisfy N_qth tau_slow = N_qq K_q q_bar */
+    const double eps2 = st.eps * st.eps;
+    const double qb[2] = {eps2 * out.xi_bar[0], eps2 * out.xi_bar[1]};
+    double lhs[2], kq[2] = {KQ[0] * qb[0], KQ[1] * qb[1]}, rhs2[2];
+    ufm_mul2(st.N_qth, out.tau_slow, lhs);
+    ufm_mul2(st.N_qq, kq, rhs2);
+    for (int i = 0; i < 2; ++i)
+        ck_assert_double_eq_tol(lhs[i], rhs2[i], 1e-9 * (1 + fabs(lhs[i])));
+    ck_assert(fabs(out.xi_bar[0]) > 0.0);
+    /* zeta1 = q / eps^2 - xi_bar with q = 0 */
+    ck_assert_double_eq_tol(out.zeta1[0], -out.xi_bar[0], 1e-12);
+}
+END_TEST
+
+static Suite *suite(void)
+{
+    Suite *s = suite_create("ctl_fast");
+    TCase *tc = tcase_create("fast");
+    tcase_set_timeout(tc, 120);
+    tcase_add_test(tc, test_fast_damps_mode1);
+    tcase_add_test(tc, test_xi_bar_static);
+    suite_add_tcase(s, tc);
+    return s;
+}
+
+int main(void)
+{
+    SRunner *sr = srunner_create(suite());
+    srunner_run_all(sr, CK_NORMAL);
+    const int nf = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return nf ? 1 : 0;
+}

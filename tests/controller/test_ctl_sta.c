@@ -1,0 +1,136 @@
+/* Adaptive super-twisting (eqs. 43-45) on the scalar plant sdot = u + d(t) at 1 kHz, with
+ * d = 1 + 2 sin(2t) + 3 sin(10 t) (|d'| <= 34, unknown to the law: K2 at K1 = K_m is too
+ * small for it, so K1 has to adapt). Stated bands: after 2 s, max |s| <= 0.2 and
+ * mean |s| <= 0.05 (alpha_a = 0.02; K1 falls while |s| < alpha_a until s escapes, then grows back:
+ * the paper's band alpha_m > alpha_a; measured max 0.12, mean 0.035). Under uniform measurement noise of +-0.01 (below alpha_a) K1 stays bounded
+ * over 60 s (below 60, far from K_max = 200); with noise +-0.05 (above alpha_a) K1 climbs to
+ * K_max, the failure SPEC warns of. */
+#include <check.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "fixture.h"
+#include "ufm/ctl/sta.h"
+
+typedef struct {
+    double s_max_late, s_mean_late, K1_max, K1_end, K1_min_late, w_max;
+} sta_run_t;
+
+static sta_run_t run(const ufm_ctl_sta_params_t *p, double T, double noise)
+{
+    ufm_sta_t x = {p->K1_0, 0.0};
+    double s = 1.0;
+    const double dt = 1e-3;
+    uint64_t seed = 777;
+    sta_run_t r = {0, 0, 0, 0, 1e9, 0};
+    long nl = 0;
+    const long n = lround(T / dt);
+    for (long k = 0; k < n; ++k) {
+        const double t = k * dt;
+        const double sm = s + noise * fx_uniform(&seed);
+        const double u = ufm_sta_u(&x, sm);
+        ufm_sta_update(p, &x, sm, dt, 0, 0);
+        /* exact integral of u + d over the period (u held) */
+        const double Id = dt + (cos(2.0 * t) - cos(2.0 * (t + dt))) +
+                          0.3 * (cos(10.0 * t) - cos(10.0 * (t + dt)));
+        s += u * dt + Id;
+        if (t >= 2.0) {
+            r.s_max_late = fmax(r.s_max_late, fabs(s));
+            r.s_mean_late += fabs(s);
+            ++nl;
+            r.K1_min_late = fmin(r.K1_min_late, x.K1);
+        }
+        r.K1_max = fmax(r.K1_max, x.K1);
+        r.w_max = fmax(r.w_max, fabs(x.w));
+    }
+    r.K1_end = x.K1;
+    r.s_mean_late /= (double)nl;
+    return r;
+}
+
+static ufm_ctl_sta_params_t gains(void)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    return p.sta;
+}
+
+START_TEST(test_settles)
+{
+    ufm_ctl_sta_params_t p = gains();
+    for (int form = 0; form < 2; ++form) {
+        p.K2_form = form;
+        const sta_run_t r = run(&p, 20.0, 0.0);
+        printf("STA (%s): max |s| on [2, 20] s = %.3e, mean %.3e, K1 max %.2f, K1 on [2, 20] >= %.2f, end %.2f,"
+               " |w| max %.2f\n", form ? "K2 = 2 kappa K1" : "K2 = 2 kappa K1 + mu + 4 kappa^2",
+               r.s_max_late, r.s_mean_late, r.K1_max, r.K1_min_late, r.K1_end, r.w_max);
+        fflush(stdout);
+        ck_assert_double_lt(r.s_max_late, 0.2);
+        ck_assert_double_lt(r.s_mean_late, 0.05);
+        ck_assert_double_ge(r.K1_min_late, p.K_m);
+        ck_assert_double_lt(r.K1_max, p.K_max);
+    }
+    ck_assert_double_eq_tol(ufm_sta_K2(&p, 10.0), 20.0, 1e-15); /* eq. (45) */
+    p.K2_form = UFM_CTL_K2_PROOF;
+    ck_assert_double_eq_tol(ufm_sta_K2(&p, 10.0), 25.0, 1e-15);
+}
+END_TEST
+
+START_TEST(test_noise_bounded)
+{
+    const ufm_ctl_sta_params_t p = gains();
+    const sta_run_t r = run(&p, 60.0, 0.01);
+    printf("STA, noise +-0.01: max |s| on [2, 60] s = %.3e, mean %.3e, K1 max %.2f, end %.2f\n",
+           r.s_max_late, r.s_mean_late, r.K1_max, r.K1_end);
+    ck_assert_double_lt(r.K1_max, 60.0);
+    ck_assert_double_lt(r.s_max_late, 0.2);
+    const sta_run_t bad = run(&p, 60.0, 0.05);
+    printf("STA, noise +-0.05 (> alpha_a): K1 max %.2f, end %.2f (K_max %.0f)\n", bad.K1_max,
+           bad.K1_end, p.K_max);
+    fflush(stdout);
+    ck_assert_double_ge(bad.K1_max, p.K_max); /* alpha_a below the noise: K1 runs away */
+    ck_assert_double_gt(bad.K1_end, 0.9 * p.K_max);
+}
+END_TEST
+
+START_TEST(test_clamps_and_freeze)
+{
+    ufm_ctl_sta_params_t p = gains();
+    ufm_sta_t x = {p.K1_0, 0.0};
+    for (int k = 0; k < 100000; ++k)
+        ufm_sta_update(&p, &x, 5.0, 1e-3, 0, 0);
+    ck_assert(x.K1 == p.K_max && x.w == -p.w_max);
+    /* frozen: no growth of K1, no negative increment of w */
+    ufm_sta_t y = {10.0, 1.0};
+    ufm_sta_update(&p, &y, 5.0, 1e-3, -1, 1);
+    ck_assert(y.K1 == 10.0 && y.w == 1.0);
+    ufm_sta_update(&p, &y, 0.0, 1e-3, -1, 1); /* |s| < alpha_a: K1 may still fall */
+    ck_assert(y.K1 < 10.0);
+    /* K1 below K_m rises at beta_a */
+    ufm_sta_t z = {p.K_m, 0.0};
+    ufm_sta_update(&p, &z, 0.0, 1e-3, 0, 0);
+    ck_assert_double_eq_tol(z.K1, p.K_m + p.beta_a * 1e-3, 1e-15);
+}
+END_TEST
+
+static Suite *suite(void)
+{
+    Suite *s = suite_create("ctl_sta");
+    TCase *tc = tcase_create("sta");
+    tcase_set_timeout(tc, 60);
+    tcase_add_test(tc, test_settles);
+    tcase_add_test(tc, test_noise_bounded);
+    tcase_add_test(tc, test_clamps_and_freeze);
+    suite_add_tcase(s, tc);
+    return s;
+}
+
+int main(void)
+{
+    SRunner *sr = srunner_create(suite());
+    srunner_run_all(sr, CK_NORMAL);
+    const int nf = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return nf ? 1 : 0;
+}
