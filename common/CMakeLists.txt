@@ -9,5 +9,5 @@ set_target_properties(ufm_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Telemetry: ring + LCM publisher thread, shared by both processes.
 add_library(ufm_telemetry STATIC src/telemetry.c)
 ufm_target_defaults(ufm_telemetry)
-target_link_libraries(ufm_telemetry PUBLIC ufm_common ufm_lcmtypes PkgConfig::LCM)
+target_link_libraries(ufm_telemetry PUBLIC ufm_common ufm_protocol ufm_lcmtypes PkgConfig::LCM)
 set_target_properties(ufm_telemetry PROPERTIES POSITION_INDEPENDENT_CODE ON)

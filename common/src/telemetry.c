@@ -67,6 +67,8 @@ static void publish(ufm_tel_t *t, rec_t *r)
         break;
     case REC_EVENT:
         ch = UFM_CH_EVENTS;
+        /* The one place events reach a human's terminal: off the real-time path. */
+        fprintf(stderr, "%s: [t=%.3f] %s\n", t->node, r->u.event.m.header.t_sim, r->u.event.text);
         r->u.event.m.node = t->node;
         r->u.event.m.text = r->u.event.text;
         n = ufm_event_t_encode(t->enc, 0, (int)sizeof t->enc, &r->u.event.m);
@@ -150,6 +152,9 @@ void ufm_tel_stop(ufm_tel_t *t)
         return;
     atomic_store(&t->running, 0);
     pthread_join(t->thread, NULL);
+    fprintf(stderr, "%s: telemetry: %llu published, %llu refused by the full ring, %llu publish errors\n",
+            t->node, (unsigned long long)atomic_load(&t->published),
+            (unsigned long long)ufm_ring_dropped(&t->ring), (unsigned long long)atomic_load(&t->publish_errors));
     lcm_destroy(t->lcm);
     free(t->buf);
     free(t);
@@ -220,10 +225,25 @@ int ufm_tel_event(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, int8_t severity
     return push(t, &r);
 }
 
-int ufm_tel_bus_stats(ufm_tel_t *t, ufm_bus_stats_t *m, const char *iface)
+int ufm_tel_can_stats(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const char *iface,
+                      const ufm_can_bus_stats_t *bus, const ufm_can_mailbox_t *mb)
 {
     rec_t r = {.kind = REC_BUS};
-    r.u.bus.m = *m;
+    ufm_bus_stats_t *m = &r.u.bus.m;
+    m->header.t_mono_ns = t_mono_ns;
+    m->header.t_sim = t_sim;
+    m->tx = (int64_t)bus->tx;
+    m->tx_failed = (int64_t)bus->tx_failed;
+    m->rx = (int64_t)bus->rx;
+    m->rx_dropped = (int64_t)bus->rx_dropped;
+    m->rx_error_frames = (int64_t)bus->rx_error_frames;
+    m->rx_malformed = (int64_t)bus->rx_malformed;
+    m->rx_unknown_id = (int64_t)mb->unknown_id;
+    m->rx_bad_dlc = (int64_t)mb->bad_dlc;
+    m->rx_bad_crc = (int64_t)mb->bad_crc;
+    m->rx_bad_range = (int64_t)mb->bad_range;
+    m->rx_lost = (int64_t)ufm_can_mailbox_lost(mb);
+    m->rx_repeated = (int64_t)ufm_can_mailbox_repeated(mb);
     snprintf(r.u.bus.iface, sizeof r.u.bus.iface, "%s", iface ? iface : "");
     return push(t, &r);
 }

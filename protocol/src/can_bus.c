@@ -32,7 +32,7 @@ struct ufm_can_bus {
     bus_kind_t kind;
     int fd;
     char name[IFNAMSIZ + 16];
-    ufm_bus_stats_t stats;
+    ufm_can_bus_stats_t stats;
     /* SocketCAN */
     uint32_t last_ovfl;
     int have_ovfl;
@@ -244,7 +244,7 @@ int ufm_can_bus_fd(const ufm_can_bus_t *bus) { return bus->fd; }
 
 const char *ufm_can_bus_name(const ufm_can_bus_t *bus) { return bus->name; }
 
-ufm_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus) { return bus->stats; }
+ufm_can_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus) { return bus->stats; }
 
 ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f)
 {

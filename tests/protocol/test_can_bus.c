@@ -57,7 +57,7 @@ START_TEST(test_bus_semantics)
         }
     }
     ck_assert_int_eq(ufm_can_bus_recv(a, &g, 0), UFM_BUS_TIMEOUT); /* never its own */
-    ufm_bus_stats_t sa = ufm_can_bus_stats(a), sb = ufm_can_bus_stats(b);
+    ufm_can_bus_stats_t sa = ufm_can_bus_stats(a), sb = ufm_can_bus_stats(b);
     ck_assert_uint_eq(sa.tx, N);
     ck_assert_uint_eq(sa.rx, 0);
     ck_assert_uint_eq(sb.rx, N);

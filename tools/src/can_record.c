@@ -101,7 +101,7 @@ int main(int argc, char **argv)
             fprintf(f, "%s\n", line);
         ++n;
     }
-    ufm_bus_stats_t s = ufm_can_bus_stats(bus);
+    ufm_can_bus_stats_t s = ufm_can_bus_stats(bus);
     fprintf(stderr, "can_record: %lld frames, %llu dropped by the kernel, %llu malformed\n", n,
             (unsigned long long)s.rx_dropped, (unsigned long long)s.rx_malformed);
     if (f != stdout)

@@ -10,6 +10,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "ufm/can_bus.h"
+#include "ufm/can_mailbox.h"
 #include "ufm_bus_stats_t.h"
 #include "ufm_ctrl_state_t.h"
 #include "ufm_event_t.h"
@@ -51,8 +53,9 @@ int ufm_tel_timing(ufm_tel_t *t, ufm_loop_timing_t *m);
 int ufm_tel_event(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, int8_t severity, int32_t code,
                   int64_t count, double value, const char *text);
 
-/** Push bus statistics; @p iface is copied. */
-int ufm_tel_bus_stats(ufm_tel_t *t, ufm_bus_stats_t *m, const char *iface);
+/** Push the counters of a node's CAN interface (transport and receive path); @p iface is copied. */
+int ufm_tel_can_stats(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const char *iface,
+                      const ufm_can_bus_stats_t *bus, const ufm_can_mailbox_t *mb);
 
 /** Records refused so far because the ring was full. */
 uint64_t ufm_tel_dropped(const ufm_tel_t *t);

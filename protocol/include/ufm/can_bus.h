@@ -42,7 +42,7 @@ typedef struct {
     uint64_t rx_dropped;        /**< frames the kernel dropped for us (SO_RXQ_OVFL) */
     uint64_t rx_error_frames;   /**< CAN error frames (SocketCAN) */
     uint64_t rx_malformed;      /**< datagrams or frames that are not valid CAN frames */
-} ufm_bus_stats_t;
+} ufm_can_bus_stats_t;
 
 /** Short text for a status code. */
 const char *ufm_bus_strerror(ufm_bus_status_t st);
@@ -74,7 +74,7 @@ ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f);
 ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_t timeout_ns);
 
 /** A copy of the handle's counters. */
-ufm_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus);
+ufm_can_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus);
 
 /**
  * Format @p f as one line of candump's log format, "(1609779922.655421) vcan0 100#40420F00",
