@@ -1,0 +1,12 @@
+# vcan smoke test: a real SocketCAN vcan0 inside a virtual machine (tools/vm-run, SPEC section 7),
+# since the development and CI kernels have no CAN. One boot: 20-35 s, about 60 s on a loaded
+# host. It fails, never skips, when the VM cannot run.
+add_executable(can_raw_probe can_raw_probe.c)
+ufm_target_defaults(can_raw_probe)
+
+ufm_command_test(NAME vcan_smoke
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_smoke.sh
+          ${PROJECT_SOURCE_DIR}/tools/vm-run $<TARGET_FILE:can_raw_probe> ${UFM_PYTHON}
+          ${CMAKE_CURRENT_BINARY_DIR}/vcan_smoke
+  LABELS vcan
+  TIMEOUT 300)
