@@ -1,1 +1,28 @@
 # The plant simulator (C++17): physics models apart from their transport, and the plant process.
+
+# Bullet in double precision (SPEC section 4): the bullet-float64 module carries
+# -DBT_USE_DOUBLE_PRECISION, which every translation unit that sees a Bullet header must share.
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Bullet multibody truth model behind a plain C API (include/ufm/plant/bullet_plant.h). Only the
+# parameter header of the model library is shared (ufm/params.h), so the truth model stays
+# independent of the AMM model it checks.
+add_library(ufm_plant_bullet STATIC
+  src/bullet_plant.cpp
+  src/beam_modes.cpp)
+target_include_directories(ufm_plant_bullet PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/include
+  ${PROJECT_SOURCE_DIR}/model/include)
+# Imported targets' include directories are SYSTEM: Bullet's and Eigen's warnings do not count.
+target_link_libraries(ufm_plant_bullet PRIVATE PkgConfig::BULLET Eigen3::Eigen)
+ufm_target_defaults(ufm_plant_bullet)
+set_target_properties(ufm_plant_bullet PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Real-time factor of the truth model on the scenario's motion (tools/bench).
+add_executable(bench_plant_rtf bench/bench_plant_rtf.c)
+ufm_target_defaults(bench_plant_rtf)
+target_link_libraries(bench_plant_rtf PRIVATE ufm_plant_bullet)
+set_target_properties(bench_plant_rtf PROPERTIES LINKER_LANGUAGE CXX)
+ufm_add_bench(bench_plant_rtf)
+

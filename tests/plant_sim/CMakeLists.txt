@@ -1,0 +1,12 @@
+# Physics tests of the Bullet truth model (plant_sim/include/ufm/plant/bullet_plant.h). Each prints
+# the figures it compares; run with `ctest -L plant -V`.
+foreach(t IN ITEMS test_bullet_api test_bullet_modes test_bullet_energy_sag
+                  test_bullet_carrier_hydro)
+  ufm_check_test(NAME ${t} SOURCES ${t}.c LIBS ufm_plant_bullet m LABELS plant TIMEOUT 300)
+  target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests/fixtures)
+  set_target_properties(${t} PROPERTIES LINKER_LANGUAGE CXX)
+endforeach()
+# test_bullet_api counts allocations by interposing malloc, which the sanitizers also do.
+if(UFM_SANITIZE)
+  target_compile_definitions(test_bullet_api PRIVATE UFM_SANITIZED=1)
+endif()
