@@ -37,6 +37,7 @@ pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 enable_testing()
 
 add_subdirectory(lcmtypes)
+add_subdirectory(model)
 add_subdirectory(common)
 add_subdirectory(protocol)
 add_subdirectory(controller)

@@ -1,5 +1,6 @@
 # Every test of the project, registered with CTest and labelled (see cmake/UfmTesting.cmake).
 add_subdirectory(lcmtypes)
+add_subdirectory(model)
 add_subdirectory(common)
 add_subdirectory(protocol)
 add_subdirectory(controller)

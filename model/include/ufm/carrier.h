@@ -1,0 +1,34 @@
+/* Prescribed carrier motion as a function of time (the step needs it inside the step). */
+#ifndef UFM_CARRIER_H
+#define UFM_CARRIER_H
+
+#include "ufm/params.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Carrier motion at time t [s]: fills *out, returns 0 on success, non-zero on failure. */
+typedef int (*ufm_carrier_fn)(const void *ctx, double t, ufm_carrier_t *out);
+
+/** A carrier-motion source: the callback and its (caller-owned) context. */
+typedef struct {
+    ufm_carrier_fn fn;
+    const void *ctx;
+} ufm_carrier_src_t;
+
+/** Quadratic carrier motion pose(t) = p0 + v0 t + a0 t^2 / 2 per coordinate (x0, y0, alpha).
+ *  The paper's scenario is X = -0.1 t, Y = 0.01 t, alpha = 0.02 t (a0 = 0). */
+typedef struct {
+    double p0[3];   /**< pose at t = 0 [m, m, rad] */
+    double v0[3];   /**< rates [m/s, m/s, rad/s] */
+    double a0[3];   /**< accelerations [m/s^2, m/s^2, rad/s^2] */
+} ufm_carrier_quad_t;
+
+/** ufm_carrier_fn for ctx = const ufm_carrier_quad_t *. Returns 0, or 1 for a NULL argument. */
+int ufm_carrier_quad_eval(const void *ctx, double t, ufm_carrier_t *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
