@@ -26,3 +26,20 @@ target_link_libraries(bench_plant_rtf PRIVATE ufm_plant_bullet)
 set_target_properties(bench_plant_rtf PROPERTIES LINKER_LANGUAGE CXX)
 ufm_add_bench(bench_plant_rtf)
 
+# --- The plant as the processes see it (lead): either model + carrier + sensors, one C API. ---
+add_library(ufm_plant STATIC src/plant.cpp src/sensors.c)
+target_include_directories(ufm_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ufm_plant PUBLIC ufm_plant_bullet ufm_model ufm_common PRIVATE ufm_ctl)
+ufm_target_defaults(ufm_plant)
+set_target_properties(ufm_plant PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The plant process: transport and time around ufm_plant.
+add_executable(ufm_plant_sim app/plant_main.cpp)
+ufm_target_defaults(ufm_plant_sim)
+target_link_libraries(ufm_plant_sim PRIVATE ufm_plant ufm_protocol ufm_telemetry)
+set_target_properties(ufm_plant_sim PROPERTIES OUTPUT_NAME ufm_plant)
+
+# The open-loop runner: torque history in, state history out (CSV), to study the models alone.
+add_executable(ufm_openloop app/openloop_main.cpp)
+ufm_target_defaults(ufm_openloop)
+target_link_libraries(ufm_openloop PRIVATE ufm_plant)

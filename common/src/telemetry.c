@@ -99,7 +99,9 @@ static void *publisher(void *arg)
         if (!atomic_load(&t->running) && !got)
             break; /* drained after stop */
         if (!got) {
-            struct timespec ts = {0, 200000}; /* 0.2 ms: well inside a 1 ms cycle's budget */
+            /* 1 ms: the ring holds seconds of records, and a slower poll leaves the CPU to the
+             * loops and to lcm-logger, which drops messages when it is starved. */
+            struct timespec ts = {0, 1000000};
             nanosleep(&ts, NULL);
         }
     }
