@@ -1,0 +1,11 @@
+# The controller process: schedules the pure control library, owns time, CAN and telemetry.
+# ufm_ctl_core is its per-cycle computation (configuration, gauges -> q, slow terms, law),
+# shared with the in-process closed loop in tools/.
+add_library(ufm_ctl_core STATIC ctl_config.c ctl_core.c)
+ufm_target_defaults(ufm_ctl_core)
+target_include_directories(ufm_ctl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ufm_ctl_core PUBLIC ufm_ctl ufm_model ufm_common PkgConfig::INIH)
+
+add_executable(ufm_controller controller_main.c)
+ufm_target_defaults(ufm_controller)
+target_link_libraries(ufm_controller PRIVATE ufm_ctl_core ufm_protocol ufm_telemetry)

@@ -1,0 +1,483 @@
+/* ufm_controller: the fixed-rate controller process. It owns time and I/O; the control law is
+ * the pure library under controller/src. One cycle is a fixed sequence of stages:
+ *   read frames -> supervise (watchdog, mode) -> estimate q from the gauges -> model terms ->
+ *   law (ufm_ctl_step) -> guard -> send the torque frame -> hand telemetry to the ring.
+ *
+ * Two ways to pace it:
+ *   real-time (default): absolute CLOCK_MONOTONIC deadlines at rate_hz, latest sensor values,
+ *     SCHED_FIFO / affinity / mlockall when permitted (a warning when not);
+ *   --lockstep: one cycle per sensor set from the plant (joint and strain frames with the same
+ *     rolling counter), the torque answered with that counter: deterministic, as fast as the
+ *     machine allows.
+ *
+ * Safe state: zero torque with mode SAFE in the command frame, on which the plant engages its
+ * joint brakes. It is entered when the joint frames stop for sensor_timeout, when the law reports
+ * an error (a non-finite value never reaches the bus), or on repeated deadline misses; it is
+ * left after recover_frames consecutive good sensor frames, with the law re-initialised.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "ctl_config.h"
+#include "ctl_core.h"
+#include "ufm/amm.h"
+#include "ufm/can_bus.h"
+#include "ufm/can_mailbox.h"
+#include "ufm/rt.h"
+#include "ufm/telemetry.h"
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+typedef struct {
+    const char *config;
+    const char *can;        /* overrides [controller] can */
+    const char *lcm_url;
+    int lockstep;
+    double duration;        /* [s] of run time; <= 0: until stopped */
+    int law;                /* -1: from the configuration */
+    int no_rt;              /* 1: do not ask for SCHED_FIFO / affinity / mlockall */
+    long stall_cycle;       /* test hook: stall this cycle ... */
+    double stall_periods;   /* ... for this many periods (busy, inside the control path) */
+    int max_misses;         /* consecutive deadline misses that force the safe state */
+} cli_t;
+
+typedef enum { MODE_INIT = 0, MODE_RUN = 1, MODE_SAFE = 2 } mode_t_;
+
+typedef struct {
+    cli_t cli;
+    ufm_ctl_config_t cfg;
+    ufm_ctl_core_t core;      /* the per-cycle computation, shared with tools/closedloop */
+    ufm_can_bus_t *bus;
+    ufm_can_mailbox_t mb;
+    ufm_tel_t *tel;
+    mode_t_ mode;
+    int good_frames;          /* consecutive fresh sensor sets while SAFE */
+    int consecutive_misses;
+    long long run_cycles;     /* cycles computed in RUN since the last (re)start */
+    long long sets;           /* sensor sets consumed (lockstep) */
+    uint8_t tx_counter, status_counter;
+    int64_t t0_ns;            /* monotonic time of cycle 0 */
+    int64_t events[16];
+    double t_run;             /* reference time of the current cycle [s] */
+    ufm_can_frame_t last_torque; /* for lockstep re-sends */
+    int have_last_torque;
+} proc_t;
+
+static void usage(FILE *to)
+{
+    fprintf(to,
+            "usage: ufm_controller --config FILE [options]\n"
+            "  --can SPEC          socketcan:<ifname> | loopback[:<group>:<port>] (default: [controller] can)\n"
+            "  --lockstep          one cycle per sensor set from the plant (deterministic)\n"
+            "  --law NAME          ANFSMC | NFTSMC | IFTSMC | NFSMC (default: [ctl] law)\n"
+            "  --duration S        stop after S seconds of run time (default: [scenario] duration)\n"
+            "  --lcm-url URL       LCM provider for telemetry (default: $LCM_DEFAULT_URL or LCM's)\n"
+            "  --no-rt             do not ask for SCHED_FIFO, affinity or mlockall\n"
+            "  --max-misses N      consecutive deadline misses that force the safe state (default 10)\n"
+            "  --inject-stall C:P  test hook: stall cycle C for P periods inside the control path\n");
+}
+
+static int parse_cli(int argc, char **argv, cli_t *c)
+{
+    memset(c, 0, sizeof *c);
+    c->law = -1;
+    c->stall_cycle = -1;
+    c->duration = -1.0;
+    c->max_misses = 10;
+    static const struct option opts[] = {
+        {"config", required_argument, 0, 'c'}, {"can", required_argument, 0, 'b'},
+        {"lockstep", no_argument, 0, 'l'},     {"law", required_argument, 0, 'w'},
+        {"duration", required_argument, 0, 'd'}, {"lcm-url", required_argument, 0, 'u'},
+        {"no-rt", no_argument, 0, 'n'},        {"inject-stall", required_argument, 0, 's'},
+        {"max-misses", required_argument, 0, 'm'}, {"help", no_argument, 0, 'h'}, {0, 0, 0, 0}};
+    for (int o; (o = getopt_long(argc, argv, "c:b:lw:d:u:ns:m:h", opts, NULL)) != -1;) {
+        char *end = NULL;
+        switch (o) {
+        case 'c': c->config = optarg; break;
+        case 'b': c->can = optarg; break;
+        case 'l': c->lockstep = 1; break;
+        case 'w':
+            if ((c->law = ufm_ctl_law_parse(optarg)) < 0) {
+                fprintf(stderr, "ufm_controller: --law '%s': use ANFSMC, NFTSMC, IFTSMC or NFSMC\n", optarg);
+                return 2;
+            }
+            break;
+        case 'd':
+            c->duration = strtod(optarg, &end);
+            if (!*optarg || *end || !(c->duration > 0) || !isfinite(c->duration)) {
+                fprintf(stderr, "ufm_controller: --duration needs seconds > 0, got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        case 'u': c->lcm_url = optarg; break;
+        case 'n': c->no_rt = 1; break;
+        case 's':
+            if (sscanf(optarg, "%ld:%lf", &c->stall_cycle, &c->stall_periods) != 2 ||
+                c->stall_cycle < 0 || !(c->stall_periods > 0)) {
+                fprintf(stderr, "ufm_controller: --inject-stall needs CYCLE:PERIODS, got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        case 'm':
+            c->max_misses = (int)strtol(optarg, &end, 10);
+            if (!*optarg || *end || c->max_misses < 1) {
+                fprintf(stderr, "ufm_controller: --max-misses needs a positive integer\n");
+                return 2;
+            }
+            break;
+        case 'h': usage(stdout); return 1;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (optind != argc) {
+        fprintf(stderr, "ufm_controller: unexpected argument '%s'\n", argv[optind]);
+        usage(stderr);
+        return 2;
+    }
+    if (!c->config) {
+        fprintf(stderr, "ufm_controller: --config FILE is required\n");
+        usage(stderr);
+        return 2;
+    }
+    return 0;
+}
+
+/* Header time of telemetry: the clock in real time; in lockstep the simulated time, so that a
+ * rerun with the same seed publishes bit-identical messages. */
+static int64_t stamp(const proc_t *p)
+{
+    return p->cli.lockstep ? llround(p->t_run * 1e9) : ufm_mono_ns();
+}
+
+static void event(proc_t *p, int8_t sev, int32_t code, double value, const char *text)
+{
+    int64_t n = ++p->events[code & 15];
+    /* Printed by the telemetry thread, never here: the control path does no blocking I/O. */
+    ufm_tel_event(p->tel, stamp(p), p->t_run, sev, code, n, value, text);
+}
+
+static void send_torque(proc_t *p, const double tau[2], uint8_t mode, uint8_t counter)
+{
+    p->have_last_torque = 1;
+    ufm_msg_torque_t m = {{tau[0], tau[1]}, mode};
+    ufm_can_frame_t f;
+    ufm_can_status_t st = ufm_can_encode_torque(&m, counter, &f);
+    if (st != UFM_CAN_OK && st != UFM_CAN_CLAMPED) {
+        /* Only a non-finite torque gets here; the law's guard should have caught it. */
+        const double zero[2] = {0.0, 0.0};
+        m = (ufm_msg_torque_t){{zero[0], zero[1]}, UFM_TORQUE_MODE_SAFE};
+        ufm_can_encode_torque(&m, counter, &f);
+    }
+    p->last_torque = f;
+    ufm_can_bus_send(p->bus, &f);
+}
+
+static void enter_safe(proc_t *p, int32_t code, const char *why)
+{
+    if (p->mode != MODE_SAFE) {
+        p->mode = MODE_SAFE;
+        p->good_frames = 0;
+        event(p, UFM_EVENT_T_SEV_ERROR, code, 0.0, why);
+        event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_SAFE_ENTERED, 0.0, "safe state: zero torque, plant brakes");
+    }
+}
+
+static void publish_state(proc_t *p, const double tau_sent[2], int64_t t_mono)
+{
+    ufm_ctrl_state_t m;
+    memset(&m, 0, sizeof m);
+    m.header.t_mono_ns = t_mono;
+    m.header.t_sim = p->t_run;
+    m.law = (int8_t)p->cfg.ctl.law;
+    m.mode = (int8_t)p->mode;
+    m.fast_enabled = (int8_t)p->cfg.ctl.fast.enabled;
+    const ufm_ctl_output_t *o = &p->core.out;
+    for (int j = 0; j < 2; ++j) {
+        m.saturated |= (int8_t)(o->sat[j] ? 1 << j : 0);
+        m.theta_ref[j] = o->ref.theta[j];
+        m.dtheta_ref[j] = o->ref.dtheta[j];
+        m.ddtheta_ref[j] = o->ref.ddtheta[j];
+        m.theta_meas[j] = p->mb.joints.theta[j];
+        m.e[j] = o->e[j];
+        m.de[j] = o->edot[j];
+        m.s[j] = o->s[j];
+        m.K1[j] = o->K1[j];
+        m.K2[j] = o->K2[j];
+        m.w[j] = o->w[j];
+        m.x1_hat[j] = o->x1_hat[j];
+        m.x2_hat[j] = o->x2_hat[j];
+        m.x3_hat[j] = o->x3_hat[j];
+        m.s_f[j] = o->s_f[j];
+        m.zeta_hat[j][0] = o->zeta1_hat[j];
+        m.zeta_hat[j][1] = o->zeta2_hat[j];
+        m.zeta_hat[j][2] = o->zeta3_hat[j];
+        m.tau_slow[j] = o->tau_slow[j];
+        m.tau_fast[j] = o->tau_fast[j];
+        m.tau_cmd[j] = tau_sent[j];
+    }
+    ufm_ctl_core_q(&p->core, p->mb.strain.strain, m.q_meas);
+    ufm_ctl_fk(p->cfg.ctl.ref.y_joint1, p->cfg.arm.l1, p->cfg.arm.l2, o->ref.theta, m.ee_ref);
+    ufm_tel_ctrl_state(p->tel, &m);
+}
+
+static void publish_bus_stats(proc_t *p, int64_t t_mono)
+{
+    ufm_can_bus_stats_t bs = ufm_can_bus_stats(p->bus);
+    ufm_tel_can_stats(p->tel, t_mono, p->t_run, ufm_can_bus_name(p->bus), &bs, &p->mb);
+}
+
+/* One control computation on the latest sensor values; returns the torque to send. */
+static void control(proc_t *p, double tau[2], uint8_t *mode)
+{
+    tau[0] = tau[1] = 0.0;
+    *mode = UFM_TORQUE_MODE_SAFE;
+    if (p->mode != MODE_RUN)
+        return;
+    p->t_run = (double)p->run_cycles * p->cfg.ctl.dt;
+    ufm_ctl_status_t st = ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, tau);
+    if (st != UFM_CTL_OK) {
+        char why[128];
+        snprintf(why, sizeof why, "control law: %s", ufm_ctl_strerror(st));
+        enter_safe(p, UFM_EVENT_T_EV_NONFINITE, why);
+        tau[0] = tau[1] = 0.0;
+        return;
+    }
+    *mode = UFM_TORQUE_MODE_RUN;
+    p->run_cycles++;
+}
+
+/* Supervision after the frames of a cycle are in: the watchdog and the mode machine. */
+static void supervise(proc_t *p, int fresh_set, int64_t now_real)
+{
+    int64_t age = p->mb.t_ns[UFM_MSG_JOINTS] ? now_real - p->mb.t_ns[UFM_MSG_JOINTS] : INT64_MAX;
+    int stale = p->cli.lockstep ? !fresh_set : age > (int64_t)(p->cfg.proc.sensor_timeout * 1e9);
+    switch (p->mode) {
+    case MODE_INIT:
+        if (!stale && p->mb.t_ns[UFM_MSG_STRAIN]) {
+            p->mode = MODE_RUN;
+            event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STARTED, 0.0, "first sensor frames: running");
+        }
+        break;
+    case MODE_RUN:
+        if (stale) {
+            char why[96];
+            snprintf(why, sizeof why, "no joint frame for %.1f ms: sensor timeout", (double)age * 1e-6);
+            enter_safe(p, UFM_EVENT_T_EV_SENSOR_TIMEOUT, why);
+        }
+        break;
+    case MODE_SAFE:
+        p->good_frames = (!stale && fresh_set) ? p->good_frames + 1 : 0;
+        if (p->good_frames >= p->cfg.proc.recover_frames) {
+            ufm_ctl_core_restart(&p->core); /* observers re-primed from the next measurement */
+            p->mode = MODE_RUN;
+            event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_LEFT, 0.0, "sensors back: running again");
+        }
+        break;
+    }
+}
+
+static int drain(proc_t *p, int64_t timeout_ns)
+{
+    int n = 0;
+    ufm_can_frame_t f;
+    while (ufm_can_bus_recv(p->bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
+        ufm_can_mailbox_put(&p->mb, &f);
+        ++n;
+    }
+    return n;
+}
+
+static void heartbeat(proc_t *p, long long cycle)
+{
+    if (cycle % 100 != 0)
+        return;
+    ufm_msg_ctrl_status_t s = {(uint8_t)(p->mode == MODE_SAFE ? UFM_NODE_SAFE : p->mode == MODE_RUN ? UFM_NODE_RUN : UFM_NODE_INIT),
+                               (uint8_t)p->cfg.ctl.law, 0, 0, (uint32_t)cycle};
+    ufm_can_frame_t f;
+    ufm_can_encode_ctrl_status(&s, p->status_counter++, &f);
+    ufm_can_bus_send(p->bus, &f);
+}
+
+static void busy_stall(double seconds)
+{
+    int64_t until = ufm_mono_ns() + (int64_t)(seconds * 1e9);
+    while (ufm_mono_ns() < until) {
+    }
+}
+
+static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_info_t *ci, int64_t period)
+{
+    ufm_loop_timing_t lt;
+    memset(&lt, 0, sizeof lt);
+    lt.header.t_mono_ns = ci->deadline_ns;
+    lt.header.t_sim = p->t_run;
+    lt.cycle = ci->cycle;
+    lt.period_ns = (int32_t)period;
+    lt.wakeup_latency_ns = (int32_t)ci->latency_ns;
+    lt.exec_ns = (int32_t)ci->exec_ns;
+    lt.skipped = ci->skipped;
+    lt.miss_cause = (int8_t)ci->miss;
+    lt.misses_wakeup = per->misses_wakeup;
+    lt.misses_exec = per->misses_exec;
+    ufm_tel_timing(p->tel, &lt);
+}
+
+static int run(proc_t *p)
+{
+    const int64_t period = (int64_t)llround(1e9 * p->cfg.ctl.dt);
+    const double duration = p->cli.duration > 0 ? p->cli.duration : p->cfg.scenario.duration;
+    ufm_period_t per;
+    ufm_period_init(&per, period, ufm_mono_ns() + period);
+    p->t0_ns = per.start_ns;
+    long long cycle = 0;
+    while (!g_stop) {
+        ufm_cycle_info_t ci = {0};
+        int fresh_set = 0;
+        uint8_t counter;
+        if (p->cli.lockstep) {
+            /* Wait for the plant's next sensor set: joints and strain with one counter. */
+            p->mb.fresh = 0;
+            int64_t deadline = ufm_mono_ns() + 2000000000LL;
+            uint64_t repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
+            while (!g_stop && ufm_mono_ns() < deadline) {
+                drain(p, 50000000);
+                if (p->mb.seq[UFM_MSG_JOINTS].repeated != repeats && p->have_last_torque) {
+                    /* The plant says the last set again: our answer was lost. Answer again. */
+                    repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
+                    ufm_can_bus_send(p->bus, &p->last_torque);
+                }
+                if ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) &&
+                    p->mb.counter[UFM_MSG_JOINTS] == p->mb.counter[UFM_MSG_STRAIN]) {
+                    fresh_set = 1;
+                    break;
+                }
+            }
+            if (!fresh_set) {
+                if (!g_stop)
+                    event(p, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_PEER_LOST, 2.0,
+                          "lockstep: no sensor set from the plant for 2 s; stopping");
+                break;
+            }
+            ci.cycle = cycle;
+            ci.deadline_ns = ufm_mono_ns();
+            per.wake_ns = ci.deadline_ns;
+            counter = p->mb.counter[UFM_MSG_JOINTS];
+        } else {
+            ufm_period_wait(&per, &ci);
+            cycle = ci.cycle;
+            p->mb.fresh = 0;
+            drain(p, 0);
+            fresh_set = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) != 0;
+            counter = p->tx_counter++;
+        }
+        supervise(p, fresh_set, ufm_real_ns());
+        if (p->cli.stall_cycle == cycle)
+            busy_stall(p->cli.stall_periods * p->cfg.ctl.dt);
+        double tau[2];
+        uint8_t mode;
+        control(p, tau, &mode);
+        send_torque(p, tau, mode, counter);
+        heartbeat(p, cycle);
+
+        if (p->cli.lockstep) {
+            ci.exec_ns = ufm_mono_ns() - per.wake_ns;
+        } else {
+            ufm_period_end(&per, &ci);
+            if (ci.miss != UFM_MISS_NONE) {
+                char why[96];
+                snprintf(why, sizeof why, "deadline miss at cycle %lld (%s, exec %.3f ms)", (long long)ci.cycle,
+                         ci.miss == UFM_MISS_EXEC ? "execution" : "late wake-up", (double)ci.exec_ns * 1e-6);
+                event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_DEADLINE_MISS, (double)ci.exec_ns, why);
+                if (++p->consecutive_misses >= p->cli.max_misses)
+                    enter_safe(p, UFM_EVENT_T_EV_DEADLINE_MISS, "repeated deadline misses");
+            } else {
+                p->consecutive_misses = 0;
+            }
+        }
+        if (!p->cli.lockstep) /* wall-clock timing only means something in real time */
+            publish_timing(p, &per, &ci, period);
+        publish_state(p, tau, p->cli.lockstep ? stamp(p) : ci.deadline_ns);
+        if (cycle % 1000 == 0)
+            publish_bus_stats(p, stamp(p));
+        ++cycle;
+        /* run_cycles periods of dt have been answered: the plant's duration is covered. */
+        if ((double)p->run_cycles * p->cfg.ctl.dt + 0.5 * p->cfg.ctl.dt >= duration)
+            break;
+    }
+    const double zero[2] = {0.0, 0.0};
+    /* A new counter, so that the plant takes it as the command it is and not as a repeat. */
+    send_torque(p, zero, UFM_TORQUE_MODE_SAFE,
+                p->cli.lockstep ? (uint8_t)(p->mb.counter[UFM_MSG_JOINTS] + 1) : p->tx_counter++);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static proc_t p; /* large; static keeps it off the stack, allocated once */
+    int r = parse_cli(argc, argv, &p.cli);
+    if (r)
+        return r == 1 ? 0 : 2;
+    char err[512];
+    if (ufm_ctl_config_load(p.cli.config, &p.cfg, err, sizeof err) != UFM_CFG_OK) {
+        fprintf(stderr, "ufm_controller: %s\n", err);
+        return 2;
+    }
+    if (p.cli.law >= 0) {
+        p.cfg.ctl.law = p.cli.law;
+        char msg[256];
+        if (ufm_ctl_params_validate(&p.cfg.ctl, msg, sizeof msg) != UFM_CTL_OK) {
+            fprintf(stderr, "ufm_controller: --law %s: %s\n", ufm_ctl_law_name(p.cli.law), msg);
+            return 2;
+        }
+    }
+    if (ufm_ctl_core_init(&p.core, &p.cfg, err, sizeof err) != 0) {
+        fprintf(stderr, "ufm_controller: %s\n", err);
+        return 2;
+    }
+    const char *spec = p.cli.can ? p.cli.can : p.cfg.proc.can;
+    const uint32_t ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
+                            UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};
+    if (ufm_can_bus_open(spec, ids, sizeof ids / sizeof *ids, &p.bus, err, sizeof err) != UFM_BUS_OK) {
+        fprintf(stderr, "ufm_controller: %s\n", err);
+        return 1;
+    }
+    ufm_can_mailbox_init(&p.mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN) |
+                                    UFM_MSG_BIT(UFM_MSG_CARRIER_POSE) | UFM_MSG_BIT(UFM_MSG_CARRIER_RATE) |
+                                    UFM_MSG_BIT(UFM_MSG_PLANT_STATUS));
+    p.tel = ufm_tel_start("controller", p.cli.lcm_url, (size_t)p.cfg.proc.telemetry_slots, err, sizeof err);
+    if (!p.tel) {
+        fprintf(stderr, "ufm_controller: %s\n", err);
+        ufm_can_bus_close(p.bus);
+        return 1;
+    }
+    struct sigaction sa = {.sa_handler = on_signal};
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    if (!p.cli.no_rt) {
+        ufm_rt_request_t req = {p.cfg.proc.priority, p.cfg.proc.cpu, p.cfg.proc.lock_memory};
+        char warn[512];
+        ufm_rt_setup(&req, warn, sizeof warn);
+        if (warn[0])
+            fprintf(stderr, "ufm_controller: %s", warn);
+    }
+    fprintf(stderr, "ufm_controller: %s on %s, %s, %.0f Hz\n", ufm_ctl_law_name(p.cfg.ctl.law),
+            ufm_can_bus_name(p.bus), p.cli.lockstep ? "lockstep" : "real-time", p.cfg.proc.rate_hz);
+    run(&p);
+    publish_bus_stats(&p, stamp(&p));
+    ufm_tel_stop(p.tel);
+    ufm_can_bus_close(p.bus);
+    return 0;
+}

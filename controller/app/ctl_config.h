@@ -1,0 +1,38 @@
+/* Configuration of the controller process: the [controller] section (process settings) and the
+ * control library's parameters from [ctl], [ref], [anfsmc], [nftsmc], [iftsmc], [nfsmc], [sta],
+ * [obs], [fast]. The reference circle and the link lengths come from [scenario] and [arm] and
+ * dt from rate_hz, so that each value exists once. ufm_ctl_params_validate stays the gate. */
+#ifndef UFM_CTL_CONFIG_H
+#define UFM_CTL_CONFIG_H
+
+#include <stddef.h>
+
+#include "ufm/config.h"
+#include "ufm/ctl/ctl.h"
+#include "ufm/params.h"
+#include "ufm/scenario.h"
+
+typedef struct {
+    double rate_hz;
+    char can[UFM_CFG_STRLEN];
+    int cpu, priority, lock_memory;
+    double sensor_timeout;     /**< [s] */
+    int recover_frames;
+    int telemetry_slots;
+} ufm_ctl_process_t;
+
+typedef struct {
+    ufm_arm_params_t arm;
+    ufm_scenario_t scenario;
+    double strain_x[2];        /**< gauge stations along link 2, from [gauges] [m] */
+    ufm_ctl_process_t proc;
+    ufm_ctl_params_t ctl;
+} ufm_ctl_config_t;
+
+/** Load and validate everything the controller needs from @p path. */
+ufm_cfg_status_t ufm_ctl_config_load(const char *path, ufm_ctl_config_t *c, char *err, size_t err_len);
+
+/** Law by name ("ANFSMC", ...; case-insensitive): its ufm_ctl_law_t, or -1. */
+int ufm_ctl_law_parse(const char *name);
+
+#endif

@@ -1,0 +1,42 @@
+/* The controller's per-cycle computation, between the frames and the torque: q from the strain
+ * gauges, the model's slow terms at the measured pose and the observer's rates, the law's step.
+ * Shared by the controller process and the in-process closed loop (tools/closedloop), so that
+ * both compute exactly the same torque from the same measurements. No I/O, no clock, no
+ * allocation. */
+#ifndef UFM_CTL_CORE_H
+#define UFM_CTL_CORE_H
+
+#include <stddef.h>
+
+#include "ctl_config.h"
+#include "ufm/amm.h"
+#include "ufm/ctl/ctl.h"
+
+typedef struct {
+    ufm_ctl_config_t cfg;
+    ufm_amm_model_t model;
+    ufm_ctl_state_t x;
+    ufm_ctl_output_t out;
+    double q_of_strain[2][2]; /**< q = this * strain: inverse of (D/2) phi_i''(x_s) */
+    long long n_steps;        /**< steps since the last (re)start */
+} ufm_ctl_core_t;
+
+/** Set up from a loaded configuration. -1 with @p err on failure (e.g. gauges that cannot
+ *  separate the modes). */
+int ufm_ctl_core_init(ufm_ctl_core_t *c, const ufm_ctl_config_t *cfg, char *err, size_t err_len);
+
+/** Restart the law (observers re-primed from the next measurement). */
+void ufm_ctl_core_restart(ufm_ctl_core_t *c);
+
+/** The modal coordinates the gauges' readings @p strain [m/m] imply [m]. */
+void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2]);
+
+/**
+ * One control step at run time @p t [s] from the encoder angles and gauge readings.
+ * Returns UFM_CTL_OK with the torque in @p tau, or the law's status (then tau is zero and
+ * c->out.status says why); UFM_CTL_E_SLOW_TERMS if the model could not be evaluated.
+ */
+ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double theta[2],
+                                   const double strain[2], double tau[2]);
+
+#endif
