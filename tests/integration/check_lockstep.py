@@ -1,0 +1,93 @@
+"""Integration: both processes on the loopback transport run the configured scenario in lockstep
+to the end, twice with the same seed. Checks: both exit 0, the run reaches the scenario's end,
+every value is finite, the loop never entered the safe state, the joint error stays bounded after
+the reaching phase, the LCM log has no sequence gaps, and the two runs published bit-identical
+messages on every channel (lockstep is deterministic; only lcm-logger's receive times differ).
+
+    check_lockstep.py BUILD_DIR OUT_DIR [--model bullet|amm]
+"""
+import argparse
+import json
+import pathlib
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+
+
+# Channels whose content is a function of the configuration and the seed alone. Bus statistics
+# count frames at the moment they are sampled, which depends on scheduling, so they are left out.
+DETERMINISTIC = ("UFM_CTRL_STATE", "UFM_PLANT_TRUTH", "UFM_EVENTS")
+
+
+def payloads(log: pathlib.Path) -> dict:
+    """Message bytes per (channel, publishing node): two processes interleave in any order."""
+    import lcm
+    from ufm import event_t
+
+    out = {}
+    for ev in lcm.EventLog(str(log), "r"):
+        if ev.channel not in DETERMINISTIC:
+            continue
+        key = ev.channel
+        if ev.channel == "UFM_EVENTS":
+            key += "/" + event_t.decode(ev.data).node
+        out.setdefault(key, []).append(bytes(ev.data))
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("build")
+    ap.add_argument("out")
+    ap.add_argument("--model", default=None)
+    a = ap.parse_args()
+    out = pathlib.Path(a.out)
+    runs = []
+    for i in (1, 2):
+        cmd = [sys.executable, str(ROOT / "tools" / "run_stack.py"), "--lockstep", "--no-rt", "--quiet",
+               "--build-dir", a.build, "--out", str(out / f"run{i}"), "--timeout", "300"]
+        if a.model:
+            cmd += ["--model", a.model]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        summary = json.loads((out / f"run{i}" / "run.json").read_text()) if (out / f"run{i}" / "run.json").exists() else {}
+        print(f"run {i}: exit {r.returncode}, wall {summary.get('wall_s')} s")
+        if r.returncode != 0:
+            print(r.stdout[-2000:], r.stderr[-2000:])
+        runs.append((r.returncode, summary))
+    checks = []
+    for i, (rc, s) in enumerate(runs, 1):
+        m = s.get("metrics", {})
+        checks.append((f"run {i} exits 0", rc == 0))
+        checks.append((f"run {i} reaches the end (t_end {m.get('t_end')})", m.get("t_end", 0) > 6.2))
+        checks.append((f"run {i} all finite", m.get("finite") is True))
+        gaps = m.get("seq_gaps", {})
+        checks.append((f"run {i} no sequence gaps {gaps}", bool(gaps) and all(v == 0 for v in gaps.values())))
+        log = out / f"run{i}" / "telemetry.lcmlog"
+        if log.exists():
+            from analyze import read_log, series
+            lg = read_log(str(log))
+            safe = [e.text for e in lg["UFM_EVENTS"] if e.code == 3]  # EV_SAFE_ENTERED
+            checks.append((f"run {i} never safe {safe[:2]}", not safe))
+            sr = series(lg)
+            late = sr["t"] >= 1.0
+            e = max(abs(sr["th1"] - sr["th1_ref"])[late].max(), abs(sr["th2"] - sr["th2_ref"])[late].max())
+            print(f"run {i}: max joint error after 1 s {e:.4f} rad, E_XY {m.get('E_XY'):.4f} m, "
+                  f"tau_peak {m.get('tau_peak'):.0f} N m")
+            checks.append((f"run {i} joint error after 1 s below 0.2 rad ({e:.4f})", e < 0.2))
+    l1, l2 = out / "run1" / "telemetry.lcmlog", out / "run2" / "telemetry.lcmlog"
+    if l1.exists() and l2.exists():
+        p1, p2 = payloads(l1), payloads(l2)
+        for ch in sorted(set(p1) | set(p2)):
+            same = p1.get(ch) == p2.get(ch)
+            checks.append((f"channel {ch}: {len(p1.get(ch, []))} messages identical in both runs", same))
+    failed = [c for c, ok in checks if not ok]
+    for c, ok in checks:
+        print(("ok   " if ok else "FAIL ") + c)
+    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,145 @@
+"""Reads a UFM-HIL LCM log (lcm-logger) and computes the paper's metrics and the control effort.
+
+Metrics (Huang et al. 2024, eqs. 87-88), over t in [window_start, duration]:
+  E_theta1, E_theta2   RMSE of the true joint angles against the reference [rad]
+  E_X, E_Y             RMSE of the true end effector (with deflection, carrier-fixed task frame)
+                       against the reference circle [m]
+  E_XY                 RMSE of the end-effector distance error sqrt(eX^2 + eY^2) [m]
+  w_A                  RMS of the flexible displacement of the end effector w(l2) [m]
+Control effort, over the whole run (the reaching phase is where torque peaks):
+  tau_rms              RMS of the commanded torque over both joints [N m]
+  tau_peak             largest |tau| of either joint [N m]
+  dtau_rms             chattering index: RMS change of torque per control step [N m]
+Log integrity: per-channel sequence gaps (must be 0).
+
+    python tools/analyze.py LOG [--window-start 0.3] [--duration 6.283] [--json OUT]
+"""
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+
+def _types():
+    import lcm  # noqa: F401  (the generated modules need the lcm package only for LCM itself)
+    from ufm import ctrl_state_t, event_t, loop_timing_t, plant_truth_t
+
+    return ctrl_state_t, plant_truth_t, loop_timing_t, event_t
+
+
+def read_log(path: str) -> dict:
+    """All messages of the log, decoded, by channel, plus sequence gaps per channel."""
+    import lcm
+
+    ctrl_state_t, plant_truth_t, loop_timing_t, event_t = _types()
+    decoders = {
+        "UFM_CTRL_STATE": ctrl_state_t, "UFM_PLANT_TRUTH": plant_truth_t,
+        "UFM_TIMING_CTRL": loop_timing_t, "UFM_TIMING_PLANT": loop_timing_t, "UFM_EVENTS": event_t,
+    }
+    out = {ch: [] for ch in decoders}
+    gaps = {ch: 0 for ch in decoders}
+    last = {}
+    for ev in lcm.EventLog(path, "r"):
+        dec = decoders.get(ev.channel)
+        if dec is None:
+            continue
+        m = dec.decode(ev.data)
+        seq = m.header.seq
+        if ev.channel in last and seq != last[ev.channel] + 1:
+            gaps[ev.channel] += max(0, seq - last[ev.channel] - 1)
+        last[ev.channel] = seq
+        out[ev.channel].append(m)
+    out["gaps"] = gaps
+    return out
+
+
+def series(log: dict) -> dict:
+    """Time-aligned arrays: controller cycles k (t = k dt) joined with the plant truth at the same t."""
+    cs = [m for m in log["UFM_CTRL_STATE"] if m.mode == 1]  # cycles computed in RUN
+    tr = log["UFM_PLANT_TRUTH"]
+    if not cs or not tr:
+        raise SystemExit("analyze: the log has no controller state in RUN or no plant truth")
+    t_c = np.array([m.header.t_sim for m in cs])
+    dt = float(np.median(np.diff(t_c))) if len(t_c) > 1 else 1e-3
+    truth_by_k = {int(round(m.header.t_sim / dt)): m for m in tr}
+    rows = []
+    for m in cs:
+        k = int(round(m.header.t_sim / dt))
+        p = truth_by_k.get(k)
+        if p is None:
+            continue
+        rows.append((m.header.t_sim, *m.theta_ref, *p.theta, *m.ee_ref, *p.ee_task, p.w_tip, p.q[0], p.q[1],
+                     *m.tau_cmd, *m.tau_slow, *m.tau_fast, *m.x1_hat, *m.x2_hat, *m.x3_hat, *m.K1,
+                     *m.s, *m.dtheta_ref, *p.dtheta, m.zeta_hat[0][0], m.zeta_hat[0][1], m.zeta_hat[1][0],
+                     m.zeta_hat[1][1], *m.q_meas, *m.theta_meas))
+    names = ["t", "th1_ref", "th2_ref", "th1", "th2", "x_ref", "y_ref", "x", "y", "w_tip", "q1", "q2",
+             "tau1", "tau2", "tau_slow1", "tau_slow2", "tau_fast1", "tau_fast2", "x1h1", "x1h2", "x2h1",
+             "x2h2", "x3h1", "x3h2", "K1_1", "K1_2", "s1", "s2", "dth1_ref", "dth2_ref", "dth1", "dth2",
+             "z1h1", "z2h1", "z1h2", "z2h2", "q1_meas", "q2_meas", "th1_meas", "th2_meas"]
+    a = np.array(rows)
+    return {n: a[:, i] for i, n in enumerate(names)} | {"dt": dt}
+
+
+def series_csv(path: str) -> dict:
+    """The same arrays from a CSV of tools/closedloop (columns named as in series())."""
+    a = np.genfromtxt(path, delimiter=",", names=True)
+    s = {n: np.asarray(a[n], dtype=float) for n in a.dtype.names}
+    s["dt"] = float(np.median(np.diff(s["t"]))) if len(s["t"]) > 1 else 1e-3
+    return s
+
+
+def rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if len(x) else float("nan")
+
+
+def metrics(s: dict, window_start: float, duration: float) -> dict:
+    w = (s["t"] >= window_start - 1e-9) & (s["t"] <= duration + 1e-9)
+    ex, ey = s["x"] - s["x_ref"], s["y"] - s["y_ref"]
+    tau = np.stack([s["tau1"], s["tau2"]])
+    dtau = np.diff(tau, axis=1)
+    finite = all(np.all(np.isfinite(s[k])) for k in ("th1", "th2", "x", "y", "tau1", "tau2"))
+    return {
+        "E_theta1": rms((s["th1"] - s["th1_ref"])[w]),
+        "E_theta2": rms((s["th2"] - s["th2_ref"])[w]),
+        "E_X": rms(ex[w]),
+        "E_Y": rms(ey[w]),
+        "E_XY": rms(np.hypot(ex, ey)[w]),
+        "w_A": rms(s["w_tip"][w]),
+        "tau_rms": rms(tau.ravel()),
+        "tau_peak": float(np.max(np.abs(tau))),
+        "dtau_rms": rms(dtau.ravel()),
+        "max_abs_e_theta": float(np.max(np.abs(np.stack([s["th1"] - s["th1_ref"], s["th2"] - s["th2_ref"]])))),
+        "t_end": float(s["t"][-1]),
+        "n_samples": int(np.count_nonzero(w)),
+        "finite": bool(finite),
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("log", help="an LCM log, or a CSV written by tools/closedloop")
+    ap.add_argument("--window-start", type=float, default=0.3)
+    ap.add_argument("--duration", type=float, default=2 * math.pi)
+    ap.add_argument("--json", help="write the metrics here as JSON")
+    a = ap.parse_args()
+    if not pathlib.Path(a.log).is_file():
+        print(f"analyze: no log file {a.log}", file=sys.stderr)
+        return 2
+    if a.log.endswith(".csv"):
+        m = metrics(series_csv(a.log), a.window_start, a.duration)
+    else:
+        log = read_log(a.log)
+        m = metrics(series(log), a.window_start, a.duration)
+        m["seq_gaps"] = log["gaps"]
+    text = json.dumps(m, indent=2)
+    print(text)
+    if a.json:
+        pathlib.Path(a.json).write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

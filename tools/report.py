@@ -1,0 +1,236 @@
+"""Builds the reproduction report from the runs of tools/demo: DIR/metrics.json in the shape the
+reproduction issue asks for, DIR/report.md (our Table 2 beside the paper's, the reduction
+percentages, the effort figures, the gains, plant and transport) and PNG figures like the paper's
+figures 5-23.
+
+    python tools/report.py DIR            (DIR holds one run folder per law: DIR/runs/<LAW>/)
+"""
+import configparser
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from analyze import metrics, read_log, series  # noqa: E402
+
+LAWS = ["ANFSMC", "NFTSMC", "IFTSMC", "NFSMC"]
+PAPER = {  # Table 2 of the paper (SPEC section 6); w_A in 1e-4 m
+    "NFTSMC": (0.0034, 0.0036, 0.0025, 0.0065, 0.0070, 6.4960),
+    "IFTSMC": (0.0039, 0.0028, 0.0021, 0.0075, 0.0078, 3.2186),
+    "ANFSMC": (0.0020, 0.0023, 0.0014, 0.0044, 0.0046, 2.4819),
+    "NFSMC": (0.0036, 0.0025, 0.0017, 0.0083, 0.0085, 5.8176),
+}
+KEYS = ["E_theta1", "E_theta2", "E_X", "E_Y", "E_XY", "w_A"]
+COLORS = {"ANFSMC": "tab:red", "NFTSMC": "tab:blue", "IFTSMC": "tab:green", "NFSMC": "tab:purple"}
+
+
+def figures(out: pathlib.Path, data: dict) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    made = []
+
+    def save(fig, name):
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        made.append(name)
+
+    case1 = [l for l in ("ANFSMC", "NFTSMC", "IFTSMC") if l in data]
+    case2 = [l for l in ("ANFSMC", "NFSMC") if l in data]
+    for case, laws in (("case1", case1), ("case2", case2)):
+        if not laws:
+            continue
+        s0 = data[laws[0]]
+        # Joint tracking (figs. 5, 6, 19, 20) and errors (figs. 10, 11)
+        for j in (1, 2):
+            fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+            ax[0].plot(s0["t"], s0[f"th{j}_ref"], "k--", lw=1, label="reference")
+            for law in laws:
+                s = data[law]
+                ax[0].plot(s["t"], s[f"th{j}"], color=COLORS[law], lw=1, label=law)
+                ax[1].plot(s["t"], s[f"th{j}"] - s[f"th{j}_ref"], color=COLORS[law], lw=1, label=law)
+            ax[0].set_ylabel(f"theta{j} [rad]")
+            ax[1].set_ylabel(f"e_theta{j} [rad]")
+            ax[1].set_xlabel("t [s]")
+            ax[1].set_ylim(-0.05, 0.05)
+            ax[0].legend(loc="best", fontsize=8)
+            ax[0].set_title(f"Joint {j} tracking and error ({case})")
+            for a in ax:
+                a.grid(alpha=0.3)
+            save(fig, f"{case}_joint{j}.png")
+        # End effector X, Y and the path (figs. 7-9, 12, 13)
+        fig, ax = plt.subplots(2, 2, figsize=(10, 6), sharex="col")
+        for k, c in enumerate(("x", "y")):
+            ax[0][k].plot(s0["t"], s0[f"{c}_ref"], "k--", lw=1, label="reference")
+            for law in laws:
+                s = data[law]
+                ax[0][k].plot(s["t"], s[c], color=COLORS[law], lw=1, label=law)
+                ax[1][k].plot(s["t"], s[c] - s[f"{c}_ref"], color=COLORS[law], lw=1, label=law)
+            ax[0][k].set_ylabel(f"{c.upper()} [m]")
+            ax[1][k].set_ylabel(f"e_{c.upper()} [m]")
+            ax[1][k].set_xlabel("t [s]")
+            ax[1][k].set_ylim(-0.05, 0.05)
+        ax[0][0].legend(fontsize=8)
+        for a in ax.ravel():
+            a.grid(alpha=0.3)
+        fig.suptitle(f"End-effector tracking in the carrier-fixed task frame ({case})")
+        save(fig, f"{case}_end_effector.png")
+        fig, ax = plt.subplots(figsize=(6, 5))
+        ax.plot(s0["x_ref"], s0["y_ref"], "k--", lw=1, label="reference (eq. 80)")
+        for law in laws:
+            s = data[law]
+            ax.plot(s["x"], s["y"], color=COLORS[law], lw=1, label=law)
+        ax.set_xlabel("X [m]")
+        ax.set_ylabel("Y [m]")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(f"End-effector path ({case})")
+        save(fig, f"{case}_path.png")
+        # First modal coordinate (figs. 14, 21) and torques (figs. 15, 16, 22, 23)
+        fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+        for law in laws:
+            s = data[law]
+            ax[0].plot(s["t"], s["q1"], color=COLORS[law], lw=1, label=law)
+            ax[1].plot(s["t"], s["tau1"], color=COLORS[law], lw=0.8, label=law)
+            ax[2].plot(s["t"], s["tau2"], color=COLORS[law], lw=0.8, label=law)
+        ax[0].set_ylabel("q1 [m]")
+        ax[1].set_ylabel("tau1 [N m]")
+        ax[2].set_ylabel("tau2 [N m]")
+        ax[2].set_xlabel("t [s]")
+        ax[0].legend(fontsize=8)
+        for a in ax:
+            a.grid(alpha=0.3)
+        fig.suptitle(f"First modal coordinate and joint torques ({case})")
+        save(fig, f"{case}_modes_torques.png")
+    # Observer estimates (figs. 17, 18), ANFSMC
+    if "ANFSMC" in data:
+        s = data["ANFSMC"]
+        fig, ax = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+        for j in (1, 2):
+            ax[0][j - 1].plot(s["t"], s[f"th{j}"], "k", lw=1, label=f"theta{j} (true)")
+            ax[0][j - 1].plot(s["t"], s[f"x1h{j}"], "r--", lw=1, label="x1_hat")
+            ax[1][j - 1].plot(s["t"], s[f"dth{j}"], "k", lw=1, label=f"dtheta{j} (true)")
+            ax[1][j - 1].plot(s["t"], s[f"x2h{j}"], "r--", lw=1, label="x2_hat")
+            ax[0][j - 1].set_ylabel(f"theta{j} [rad]")
+            ax[1][j - 1].set_ylabel(f"dtheta{j} [rad/s]")
+            ax[1][j - 1].set_xlabel("t [s]")
+        for a in ax.ravel():
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8)
+        fig.suptitle("Slow HOSM observer (eq. 46), ANFSMC")
+        save(fig, "observer_slow.png")
+        fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        ax[0].plot(s["t"], s["q1"], "k", lw=1, label="q1 (true)")
+        ax[0].plot(s["t"], s["q1_meas"], "r--", lw=0.8, label="q1 from the strain gauges")
+        ax[1].plot(s["t"], s["z1h1"], "b", lw=0.8, label="zeta1_hat, mode 1")
+        ax[1].plot(s["t"], s["z2h1"], "g", lw=0.8, label="zeta2_hat, mode 1")
+        ax[0].set_ylabel("q1 [m]")
+        ax[1].set_ylabel("fast observer (eq. 52)")
+        ax[1].set_xlabel("t [s]")
+        for a in ax:
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8)
+        fig.suptitle("Fast subsystem: measured mode and HOSM estimates, ANFSMC")
+        save(fig, "observer_fast.png")
+    return made
+
+
+def pct(ours_a, ours_b):
+    return 100.0 * (ours_b - ours_a) / ours_b if ours_b else float("nan")
+
+
+def main() -> int:
+    if len(sys.argv) != 2:
+        print(__doc__)
+        return 2
+    out = pathlib.Path(sys.argv[1])
+    runs = out / "runs"
+    data, mets, info = {}, {}, {}
+    for law in LAWS:
+        log = runs / law / "telemetry.lcmlog"
+        if not log.exists():
+            continue
+        cfg = configparser.ConfigParser(inline_comment_prefixes=(";",))
+        cfg.read(runs / law / "config.ini")
+        w0 = float(cfg["scenario"]["window_start"])
+        dur = float(cfg["scenario"]["duration"])
+        lg = read_log(str(log))
+        s = series(lg)
+        data[law] = s
+        m = metrics(s, w0, dur)
+        m["seq_gaps"] = lg["gaps"]
+        m["safe_state_entered"] = sum(1 for e in lg["UFM_EVENTS"] if e.code == 3)
+        mets[law] = m
+        run = json.loads((runs / law / "run.json").read_text()) if (runs / law / "run.json").exists() else {}
+        info[law] = {"wall_s": run.get("wall_s"), "cfg": cfg}
+    if not mets:
+        print(f"report: no runs under {runs}", file=sys.stderr)
+        return 2
+    (out / "metrics.json").write_text(json.dumps({"controllers": mets}, indent=2) + "\n")
+    figs = figures(out, data)
+
+    cfg = next(iter(info.values()))["cfg"]
+    L = ["# UFM-HIL reproduction of Huang et al. (2024), Table 2", ""]
+    L.append(f"Plant: **{cfg['plant']['model']}** model, lockstep over the **{cfg['controller']['can']}** "
+             f"CAN transport, {cfg['timing']['rate_hz']} Hz; metrics over t in "
+             f"[{cfg['scenario']['window_start']}, {float(cfg['scenario']['duration']):.4f}] s (eqs. 87-88), "
+             "end-effector in the carrier-fixed task frame, true (plant) values against the reference.")
+    L.append("")
+    L.append("| controller | source | E_theta1 (rad) | E_theta2 (rad) | E_X (m) | E_Y (m) | E_XY (m) | w_A (1e-4 m) |")
+    L.append("|---|---|---|---|---|---|---|---|")
+    for law in LAWS:
+        p = PAPER[law]
+        L.append(f"| {law} | paper | {p[0]:.4f} | {p[1]:.4f} | {p[2]:.4f} | {p[3]:.4f} | {p[4]:.4f} | {p[5]:.4f} |")
+        if law in mets:
+            m = mets[law]
+            L.append(f"| {law} | **ours** | {m['E_theta1']:.4f} | {m['E_theta2']:.4f} | {m['E_X']:.4f} | "
+                     f"{m['E_Y']:.4f} | {m['E_XY']:.4f} | {1e4 * m['w_A']:.4f} |")
+    L.append("")
+    L.append("## Control effort (whole run)")
+    L.append("")
+    L.append("| controller | tau_rms (N m) | tau_peak (N m) | dtau_rms (N m per step) | safe state | log gaps | wall (s) |")
+    L.append("|---|---|---|---|---|---|---|")
+    for law, m in mets.items():
+        gaps = sum(m["seq_gaps"].values())
+        L.append(f"| {law} | {m['tau_rms']:.1f} | {m['tau_peak']:.1f} | {m['dtau_rms']:.1f} | "
+                 f"{m['safe_state_entered']} | {gaps} | {info[law]['wall_s']} |")
+    L.append("")
+    L.append("## Reductions the paper quotes, and ours")
+    L.append("")
+    L.append("| ANFSMC against | metric | paper | ours |")
+    L.append("|---|---|---|---|")
+    for other in ("NFTSMC", "IFTSMC", "NFSMC"):
+        for k, idx, name in (("E_theta1", 0, "joint 1"), ("E_theta2", 1, "joint 2"), ("E_XY", 4, "end effector"),
+                             ("w_A", 5, "flexible vibration")):
+            paper = pct(PAPER["ANFSMC"][idx], PAPER[other][idx])
+            ours = pct(mets["ANFSMC"][k], mets[other][k]) if "ANFSMC" in mets and other in mets else float("nan")
+            L.append(f"| {other} | {name} | {paper:.2f} % | {ours:.2f} % |")
+    L.append("")
+    L.append("## Gains used")
+    L.append("")
+    for sec in ("ctl", "anfsmc", "nftsmc", "iftsmc", "nfsmc", "sta", "obs", "fast"):
+        if sec in cfg:
+            L.append(f"- [{sec}] " + ", ".join(f"{k} = {v}" for k, v in cfg[sec].items()))
+    L.append("")
+    L.append("Tuning: the gains above are the configuration's; a fair, effort-matched tuning tool is the")
+    L.append("subject of the reproduction issue and not yet run, so this table compares the laws at their")
+    L.append("starting gains, not at matched control effort.")
+    L.append("")
+    L.append("## Figures")
+    L.append("")
+    for f in figs:
+        L.append(f"![{f}]({f})")
+    (out / "report.md").write_text("\n".join(L) + "\n")
+    print(f"report: {out / 'report.md'}, {out / 'metrics.json'}, {len(figs)} figures")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,155 @@
+"""Starts the plant, the controller and lcm-logger (and a CAN recorder) on one transport, waits for
+the run to end, stops everything cleanly and leaves all logs in one folder. Called by tools/run,
+which first moves into a private network namespace so that multicast stays on this machine.
+
+Folder contents: config.ini (the configuration used), telemetry.lcmlog (lcm-logger), bus.log
+(candump log format), controller.log, plant.log, logger.log, metrics.json (tools/analyze.py).
+"""
+import argparse
+import datetime
+import json
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(prog="tools/run", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", default=str(ROOT / "config" / "ufm.ini"))
+    ap.add_argument("--out", help="output folder (default: out/run-<time>)")
+    ap.add_argument("--can", default="loopback", help="socketcan:<ifname> or loopback[:group:port]")
+    ap.add_argument("--model", choices=["bullet", "amm"], help="plant model (default: [plant] model)")
+    ap.add_argument("--law", choices=["ANFSMC", "NFTSMC", "IFTSMC", "NFSMC"])
+    ap.add_argument("--lockstep", action="store_true", help="deterministic lockstep instead of real time")
+    ap.add_argument("--duration", type=float, help="seconds (default: [scenario] duration)")
+    ap.add_argument("--seed", type=int, help="sensor error seed (default: [sensors] seed)")
+    ap.add_argument("--build-dir", default=str(ROOT / "build"))
+    ap.add_argument("--no-record", action="store_true", help="do not record the CAN traffic")
+    ap.add_argument("--no-rt", action="store_true", help="do not ask for SCHED_FIFO etc.")
+    ap.add_argument("--timeout", type=float, default=600.0, help="kill everything after this [s]")
+    ap.add_argument("--controller-arg", action="append", default=[], help="extra controller flag")
+    ap.add_argument("--plant-arg", action="append", default=[], help="extra plant flag")
+    ap.add_argument("--quiet", action="store_true")
+    return ap.parse_args(argv)
+
+
+def stop(proc, sig=signal.SIGINT, wait=5.0):
+    if proc is None or proc.poll() is not None:
+        return
+    proc.send_signal(sig)
+    try:
+        proc.wait(wait)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def main(argv=None) -> int:
+    a = parse_args(sys.argv[1:] if argv is None else argv)
+    build = pathlib.Path(a.build_dir).resolve()
+    ctl_bin = build / "controller" / "app" / "ufm_controller"
+    plant_bin = build / "plant_sim" / "ufm_plant"
+    rec_bin = build / "tools" / "can_record"
+    for b in (ctl_bin, plant_bin, rec_bin):
+        if not b.exists():
+            print(f"run: {b} is missing: build first (./tools/test or cmake --build build)", file=sys.stderr)
+            return 2
+    if not pathlib.Path(a.config).is_file():
+        print(f"run: no configuration file {a.config}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(a.out or ROOT / "out" / f"run-{datetime.datetime.now():%Y%m%d-%H%M%S}").resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(a.config, out / "config.ini")
+    env = dict(os.environ, LCM_DEFAULT_URL=os.environ.get("LCM_DEFAULT_URL", LCM_URL))
+    env["PYTHONPATH"] = str(build / "lcmtypes" / "python")
+    common = ["--config", str(out / "config.ini"), "--can", a.can]
+    if a.lockstep:
+        common.append("--lockstep")
+    if a.no_rt:
+        common.append("--no-rt")
+    if a.duration:
+        common += ["--duration", repr(a.duration)]
+    ctl_cmd = [str(ctl_bin), *common, *a.controller_arg]
+    if a.law:
+        ctl_cmd += ["--law", a.law]
+    plant_cmd = [str(plant_bin), *common, *a.plant_arg]
+    if a.model:
+        plant_cmd += ["--model", a.model]
+    if a.seed is not None:
+        plant_cmd += ["--seed", str(a.seed)]
+
+    procs = {}
+    files = []
+
+    def start(name, cmd):
+        f = open(out / f"{name}.log", "w")
+        files.append(f)
+        procs[name] = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, env=env, cwd=out)
+        return procs[name]
+
+    # The logger asks for a large socket buffer: lockstep runs publish faster than real time.
+    logger_url = env["LCM_DEFAULT_URL"] + ("&" if "?" in env["LCM_DEFAULT_URL"] else "?") + "recv_buf_size=16777216"
+    start("logger", ["lcm-logger", "--quiet", f"--lcm-url={logger_url}", "-f", str(out / "telemetry.lcmlog")])
+    if not a.no_record:
+        start("recorder", [str(rec_bin), "--can", a.can, "--out", str(out / "bus.log"),
+                           "--iface-name", a.can.split(":")[1] if a.can.startswith("socketcan:") else "vcan0"])
+    time.sleep(0.5)  # subscribers first, so the run's first messages are recorded
+    t0 = time.monotonic()
+    ctl = start("controller", ctl_cmd)
+    time.sleep(0.2)
+    plant = start("plant", plant_cmd)
+    rc_plant = rc_ctl = None
+    try:
+        while True:
+            rc_plant, rc_ctl = plant.poll(), ctl.poll()
+            if rc_plant is not None and rc_ctl is not None:
+                break
+            if rc_plant is not None or rc_ctl is not None:
+                # One side ended: give the other a moment to finish its last period, then stop it.
+                other = ctl if rc_plant is not None else plant
+                try:
+                    other.wait(5.0)
+                except subprocess.TimeoutExpired:
+                    stop(other)
+                rc_plant, rc_ctl = plant.poll(), ctl.poll()
+                break
+            if time.monotonic() - t0 > a.timeout:
+                print(f"run: still running after {a.timeout} s: stopping", file=sys.stderr)
+                stop(plant)
+                stop(ctl)
+                rc_plant, rc_ctl = plant.poll(), ctl.poll()
+                break
+            time.sleep(0.05)
+    except KeyboardInterrupt:
+        stop(plant)
+        stop(ctl)
+        rc_plant, rc_ctl = plant.poll(), ctl.poll()
+    wall = time.monotonic() - t0
+    time.sleep(0.5)  # let the logger drain
+    stop(procs.get("recorder"))
+    stop(procs["logger"])
+    for f in files:
+        f.close()
+    summary = {"wall_s": round(wall, 3), "rc_plant": rc_plant, "rc_controller": rc_ctl, "can": a.can,
+               "lockstep": a.lockstep, "out": str(out)}
+    metrics_rc = subprocess.run([sys.executable, str(ROOT / "tools" / "analyze.py"), str(out / "telemetry.lcmlog"),
+                                 "--json", str(out / "metrics.json")], env=env, capture_output=True, text=True)
+    if metrics_rc.returncode == 0:
+        summary["metrics"] = json.loads((out / "metrics.json").read_text())
+    else:
+        summary["analyze_error"] = metrics_rc.stderr.strip()[-500:]
+    (out / "run.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if not a.quiet:
+        print(json.dumps(summary, indent=2))
+    return 0 if rc_plant == 0 and rc_ctl == 0 and metrics_rc.returncode == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

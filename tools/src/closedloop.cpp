@@ -1,0 +1,195 @@
+// closedloop: the controller's per-cycle computation and the plant in one process, without
+// transport: the same configuration, sensor models, control core and physics as the two
+// processes in lockstep, but no CAN and no LCM, so that sweeps and tuning run as fast as the
+// physics allows. Writes one CSV row per control period with the columns tools/analyze.py uses.
+//   closedloop --config FILE [--law NAME] [--model bullet|amm] [--seed N] [--set KEY=V[,V]]...
+//              [--out CSV] [--duration S]
+// --set overrides a controller parameter by its library name (e.g. anfsmc.C1=25,25, obs.L=5).
+#include <getopt.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+extern "C" {
+#include "ctl_config.h"
+#include "ctl_core.h"
+#include "ufm/ctl/reference.h"
+#include "ufm/plant/plant.h"
+}
+
+namespace {
+
+int apply_set(ufm_ctl_params_t *p, const char *kv)
+{
+    char key[96];
+    const char *eq = std::strchr(kv, '=');
+    if (!eq || eq - kv >= static_cast<long>(sizeof key)) {
+        std::fprintf(stderr, "closedloop: --set needs KEY=VALUE[,VALUE], got '%s'\n", kv);
+        return -1;
+    }
+    std::memcpy(key, kv, static_cast<size_t>(eq - kv));
+    key[eq - kv] = '\0';
+    double v[2];
+    int n = std::sscanf(eq + 1, "%lf,%lf", &v[0], &v[1]);
+    if (std::strcmp(key, "law") == 0) {
+        int law = ufm_ctl_law_parse(eq + 1);
+        if (law < 0) {
+            std::fprintf(stderr, "closedloop: unknown law '%s'\n", eq + 1);
+            return -1;
+        }
+        v[0] = law;
+        n = 1;
+    }
+    if (n < 1 || ufm_ctl_params_set(p, key, v, n) != UFM_CTL_OK) {
+        std::fprintf(stderr, "closedloop: cannot set '%s'\n", kv);
+        return -1;
+    }
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char **argv)
+{
+    const char *config = nullptr, *out = "-";
+    int model = -1, law = -1;
+    long long seed = -1;
+    double duration = -1.0;
+    const char *sets[64];
+    int n_sets = 0;
+    static const struct option opts[] = {
+        {"config", required_argument, nullptr, 'c'}, {"law", required_argument, nullptr, 'w'},
+        {"model", required_argument, nullptr, 'm'},  {"seed", required_argument, nullptr, 's'},
+        {"set", required_argument, nullptr, 'S'},    {"out", required_argument, nullptr, 'o'},
+        {"duration", required_argument, nullptr, 'd'}, {"help", no_argument, nullptr, 'h'},
+        {nullptr, 0, nullptr, 0}};
+    for (int o; (o = getopt_long(argc, argv, "c:w:m:s:S:o:d:h", opts, nullptr)) != -1;) {
+        char *end = nullptr;
+        switch (o) {
+        case 'c': config = optarg; break;
+        case 'w':
+            if ((law = ufm_ctl_law_parse(optarg)) < 0) {
+                std::fprintf(stderr, "closedloop: --law '%s': use ANFSMC, NFTSMC, IFTSMC or NFSMC\n", optarg);
+                return 2;
+            }
+            break;
+        case 'm':
+            if (ufm_plant_model_parse(optarg, &model) != 0) {
+                std::fprintf(stderr, "closedloop: --model '%s': use bullet or amm\n", optarg);
+                return 2;
+            }
+            break;
+        case 's':
+            seed = std::strtoll(optarg, &end, 10);
+            if (*end || seed < 0) { std::fprintf(stderr, "closedloop: bad --seed\n"); return 2; }
+            break;
+        case 'S':
+            if (n_sets == 64) { std::fprintf(stderr, "closedloop: too many --set\n"); return 2; }
+            sets[n_sets++] = optarg;
+            break;
+        case 'o': out = optarg; break;
+        case 'd':
+            duration = std::strtod(optarg, &end);
+            if (*end || !(duration > 0)) { std::fprintf(stderr, "closedloop: bad --duration\n"); return 2; }
+            break;
+        case 'h':
+            std::printf("usage: closedloop --config FILE [--law NAME] [--model bullet|amm] [--seed N]\n"
+                        "                  [--set KEY=V[,V]]... [--out CSV] [--duration S]\n");
+            return 0;
+        default: return 2;
+        }
+    }
+    if (!config || optind != argc) {
+        std::fprintf(stderr, "closedloop: --config FILE is required (see --help)\n");
+        return 2;
+    }
+    char err[512];
+    static ufm_ctl_config_t ccfg;
+    static ufm_plant_config_t pcfg;
+    if (ufm_ctl_config_load(config, &ccfg, err, sizeof err) != UFM_CFG_OK ||
+        ufm_plant_config_load(config, &pcfg, err, sizeof err) != UFM_CFG_OK) {
+        std::fprintf(stderr, "closedloop: %s\n", err);
+        return 2;
+    }
+    if (law >= 0)
+        ccfg.ctl.law = law;
+    for (int i = 0; i < n_sets; ++i)
+        if (apply_set(&ccfg.ctl, sets[i]) != 0)
+            return 2;
+    char msg[256];
+    if (ufm_ctl_params_validate(&ccfg.ctl, msg, sizeof msg) != UFM_CTL_OK) {
+        std::fprintf(stderr, "closedloop: %s\n", msg);
+        return 2;
+    }
+    if (model >= 0)
+        pcfg.plant.model = model;
+    if (seed >= 0)
+        pcfg.sensors.seed = static_cast<uint64_t>(seed);
+    static ufm_ctl_core_t core;
+    if (ufm_ctl_core_init(&core, &ccfg, err, sizeof err) != 0) {
+        std::fprintf(stderr, "closedloop: %s\n", err);
+        return 2;
+    }
+    double theta0[2];
+    if (ufm_plant_initial_pose(&pcfg, theta0, err, sizeof err) != 0) {
+        std::fprintf(stderr, "closedloop: %s\n", err);
+        return 2;
+    }
+    ufm_plant_t *plant = ufm_plant_create(&pcfg, theta0, err, sizeof err);
+    if (!plant) {
+        std::fprintf(stderr, "closedloop: %s\n", err);
+        return 2;
+    }
+    std::FILE *f = std::strcmp(out, "-") == 0 ? stdout : std::fopen(out, "w");
+    if (!f) {
+        std::fprintf(stderr, "closedloop: cannot write %s: %s\n", out, std::strerror(errno));
+        return 2;
+    }
+    std::fprintf(f, "t,th1_ref,th2_ref,th1,th2,x_ref,y_ref,x,y,w_tip,q1,q2,tau1,tau2,tau_slow1,tau_slow2,"
+                    "tau_fast1,tau_fast2,x1h1,x1h2,x2h1,x2h2,x3h1,x3h2,K1_1,K1_2,s1,s2,dth1_ref,dth2_ref,"
+                    "dth1,dth2,z1h1,z2h1,z1h2,z2h2,q1_meas,q2_meas,th1_meas,th2_meas\n");
+    const double dt = ccfg.ctl.dt;
+    const double T = duration > 0 ? duration : pcfg.scenario.duration;
+    const long n = std::lround(std::floor(T / dt + 0.5));
+    int rc = 0;
+    for (long k = 0; k < n; ++k) {
+        const double t = k * dt;
+        ufm_plant_truth_state_t tr;
+        ufm_plant_truth(plant, &tr);
+        ufm_plant_sensed_t se;
+        ufm_plant_sense(plant, &se);
+        double tau[2];
+        ufm_ctl_status_t st = ufm_ctl_core_step(&core, t, se.theta, se.strain, tau);
+        if (st != UFM_CTL_OK) {
+            std::fprintf(stderr, "closedloop: t = %.3f s: %s\n", t, ufm_ctl_strerror(st));
+            rc = 1;
+            break;
+        }
+        const ufm_ctl_output_t &o = core.out;
+        double ee_ref[2], q_meas[2];
+        ufm_ctl_fk(ccfg.ctl.ref.y_joint1, ccfg.arm.l1, ccfg.arm.l2, o.ref.theta, ee_ref);
+        ufm_ctl_core_q(&core, se.strain, q_meas);
+        std::fprintf(f, "%.6f,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
+                        "%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
+                        "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g\n",
+                     t, o.ref.theta[0], o.ref.theta[1], tr.theta[0], tr.theta[1], ee_ref[0], ee_ref[1],
+                     tr.ee_task[0], tr.ee_task[1], tr.w_tip, tr.q[0], tr.q[1], tau[0], tau[1], o.tau_slow[0],
+                     o.tau_slow[1], o.tau_fast[0], o.tau_fast[1], o.x1_hat[0], o.x1_hat[1], o.x2_hat[0],
+                     o.x2_hat[1], o.x3_hat[0], o.x3_hat[1], o.K1[0], o.K1[1], o.s[0], o.s[1],
+                     o.ref.dtheta[0], o.ref.dtheta[1], tr.dtheta[0], tr.dtheta[1], o.zeta1_hat[0],
+                     o.zeta2_hat[0], o.zeta1_hat[1], o.zeta2_hat[1], q_meas[0], q_meas[1], se.theta[0],
+                     se.theta[1]);
+        if (ufm_plant_advance(plant, tau, 0, dt, err, sizeof err) != 0) {
+            std::fprintf(stderr, "closedloop: %s\n", err);
+            rc = 1;
+            break;
+        }
+    }
+    if (f != stdout)
+        std::fclose(f);
+    ufm_plant_destroy(plant);
+    return rc;
+}
