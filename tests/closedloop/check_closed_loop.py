@@ -1,0 +1,49 @@
+"""Closed loop in process against the plant's AMM model (no transport), the paper's scenario with
+the configured gains: each of the four laws tracks the circle without diverging (finite, joint
+error after the reaching phase below 0.1 rad), and ANFSMC's end-effector RMSE over [0.3, 2 pi] s
+is below 0.01 m (the control library's issue bar).
+
+    check_closed_loop.py CLOSEDLOOP_BIN CONFIG OUT_DIR
+"""
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
+from analyze import metrics, series_csv  # noqa: E402
+
+
+def main() -> int:
+    exe, config, out = sys.argv[1], sys.argv[2], pathlib.Path(sys.argv[3])
+    out.mkdir(parents=True, exist_ok=True)
+    checks = []
+    for law in ("ANFSMC", "NFTSMC", "IFTSMC", "NFSMC"):
+        csv = out / f"{law}.csv"
+        r = subprocess.run([exe, "--config", config, "--model", "amm", "--law", law, "--out", str(csv)],
+                           capture_output=True, text=True)
+        checks.append((f"{law}: closedloop exits 0 {r.stderr.strip()[-200:]}", r.returncode == 0))
+        if r.returncode != 0:
+            continue
+        s = series_csv(str(csv))
+        m = metrics(s, 0.3, 2 * np.pi)
+        late = s["t"] >= 1.0
+        e_late = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max()))
+        print(f"{law}: E_theta {m['E_theta1']:.4f}/{m['E_theta2']:.4f} rad, E_XY {m['E_XY']:.4f} m, "
+              f"w_A {m['w_A']:.2e} m, tau_peak {m['tau_peak']:.0f} N m, dtau_rms {m['dtau_rms']:.1f} N m, "
+              f"max |e| after 1 s {e_late:.4f} rad")
+        checks.append((f"{law}: finite", m["finite"]))
+        checks.append((f"{law}: reaches 2 pi (t_end {m['t_end']:.3f})", m["t_end"] > 6.2))
+        checks.append((f"{law}: joint error after 1 s below 0.1 rad ({e_late:.4f})", e_late < 0.1))
+        if law == "ANFSMC":
+            checks.append((f"ANFSMC: E_XY {m['E_XY']:.4f} m below 0.01 m", m["E_XY"] < 0.01))
+    failed = [c for c, ok in checks if not ok]
+    for c, ok in checks:
+        print(("ok   " if ok else "FAIL ") + c)
+    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
