@@ -10,3 +10,9 @@ endforeach()
 if(UFM_SANITIZE)
   target_compile_definitions(test_bullet_api PRIVATE UFM_SANITIZED=1)
 endif()
+
+# The Bullet and AMM models under the same torque history agree within stated tolerances.
+ufm_command_test(NAME model_agreement
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_model_agreement.py $<TARGET_FILE:closedloop>
+          $<TARGET_FILE:ufm_openloop> ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/agreement
+  LABELS plant TIMEOUT 300)
