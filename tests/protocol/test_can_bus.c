@@ -1,6 +1,8 @@
 /* The loopback transport has bus semantics (every other node sees every frame, in order, and a
  * node never sees its own), filters work, garbage is counted and never handed out, bad specs are
- * refused with a message, and the candump log line is byte-exact. */
+ * refused with a message, and the candump log line is byte-exact.
+ * With UFM_TEST_CAN_SPEC=socketcan:vcan0 (the vcan test runs it so inside the VM) the same
+ * semantics are checked on a real SocketCAN interface; the datagram-garbage case is loopback's. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
 #include <check.h>
@@ -18,8 +20,16 @@
 static char spec[64];
 static unsigned port;
 
+static int socketcan;
+
 static void setup(void)
 {
+    const char *env = getenv("UFM_TEST_CAN_SPEC");
+    if (env && *env) {
+        snprintf(spec, sizeof spec, "%s", env);
+        socketcan = strncmp(env, "socketcan:", 10) == 0;
+        return;
+    }
     /* A port of our own: tests may run in parallel with other processes on the default group. */
     port = 20000u + (unsigned)getpid() % 20000u;
     snprintf(spec, sizeof spec, "loopback:239.255.76.82:%u", port);
@@ -88,6 +98,11 @@ START_TEST(test_filter_and_garbage)
     ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 100000000), UFM_BUS_OK);
     ck_assert_uint_eq(g.id, 0x110);
     ck_assert_uint_eq(g.data[0], 42);
+    if (socketcan) { /* the kernel, not we, parses SocketCAN frames */
+        ufm_can_bus_close(tx);
+        ufm_can_bus_close(rx);
+        return;
+    }
 
     /* Datagrams that are not our frames: short, wrong magic, dlc 9, extended id. */
     int s = socket(AF_INET, SOCK_DGRAM, 0);
@@ -202,6 +217,7 @@ int main(void)
     tcase_add_test(tc, test_timeout_and_bad_frames);
     tcase_add_test(tc, test_bad_specs);
     tcase_add_test(tc, test_socketcan_open_explains);
+    printf("can_bus: transport under test: %s\n", spec);
     tcase_add_test(tc, test_candump_log_format);
     suite_add_tcase(su, tc);
     SRunner *sr = srunner_create(su);

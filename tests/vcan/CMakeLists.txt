@@ -10,3 +10,11 @@ ufm_command_test(NAME vcan_smoke
           ${CMAKE_CURRENT_BINARY_DIR}/vcan_smoke
   LABELS vcan
   TIMEOUT 300)
+
+# The two processes over a real vcan0 in the VM, the bus recorded by candump and decoded with
+# protocol/ufm.dbc on the host (one more boot).
+ufm_command_test(NAME vcan_stack
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_stack.sh ${PROJECT_SOURCE_DIR}/tools/vm-run ${CMAKE_BINARY_DIR}
+          ${UFM_PYTHON} ${UFM_DBC} ${CMAKE_CURRENT_BINARY_DIR}/vcan_stack
+  LABELS vcan integration
+  TIMEOUT 600)
