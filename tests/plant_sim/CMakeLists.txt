@@ -16,3 +16,5 @@ ufm_command_test(NAME model_agreement
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_model_agreement.py $<TARGET_FILE:closedloop>
           $<TARGET_FILE:ufm_openloop> ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/agreement
   LABELS plant TIMEOUT 300)
+
+ufm_check_test(NAME test_sensors SOURCES test_sensors.c LIBS ufm_plant LABELS unit plant)
