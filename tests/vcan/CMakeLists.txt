@@ -18,3 +18,7 @@ ufm_command_test(NAME vcan_stack
           ${UFM_PYTHON} ${UFM_DBC} ${CMAKE_CURRENT_BINARY_DIR}/vcan_stack
   LABELS vcan integration
   TIMEOUT 600)
+
+# A TCG virtual machine is slow and reads the live root file system: run the VM tests one at a
+# time and alone, so that neither competes with the other or with the rest of the suite.
+set_tests_properties(vcan_smoke vcan_stack PROPERTIES RUN_SERIAL TRUE)
