@@ -69,6 +69,12 @@ function(ufm_add_bench target)
   set_property(GLOBAL APPEND PROPERTY UFM_BENCHES "$<TARGET_FILE:${target}> ${args}")
 endfunction()
 
+# ufm_add_bench_command(<command and arguments...>): a benchmark that is a script, not a target.
+function(ufm_add_bench_command)
+  string(JOIN " " cmd ${ARGN})
+  set_property(GLOBAL APPEND PROPERTY UFM_BENCHES "${cmd}")
+endfunction()
+
 function(ufm_write_bench_list)
   get_property(benches GLOBAL PROPERTY UFM_BENCHES)
   string(JOIN "\n" content ${benches})

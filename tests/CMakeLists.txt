@@ -8,3 +8,7 @@ add_subdirectory(vcan)
 add_subdirectory(plant_sim)
 add_subdirectory(integration)
 add_subdirectory(closedloop)
+if(UFM_FUZZ)
+  add_subdirectory(fuzz)   # libFuzzer targets: tools/fuzz
+endif()
+add_subdirectory(timing)

@@ -9,3 +9,9 @@ target_link_libraries(can_record PRIVATE ufm_protocol)
 add_executable(closedloop src/closedloop.cpp)
 ufm_target_defaults(closedloop)
 target_link_libraries(closedloop PRIVATE ufm_ctl_core ufm_plant)
+
+# Loop timing beside cyclictest, idle and under load, at 1 and 2 kHz (about 3 minutes).
+ufm_add_bench_command(${PROJECT_SOURCE_DIR}/tools/timing --bench --seconds 20 --build-dir ${CMAKE_BINARY_DIR}
+                      --out ${CMAKE_BINARY_DIR}/timing)
+# The CAN protocol's bus-load budget from the DBC.
+ufm_add_bench_command(${UFM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/busload.py --dbc ${UFM_DBC})

@@ -6,6 +6,7 @@ Folder contents: config.ini (the configuration used), telemetry.lcmlog (lcm-logg
 (candump log format), controller.log, plant.log, logger.log, metrics.json (tools/analyze.py).
 """
 import argparse
+import configparser
 import datetime
 import json
 import os
@@ -80,6 +81,12 @@ def main(argv=None) -> int:
     if a.law:
         ctl_cmd += ["--law", a.law]
     plant_cmd = [str(plant_bin), *common, *a.plant_arg]
+    if not a.lockstep:
+        # In real time the two loops end independently; the plant runs 0.2 s longer so that the
+        # controller finishes first and the end of a run is not a sensor timeout.
+        scen = configparser.ConfigParser(inline_comment_prefixes=(";",))
+        scen.read(a.config)
+        plant_cmd += ["--duration", repr((a.duration or float(scen["scenario"]["duration"])) + 0.2)]
     if a.model:
         plant_cmd += ["--model", a.model]
     if a.seed is not None:
@@ -113,9 +120,11 @@ def main(argv=None) -> int:
                 break
             if rc_plant is not None or rc_ctl is not None:
                 # One side ended: give the other a moment to finish its last period, then stop it.
+                # (In real time a controller whose plant is gone waits in its safe state for the
+                # plant to come back, as it should; here the run is over.)
                 other = ctl if rc_plant is not None else plant
                 try:
-                    other.wait(5.0)
+                    other.wait(5.0 if a.lockstep else 0.5)
                 except subprocess.TimeoutExpired:
                     stop(other)
                 rc_plant, rc_ctl = plant.poll(), ctl.poll()

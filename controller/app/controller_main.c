@@ -49,8 +49,9 @@ typedef struct {
     double duration;        /* [s] of run time; <= 0: until stopped */
     int law;                /* -1: from the configuration */
     int no_rt;              /* 1: do not ask for SCHED_FIFO / affinity / mlockall */
-    long stall_cycle;       /* test hook: stall this cycle ... */
-    double stall_periods;   /* ... for this many periods (busy, inside the control path) */
+    long stall_cycle;       /* test hook: from this cycle on ... */
+    double stall_periods;   /* ... stall this many periods (busy, inside the control path) ... */
+    long stall_count;       /* ... in this many consecutive cycles */
     int max_misses;         /* consecutive deadline misses that force the safe state */
 } cli_t;
 
@@ -73,6 +74,7 @@ typedef struct {
     int64_t events[16];
     double t_run;             /* reference time of the current cycle [s] */
     ufm_can_frame_t last_torque; /* for lockstep re-sends */
+    long stalls_done;            /* test hook bookkeeping */
     int have_last_torque;
 } proc_t;
 
@@ -87,7 +89,8 @@ static void usage(FILE *to)
             "  --lcm-url URL       LCM provider for telemetry (default: $LCM_DEFAULT_URL or LCM's)\n"
             "  --no-rt             do not ask for SCHED_FIFO, affinity or mlockall\n"
             "  --max-misses N      consecutive deadline misses that force the safe state (default 10)\n"
-            "  --inject-stall C:P  test hook: stall cycle C for P periods inside the control path\n");
+            "  --inject-stall C:P[:N]  test hook: from cycle C on, stall N cycles (default 1) for P\n"
+            "                      periods each, busy inside the control path\n");
 }
 
 static int parse_cli(int argc, char **argv, cli_t *c)
@@ -125,9 +128,10 @@ static int parse_cli(int argc, char **argv, cli_t *c)
         case 'u': c->lcm_url = optarg; break;
         case 'n': c->no_rt = 1; break;
         case 's':
-            if (sscanf(optarg, "%ld:%lf", &c->stall_cycle, &c->stall_periods) != 2 ||
-                c->stall_cycle < 0 || !(c->stall_periods > 0)) {
-                fprintf(stderr, "ufm_controller: --inject-stall needs CYCLE:PERIODS, got '%s'\n", optarg);
+            c->stall_count = 1;
+            if (sscanf(optarg, "%ld:%lf:%ld", &c->stall_cycle, &c->stall_periods, &c->stall_count) < 2 ||
+                c->stall_cycle < 0 || !(c->stall_periods > 0) || c->stall_count < 1) {
+                fprintf(stderr, "ufm_controller: --inject-stall needs CYCLE:PERIODS[:COUNT], got '%s'\n", optarg);
                 return 2;
             }
             break;
@@ -384,8 +388,11 @@ static int run(proc_t *p)
             counter = p->tx_counter++;
         }
         supervise(p, fresh_set, ufm_real_ns());
-        if (p->cli.stall_cycle == cycle)
+        /* Counted in stalls, not cycle numbers: the skip policy jumps over cycle indices. */
+        if (p->cli.stall_cycle >= 0 && cycle >= p->cli.stall_cycle && p->stalls_done < p->cli.stall_count) {
             busy_stall(p->cli.stall_periods * p->cfg.ctl.dt);
+            p->stalls_done++;
+        }
         double tau[2];
         uint8_t mode;
         control(p, tau, &mode);

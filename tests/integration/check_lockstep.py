@@ -68,7 +68,7 @@ def main() -> int:
         if log.exists():
             from analyze import read_log, series
             lg = read_log(str(log))
-            safe = [e.text for e in lg["UFM_EVENTS"] if e.code == 3]  # EV_SAFE_ENTERED
+            safe = [e.text for e in lg["UFM_EVENTS"] if e.code == 3 and e.node == "controller"]  # EV_SAFE_ENTERED
             checks.append((f"run {i} never safe {safe[:2]}", not safe))
             sr = series(lg)
             late = sr["t"] >= 1.0

@@ -1,0 +1,88 @@
+"""Deadline policy by injection (real-time mode, both processes, loopback bus, in a private
+network namespace). Asserts behaviour, never an absolute latency:
+  1. one stall of 3.5 periods inside the control path: exactly one miss caused by execution, the
+     next cycle reports 2 skipped releases, the miss is an LCM event, no safe state, no torque
+     watchdog at the plant, and the closed loop stays stable;
+  2. 12 consecutive stalls of 1.5 periods with --max-misses 10: exactly 12 execution misses, the
+     safe state entered once and left once, and tracking recovers.
+Late wake-ups caused by the operating system may add wake-up misses; they are reported, not
+asserted.      check_stall.py BUILD_DIR OUT_DIR
+"""
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+from analyze import read_log, series  # noqa: E402
+
+EV_SAFE_ENTERED, EV_SAFE_LEFT, EV_DEADLINE_MISS, EV_COMMAND_TIMEOUT = 3, 4, 5, 7
+
+
+def run(build, out, stall, extra=()):
+    cmd = [sys.executable, str(ROOT / "tools" / "run_stack.py"), "--build-dir", build, "--out", str(out),
+           "--model", "amm", "--duration", "3", "--quiet", f"--controller-arg=--inject-stall={stall}"]
+    cmd += [f"--controller-arg={x}" for x in extra]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    return r.returncode, read_log(str(out / "telemetry.lcmlog"))
+
+
+def late_error(lg, t_from):
+    s = series(lg)
+    w = s["t"] >= t_from
+    return float(max(np.abs(s["th1"] - s["th1_ref"])[w].max(), np.abs(s["th2"] - s["th2_ref"])[w].max()))
+
+
+def main() -> int:
+    build, out = sys.argv[1], pathlib.Path(sys.argv[2])
+    checks = []
+    # 1. one stall of 3.5 periods at cycle 1000
+    rc, lg = run(build, out / "single", "1000:3.5")
+    tim = lg["UFM_TIMING_CTRL"]
+    ev = lg["UFM_EVENTS"]
+    exec_miss = [m for m in tim if m.miss_cause == 2]
+    after = [m for m in tim if exec_miss and m.cycle > exec_miss[0].cycle][:1]
+    ctl_ev = [e for e in ev if e.node == "controller"]
+    print(f"single: exit {rc}, exec misses {len(exec_miss)} (last count {tim[-1].misses_exec}), wake-up misses "
+          f"{tim[-1].misses_wakeup}, skipped after {after[0].skipped if after else None}")
+    checks.append(("single: run exits 0", rc == 0))
+    checks.append(("single: exactly one execution miss", len(exec_miss) == 1 and tim[-1].misses_exec == 1))
+    checks.append(("single: it happened at the stalled cycle or the one after", bool(exec_miss) and
+                   exec_miss[0].exec_ns > 3 * exec_miss[0].period_ns))
+    checks.append(("single: 2 releases skipped right after", bool(after) and after[0].skipped == 2))
+    checks.append(("single: the miss is an LCM event", any(e.code == EV_DEADLINE_MISS and "execution" in e.text
+                                                          for e in ctl_ev)))
+    checks.append(("single: no safe state", not any(e.code == EV_SAFE_ENTERED for e in ctl_ev)))
+    checks.append(("single: no torque watchdog at the plant",
+                   not any(e.code == EV_COMMAND_TIMEOUT and e.node == "plant" and e.header.t_sim < 2.9 for e in ev)))
+    e1 = late_error(lg, 1.5)
+    print(f"single: max joint error after 1.5 s {e1:.4f} rad")
+    checks.append((f"single: stable after the stall ({e1:.4f} rad)", e1 < 0.05))
+    # 2. repeated misses force the safe state, and the loop comes back
+    rc, lg = run(build, out / "repeated", "1000:1.5:12", ["--max-misses=10"])
+    tim = lg["UFM_TIMING_CTRL"]
+    ctl_ev = [e for e in lg["UFM_EVENTS"] if e.node == "controller"]
+    n_exec = tim[-1].misses_exec
+    entered = [e for e in ctl_ev if e.code == EV_SAFE_ENTERED]
+    left = [e for e in ctl_ev if e.code == EV_SAFE_LEFT]
+    print(f"repeated: exit {rc}, exec misses {n_exec}, wake-up misses {tim[-1].misses_wakeup}, safe entered "
+          f"{len(entered)} left {len(left)}")
+    checks.append(("repeated: run exits 0", rc == 0))
+    checks.append(("repeated: exactly 12 execution misses", n_exec == 12))
+    checks.append(("repeated: safe state entered once, for the misses",
+                   len(entered) == 1 and any(e.code == EV_DEADLINE_MISS and "repeated" in e.text for e in ctl_ev)))
+    checks.append(("repeated: safe state left once", len(left) == 1))
+    e2 = late_error(lg, 2.0)
+    print(f"repeated: max joint error after 2 s {e2:.4f} rad")
+    checks.append((f"repeated: tracking recovers ({e2:.4f} rad)", e2 < 0.05))
+    failed = [c for c, ok in checks if not ok]
+    for c, ok in checks:
+        print(("ok   " if ok else "FAIL ") + c)
+    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
