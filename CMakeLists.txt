@@ -16,6 +16,7 @@ endif()
 
 option(UFM_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(UFM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(UFM_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; implies ASan + UBSan)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(UfmWarnings)

@@ -8,7 +8,16 @@ target_compile_options(ufm_defaults INTERFACE
 if(UFM_WERROR)
   target_compile_options(ufm_defaults INTERFACE -Werror)
 endif()
-if(UFM_SANITIZE)
+if(UFM_FUZZ)
+  # libFuzzer (tests/fuzz, tools/fuzz): coverage instrumentation everywhere, ASan + UBSan with
+  # it; the fuzz targets themselves add -fsanitize=fuzzer for libFuzzer's main.
+  if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UFM_FUZZ=ON needs clang: configure with CC=clang CXX=clang++ (tools/fuzz does)")
+  endif()
+  target_compile_options(ufm_defaults INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                         -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(ufm_defaults INTERFACE -fsanitize=address,undefined)
+elseif(UFM_SANITIZE)
   target_compile_options(ufm_defaults INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                          -fno-sanitize-recover=undefined)
   target_link_options(ufm_defaults INTERFACE -fsanitize=address,undefined)

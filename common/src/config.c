@@ -1,6 +1,7 @@
 #include "ufm/config.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <ini.h>
 #include <math.h>
 #include <stdarg.h>
@@ -167,6 +168,11 @@ ufm_cfg_status_t ufm_cfg_load(const char *path, const ufm_cfg_key_t *keys, size_
     for (size_t i = 0; i < n_keys; ++i) {
         if (!keys[i].section || !keys[i].key || !keys[i].dst) {
             fail(&ld, UFM_CFG_E_TABLE, "key table entry %zu is incomplete", i);
+            return ld.st;
+        }
+        /* An INT key's bounds must fit an int, or a value in range could overflow the cast. */
+        if (keys[i].type == UFM_CFG_INT && !(keys[i].min >= INT_MIN && keys[i].max <= INT_MAX)) {
+            fail(&ld, UFM_CFG_E_TABLE, "[%s] %s: integer bounds beyond int", keys[i].section, keys[i].key);
             return ld.st;
         }
     }

@@ -85,6 +85,13 @@ void ufm_period_init(ufm_period_t *p, int64_t period_ns, int64_t start_ns)
     p->cycle = -1;
 }
 
+static int64_t thread_cpu_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
 static void sleep_until(int64_t t_ns)
 {
     struct timespec ts = {.tv_sec = (time_t)(t_ns / 1000000000), .tv_nsec = (long)(t_ns % 1000000000)};
@@ -107,6 +114,7 @@ void ufm_period_wait(ufm_period_t *p, ufm_cycle_info_t *info)
     }
     sleep_until(release);
     p->wake_ns = ufm_mono_ns();
+    p->wake_cpu_ns = thread_cpu_ns();
     p->cycle = next;
     p->skipped_total += skipped;
     info->cycle = next;
@@ -114,6 +122,7 @@ void ufm_period_wait(ufm_period_t *p, ufm_cycle_info_t *info)
     info->latency_ns = p->wake_ns - release;
     info->skipped = skipped;
     info->exec_ns = 0;
+    info->exec_cpu_ns = 0;
     info->miss = UFM_MISS_NONE;
 }
 
@@ -121,8 +130,9 @@ void ufm_period_end(ufm_period_t *p, ufm_cycle_info_t *info)
 {
     int64_t end = ufm_mono_ns();
     info->exec_ns = end - p->wake_ns;
+    info->exec_cpu_ns = thread_cpu_ns() - p->wake_cpu_ns;
     if (end > info->deadline_ns + p->period_ns) {
-        if (info->exec_ns > p->period_ns) {
+        if (info->exec_cpu_ns > p->period_ns) {
             info->miss = UFM_MISS_EXEC;
             p->misses_exec++;
         } else {

@@ -1,6 +1,8 @@
 #define _GNU_SOURCE
 #include "ufm/can_bus.h"
 
+#include "can_fault_impl.h"
+
 #include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -26,7 +28,7 @@
 #define UFM_LB_VERSION 1
 #define UFM_LB_SIZE 28
 
-typedef enum { BUS_SOCKETCAN, BUS_LOOPBACK } bus_kind_t;
+typedef enum { BUS_SOCKETCAN, BUS_LOOPBACK, BUS_FAULT } bus_kind_t;
 
 struct ufm_can_bus {
     bus_kind_t kind;
@@ -41,6 +43,8 @@ struct ufm_can_bus {
     uint32_t node_id, tx_seq;
     uint32_t filter[64];
     size_t n_filter;
+    /* fault: every call goes to can_fault.c, which wraps an inner transport */
+    ufm_can_fault_t *fault;
 };
 
 const char *ufm_bus_strerror(ufm_bus_status_t st)
@@ -162,7 +166,8 @@ static ufm_bus_status_t open_loopback(ufm_can_bus_t *b, const char *args, const 
         return say(err, len, UFM_BUS_E_SPEC, "loopback: '%s' is not a multicast group", group);
     if (n_ids > sizeof b->filter / sizeof *b->filter)
         return say(err, len, UFM_BUS_E_SPEC, "loopback: at most 64 filter ids");
-    memcpy(b->filter, ids, n_ids * sizeof *ids);
+    if (n_ids > 0) /* memcpy from NULL is undefined even for 0 bytes (UBSan) */
+        memcpy(b->filter, ids, n_ids * sizeof *ids);
     b->n_filter = n_ids;
 
     b->fd = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
@@ -220,9 +225,13 @@ ufm_bus_status_t ufm_can_bus_open(const char *spec, const uint32_t *ids, size_t 
         st = open_loopback(b, "", ids, n_ids, err, err_len);
     else if (strncmp(spec, "loopback:", 9) == 0 && spec[9] != '\0')
         st = open_loopback(b, spec + 9, ids, n_ids, err, err_len);
-    else
+    else if (strncmp(spec, "fault:", 6) == 0) {
+        st = ufm_can_fault_open_(spec + 6, ids, n_ids, &b->fault, err, err_len);
+        b->kind = BUS_FAULT;
+    } else
         st = say(err, err_len, UFM_BUS_E_SPEC,
-                 "unknown transport '%s': use socketcan:<ifname> or loopback[:<group>:<port>]", spec);
+                 "unknown transport '%s': use socketcan:<ifname>, loopback[:<group>:<port>] or "
+                 "fault:<faults>:<inner spec>", spec);
     if (st != UFM_BUS_OK) {
         ufm_can_bus_close(b);
         return st;
@@ -237,17 +246,28 @@ void ufm_can_bus_close(ufm_can_bus_t *bus)
         return;
     if (bus->fd >= 0)
         close(bus->fd);
+    ufm_can_fault_close_(bus->fault);
     free(bus);
 }
 
-int ufm_can_bus_fd(const ufm_can_bus_t *bus) { return bus->fd; }
+int ufm_can_bus_fd(const ufm_can_bus_t *bus) { return bus->fault ? ufm_can_fault_fd_(bus->fault) : bus->fd; }
 
-const char *ufm_can_bus_name(const ufm_can_bus_t *bus) { return bus->name; }
+const char *ufm_can_bus_name(const ufm_can_bus_t *bus)
+{
+    return bus->fault ? ufm_can_fault_name_(bus->fault) : bus->name;
+}
 
-ufm_can_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus) { return bus->stats; }
+ufm_can_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus)
+{
+    return bus->fault ? ufm_can_fault_bus_stats_(bus->fault) : bus->stats;
+}
+
+const ufm_can_fault_t *ufm_can_bus_fault_(const ufm_can_bus_t *bus) { return bus->fault; }
 
 ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f)
 {
+    if (bus->fault)
+        return ufm_can_fault_send_(bus->fault, f);
     if (f->dlc > 8 || f->id > CAN_SFF_MASK) {
         bus->stats.tx_failed++;
         return UFM_BUS_E_FRAME;
@@ -364,6 +384,8 @@ static int64_t mono_ns(void)
 
 ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_t timeout_ns)
 {
+    if (bus->fault)
+        return ufm_can_fault_recv_(bus->fault, f, timeout_ns);
     const int64_t deadline = timeout_ns > 0 ? mono_ns() + timeout_ns : 0;
     for (;;) {
         /* Drain what is already queued first: skipped datagrams must not cost a poll each. */

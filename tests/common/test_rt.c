@@ -13,6 +13,13 @@
 #include "ufm/ring.h"
 #include "ufm/rt.h"
 
+/* Burn CPU until t: a stall of our own execution (a sleep would be the OS's, not ours). */
+static void busy_until(int64_t t)
+{
+    while (ufm_mono_ns() < t) {
+    }
+}
+
 static void sleep_until(int64_t t)
 {
     struct timespec ts = {.tv_sec = (time_t)(t / 1000000000), .tv_nsec = (long)(t % 1000000000)};
@@ -33,7 +40,7 @@ START_TEST(test_stall_is_counted_and_skipped)
     for (int i = 0; i < 8; ++i) {
         ufm_period_wait(&p, &c);
         if (i == 2)
-            sleep_until(c.deadline_ns + 7 * P / 2); /* the injected stall */
+            busy_until(c.deadline_ns + 7 * P / 2); /* the injected stall */
         ufm_period_end(&p, &c);
         cycles[i] = c.cycle;
         skipped[i] = c.skipped;
@@ -69,7 +76,7 @@ START_TEST(test_late_wakeup_is_not_blamed_on_exec)
     ck_assert_int_eq(c.cycle, 1);
     ck_assert_int_eq(c.skipped, 0);
     ck_assert_int_ge(c.latency_ns, 9 * P / 10);
-    sleep_until(p.wake_ns + P / 5);
+    busy_until(p.wake_ns + P / 5);
     ufm_period_end(&p, &c);
     ck_assert_int_eq(c.miss, UFM_MISS_WAKEUP);
     ck_assert_int_eq(p.misses_wakeup, 1);
@@ -92,6 +99,22 @@ static void *producer(void *arg)
     }
     return NULL;
 }
+
+START_TEST(test_preemption_is_not_blamed_on_exec)
+{
+    /* A cycle that sleeps (as if preempted) for 1.5 periods used almost no CPU: the OS's miss. */
+    const int64_t P = 20000000;
+    ufm_period_t p;
+    ufm_period_init(&p, P, ufm_mono_ns() + P);
+    ufm_cycle_info_t c;
+    ufm_period_wait(&p, &c);
+    sleep_until(c.deadline_ns + 3 * P / 2);
+    ufm_period_end(&p, &c);
+    ck_assert_int_eq(c.miss, UFM_MISS_WAKEUP);
+    ck_assert_int_ge(c.exec_ns, P);
+    ck_assert_int_lt(c.exec_cpu_ns, P / 2);
+}
+END_TEST
 
 START_TEST(test_ring_threads_in_order)
 {
@@ -141,6 +164,7 @@ int main(void)
     tcase_set_timeout(tc, 60);
     tcase_add_test(tc, test_stall_is_counted_and_skipped);
     tcase_add_test(tc, test_late_wakeup_is_not_blamed_on_exec);
+    tcase_add_test(tc, test_preemption_is_not_blamed_on_exec);
     tcase_add_test(tc, test_ring_threads_in_order);
     tcase_add_test(tc, test_ring_full_counts_drops);
     suite_add_tcase(su, tc);

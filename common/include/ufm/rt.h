@@ -46,6 +46,7 @@ typedef struct {
     int64_t start_ns;
     int64_t cycle;         /**< index of the current cycle */
     int64_t wake_ns;       /**< when the current cycle woke */
+    int64_t wake_cpu_ns;   /**< the thread's CPU time then (CLOCK_THREAD_CPUTIME_ID) */
     int64_t misses_wakeup; /**< running counts by cause */
     int64_t misses_exec;
     int64_t skipped_total; /**< periods skipped by the skip policy */
@@ -56,7 +57,8 @@ typedef struct {
     int64_t cycle;
     int64_t deadline_ns;   /**< scheduled release of this cycle */
     int64_t latency_ns;    /**< wake-up minus deadline */
-    int64_t exec_ns;       /**< wake-up to ufm_period_end */
+    int64_t exec_ns;       /**< wake-up to ufm_period_end, wall time */
+    int64_t exec_cpu_ns;   /**< CPU time the thread used in that span (preemption excluded) */
     int32_t skipped;       /**< periods skipped right before this cycle */
     ufm_miss_cause_t miss;
 } ufm_cycle_info_t;
@@ -73,8 +75,10 @@ void ufm_period_init(ufm_period_t *p, int64_t period_ns, int64_t start_ns);
 void ufm_period_wait(ufm_period_t *p, ufm_cycle_info_t *info);
 
 /**
- * Close the current cycle: fills exec_ns and miss. A cycle misses when its work ends after the
- * next release; the cause is EXEC when exec_ns alone exceeds the period, else WAKEUP.
+ * Close the current cycle: fills exec_ns, exec_cpu_ns and miss. A cycle misses when its work ends
+ * after the next release. The cause is EXEC when the thread's own CPU time in the cycle exceeds
+ * the period (our execution alone would have missed); otherwise WAKEUP: a late wake-up or a
+ * preemption, both the operating system's doing.
  */
 void ufm_period_end(ufm_period_t *p, ufm_cycle_info_t *info);
 

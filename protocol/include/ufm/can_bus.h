@@ -7,6 +7,9 @@
  *                               host, no multicast route needed). Bus semantics as SocketCAN's
  *                               default: every other node on the same group sees every frame, in
  *                               order; a node does not receive its own frames.
+ *   fault:<faults>:<inner spec> a wrapper that injects loss, delay, duplicates, reordering,
+ *                               corruption and foreign frames into what the inner transport
+ *                               receives, seeded (ufm/can_fault.h; ufm_can_fault_stats)
  *
  * Opening allocates (once); send and receive do not, and never block longer than asked.
  */

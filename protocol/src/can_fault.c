@@ -1,0 +1,480 @@
+/* The fault: transport (see ufm/can_fault.h for the spec and what each fault does).
+ *
+ * Receive path, per frame read from the inner transport: loss -> counter -> corrupt -> unknown
+ * -> delay (due time) -> reorder -> enqueue (+ duplicate) -> flood. The queue is a ring of
+ * frames with non-decreasing due times, allocated with the handle; recv hands out its head
+ * when due. */
+#define _GNU_SOURCE
+#include "can_fault_impl.h"
+
+#include <errno.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/epoll.h>
+#include <sys/timerfd.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ufm_can.h" /* generated from protocol/ufm.dbc: where each message keeps its counter */
+
+#define QCAP 1024       /* queued frames; a power of two */
+#define FLOOD_MAX 64
+/* The most one inner frame can put in the queue (unknown, itself, its copy, a held frame and its
+ * copy, its flood), with a margin for a held frame released on time-out. */
+#define ROOM_NEEDED (8 + FLOOD_MAX)
+
+typedef struct {
+    ufm_can_frame_t f;
+    int64_t due; /* CLOCK_MONOTONIC [ns] */
+} slot_t;
+
+typedef struct {
+    double loss, counter, corrupt, unknown, dup, reorder;
+    unsigned burst, flood;
+    uint32_t flood_id;
+    int64_t delay_ns, jitter_ns, hold_ns;
+    uint64_t seed;
+} params_t;
+
+struct ufm_can_fault {
+    params_t p;
+    ufm_can_bus_t *inner;
+    int epfd, tfd;
+    char name[96];
+    uint64_t rng;
+    unsigned burst_left;
+    slot_t q[QCAP];
+    size_t head, len;
+    int64_t last_due;
+    /* reorder: one frame held back until the next one has been queued */
+    int have_held, held_dup;
+    slot_t held;
+    int64_t held_deadline;
+    ufm_can_fault_stats_t st;
+};
+
+static int64_t now_ns(clockid_t c)
+{
+    struct timespec ts;
+    clock_gettime(c, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+/* splitmix64: small, fast, and the same sequence everywhere for a seed. */
+static uint64_t rnd(ufm_can_fault_t *fl)
+{
+    uint64_t z = (fl->rng += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static double urand(ufm_can_fault_t *fl) { return (double)(rnd(fl) >> 11) * 0x1.0p-53; }
+
+/* One Bernoulli draw; no draw at all for a fault that is off. */
+static int chance(ufm_can_fault_t *fl, double p) { return p > 0.0 && urand(fl) < p; }
+
+static int is_protocol_id(uint32_t id)
+{
+    switch (id) {
+    case UFM_CAN_ID_TORQUE_CMD: case UFM_CAN_ID_JOINT_ANGLES: case UFM_CAN_ID_STRAIN:
+    case UFM_CAN_ID_CARRIER_POSE: case UFM_CAN_ID_CARRIER_RATE: case UFM_CAN_ID_CTRL_STATUS:
+    case UFM_CAN_ID_PLANT_STATUS:
+        return 1;
+    }
+    return 0;
+}
+
+/* Rewrite the rolling counter of a protocol frame with the generated codec (the DBC says where
+ * it is), resealing the CRC of the messages that have one. Returns 0 if f is not such a frame. */
+#define SET_COUNTER(ID, msg, with_crc)                                                   \
+    case ID: {                                                                           \
+        struct ufm_can_##msg##_t r;                                                      \
+        if (ufm_can_##msg##_unpack(&r, f->data, 8) != 0)                                 \
+            return 0;                                                                    \
+        r.counter = (uint8_t)((r.counter + add) & 0x0F);                                 \
+        if (ufm_can_##msg##_pack(f->data, &r, 8) != 8)                                   \
+            return 0;                                                                    \
+        if (with_crc)                                                                    \
+            f->data[7] = ufm_can_crc8(f->data, 7);                                       \
+        return 1;                                                                        \
+    }
+
+static int bump_counter(ufm_can_frame_t *f, unsigned add)
+{
+    if (f->dlc != 8)
+        return 0;
+    switch (f->id) {
+    SET_COUNTER(UFM_CAN_ID_TORQUE_CMD, torque_cmd, 1)
+    SET_COUNTER(UFM_CAN_ID_JOINT_ANGLES, joint_angles, 1)
+    SET_COUNTER(UFM_CAN_ID_STRAIN, strain, 1)
+    SET_COUNTER(UFM_CAN_ID_CARRIER_POSE, carrier_pose, 0)
+    SET_COUNTER(UFM_CAN_ID_CARRIER_RATE, carrier_rate, 0)
+    SET_COUNTER(UFM_CAN_ID_CTRL_STATUS, ctrl_status, 0)
+    SET_COUNTER(UFM_CAN_ID_PLANT_STATUS, plant_status, 0)
+    }
+    return 0;
+}
+
+/* ---- spec ---------------------------------------------------------------------------------- */
+
+static int parse_num(const char *v, double lo, double hi, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double x = strtod(v, &end);
+    if (end == v || *end != '\0' || errno == ERANGE || !(x >= lo && x <= hi))
+        return 0;
+    *out = x;
+    return 1;
+}
+
+static ufm_bus_status_t parse_params(char *s, params_t *p, char *err, size_t len)
+{
+    for (char *save = NULL, *kv = strtok_r(s, ",", &save); kv; kv = strtok_r(NULL, ",", &save)) {
+        char *eq = strchr(kv, '=');
+        if (!eq) {
+            snprintf(err, len, "fault: '%s' is not key=value", kv);
+            return UFM_BUS_E_SPEC;
+        }
+        *eq = '\0';
+        const char *k = kv, *v = eq + 1;
+        double x = 0.0;
+        int ok = 1;
+        if (strcmp(k, "loss") == 0) ok = parse_num(v, 0, 1, &p->loss);
+        else if (strcmp(k, "counter") == 0) ok = parse_num(v, 0, 1, &p->counter);
+        else if (strcmp(k, "corrupt") == 0) ok = parse_num(v, 0, 1, &p->corrupt);
+        else if (strcmp(k, "unknown") == 0) ok = parse_num(v, 0, 1, &p->unknown);
+        else if (strcmp(k, "dup") == 0) ok = parse_num(v, 0, 1, &p->dup);
+        else if (strcmp(k, "reorder") == 0) ok = parse_num(v, 0, 1, &p->reorder);
+        else if (strcmp(k, "burst") == 0) { ok = parse_num(v, 1, 1000, &x) && x == (unsigned)x; p->burst = (unsigned)x; }
+        else if (strcmp(k, "flood") == 0) { ok = parse_num(v, 0, FLOOD_MAX, &x) && x == (unsigned)x; p->flood = (unsigned)x; }
+        else if (strcmp(k, "flood_id") == 0) {
+            char *end = NULL;
+            errno = 0;
+            unsigned long id = strtoul(v, &end, 0);
+            ok = end != v && *end == '\0' && errno == 0 && id <= 0x7FF;
+            p->flood_id = (uint32_t)id;
+        }
+        else if (strcmp(k, "delay_ms") == 0) { ok = parse_num(v, 0, 10000, &x); p->delay_ns = (int64_t)(x * 1e6); }
+        else if (strcmp(k, "jitter_ms") == 0) { ok = parse_num(v, 0, 10000, &x); p->jitter_ns = (int64_t)(x * 1e6); }
+        else if (strcmp(k, "hold_ms") == 0) { ok = parse_num(v, 0, 10000, &x); p->hold_ns = (int64_t)(x * 1e6); }
+        else if (strcmp(k, "seed") == 0) {
+            char *end = NULL;
+            errno = 0;
+            unsigned long long sd = strtoull(v, &end, 0);
+            ok = end != v && *end == '\0' && errno == 0 && v[0] != '-';
+            p->seed = sd;
+        } else {
+            snprintf(err, len, "fault: unknown parameter '%s' (loss, burst, counter, corrupt, unknown, dup, "
+                     "reorder, hold_ms, delay_ms, jitter_ms, flood, flood_id, seed)", k);
+            return UFM_BUS_E_SPEC;
+        }
+        if (!ok) {
+            snprintf(err, len, "fault: bad value '%s' for %s (probabilities 0..1, burst 1..1000, "
+                     "flood 0..%d, flood_id 0..0x7FF, times 0..10000 ms)", v, k, FLOOD_MAX);
+            return UFM_BUS_E_SPEC;
+        }
+    }
+    return UFM_BUS_OK;
+}
+
+ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size_t n_ids,
+                                     ufm_can_fault_t **out, char *err, size_t err_len)
+{
+    char dummy[8];
+    if (!err || !err_len) {
+        err = dummy;
+        err_len = sizeof dummy;
+    }
+    *out = NULL;
+    const char *colon = strchr(args, ':');
+    if (!colon || colon[1] == '\0') {
+        snprintf(err, err_len, "fault: expected fault:<key=value,...>:<inner spec>, e.g. "
+                 "fault:loss=0.05,seed=7:loopback, got 'fault:%s'", args);
+        return UFM_BUS_E_SPEC;
+    }
+    char params[256];
+    size_t plen = (size_t)(colon - args);
+    if (plen >= sizeof params) {
+        snprintf(err, err_len, "fault: parameter list longer than %zu characters", sizeof params - 1);
+        return UFM_BUS_E_SPEC;
+    }
+    memcpy(params, args, plen);
+    params[plen] = '\0';
+    ufm_can_fault_t *fl = calloc(1, sizeof *fl);
+    if (!fl) {
+        snprintf(err, err_len, "fault: out of memory");
+        return UFM_BUS_E_SYS;
+    }
+    fl->epfd = fl->tfd = -1;
+    fl->p.burst = 1;
+    fl->p.hold_ns = 10000000;
+    fl->p.seed = 1;
+    ufm_bus_status_t st = parse_params(params, &fl->p, err, err_len);
+    if (st == UFM_BUS_OK)
+        st = ufm_can_bus_open(colon + 1, ids, n_ids, &fl->inner, err, err_len);
+    if (st == UFM_BUS_OK) {
+        fl->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+        fl->epfd = epoll_create1(EPOLL_CLOEXEC);
+        struct epoll_event a = {.events = EPOLLIN, .data.fd = ufm_can_bus_fd(fl->inner)};
+        struct epoll_event b = {.events = EPOLLIN, .data.fd = fl->tfd};
+        if (fl->tfd < 0 || fl->epfd < 0 || epoll_ctl(fl->epfd, EPOLL_CTL_ADD, a.data.fd, &a) < 0 ||
+            epoll_ctl(fl->epfd, EPOLL_CTL_ADD, fl->tfd, &b) < 0) {
+            snprintf(err, err_len, "fault: timerfd/epoll: %s", strerror(errno));
+            st = UFM_BUS_E_SYS;
+        }
+    }
+    if (st != UFM_BUS_OK) {
+        ufm_can_fault_close_(fl);
+        return st;
+    }
+    fl->rng = fl->p.seed;
+    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
+    *out = fl;
+    return UFM_BUS_OK;
+}
+
+void ufm_can_fault_close_(ufm_can_fault_t *fl)
+{
+    if (!fl)
+        return;
+    ufm_can_bus_close(fl->inner);
+    if (fl->tfd >= 0)
+        close(fl->tfd);
+    if (fl->epfd >= 0)
+        close(fl->epfd);
+    free(fl);
+}
+
+int ufm_can_fault_fd_(const ufm_can_fault_t *fl) { return fl->epfd; }
+
+const char *ufm_can_fault_name_(const ufm_can_fault_t *fl) { return fl->name; }
+
+ufm_bus_status_t ufm_can_fault_send_(ufm_can_fault_t *fl, const ufm_can_frame_t *f)
+{
+    return ufm_can_bus_send(fl->inner, f);
+}
+
+ufm_can_bus_stats_t ufm_can_fault_bus_stats_(const ufm_can_fault_t *fl)
+{
+    ufm_can_bus_stats_t s = ufm_can_bus_stats(fl->inner);
+    s.rx = fl->st.out;
+    return s;
+}
+
+int ufm_can_fault_stats(const ufm_can_bus_t *bus, ufm_can_fault_stats_t *out)
+{
+    const ufm_can_fault_t *fl = bus ? ufm_can_bus_fault_(bus) : NULL;
+    if (!fl) {
+        if (out)
+            memset(out, 0, sizeof *out);
+        return -1;
+    }
+    if (out)
+        *out = fl->st;
+    return 0;
+}
+
+/* ---- queue --------------------------------------------------------------------------------- */
+
+/* Append with a due time no earlier than the frame ahead (order is kept). Room is checked by the
+ * caller before reading the inner transport (ROOM_NEEDED). */
+static void push(ufm_can_fault_t *fl, const ufm_can_frame_t *f, int64_t due)
+{
+    if (fl->len == QCAP)
+        return; /* cannot happen: reads stop ROOM_NEEDED short of full */
+    if (fl->len > 0 && due < fl->last_due)
+        due = fl->last_due;
+    slot_t *s = &fl->q[(fl->head + fl->len) & (QCAP - 1)];
+    s->f = *f;
+    s->due = due;
+    fl->last_due = due;
+    fl->len++;
+}
+
+static void push_held(ufm_can_fault_t *fl)
+{
+    push(fl, &fl->held.f, fl->held.due);
+    if (fl->held_dup)
+        push(fl, &fl->held.f, fl->held.due);
+    fl->have_held = 0;
+}
+
+static void random_frame(ufm_can_fault_t *fl, ufm_can_frame_t *g, uint32_t id, uint8_t dlc, int64_t t_ns)
+{
+    uint64_t r = rnd(fl);
+    g->id = id;
+    g->dlc = dlc;
+    memset(g->data, 0, sizeof g->data);
+    for (int i = 0; i < dlc; ++i)
+        g->data[i] = (uint8_t)(r >> (8 * i));
+    g->t_ns = t_ns;
+}
+
+/* The flood that follows one frame: n frames of flood_id with random payloads, due with it. */
+static void flood(ufm_can_fault_t *fl, const ufm_can_frame_t *f, int64_t due)
+{
+    for (unsigned i = 0; i < fl->p.flood; ++i) {
+        ufm_can_frame_t g;
+        random_frame(fl, &g, fl->p.flood_id, 8, f->t_ns);
+        push(fl, &g, due);
+    }
+    fl->st.flood += fl->p.flood;
+}
+
+/* One frame from the inner transport through the faults into the queue. */
+static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t real)
+{
+    const params_t *p = &fl->p;
+    fl->st.in++;
+    /* loss, in bursts */
+    if (fl->burst_left > 0) {
+        fl->burst_left--;
+        fl->st.lost++;
+        return;
+    }
+    if (chance(fl, p->loss)) {
+        fl->st.loss_events++;
+        fl->st.lost++;
+        fl->burst_left = p->burst - 1;
+        return;
+    }
+    /* a wrong counter (CRC resealed), then a corrupt byte (CRC not resealed) */
+    if (chance(fl, p->counter) && bump_counter(&f, 1u + (unsigned)(rnd(fl) % 15u)))
+        fl->st.counter_corrupted++;
+    if (chance(fl, p->corrupt) && f.dlc > 0) {
+        uint64_t r = rnd(fl);
+        f.data[r % f.dlc] ^= (uint8_t)(1u + (r >> 8) % 255u);
+        fl->st.corrupted++;
+    }
+    /* The wire delay counts from when the frame reached the inner transport (its timestamp). */
+    int64_t age = real - f.t_ns;
+    int64_t arrival = mono - (age > 0 && age < 1000000000 ? age : 0);
+    int64_t d = p->delay_ns;
+    if (p->jitter_ns > 0)
+        d += (int64_t)((urand(fl) * 2.0 - 1.0) * (double)p->jitter_ns);
+    if (d < 0)
+        d = 0;
+    if (d > 0)
+        fl->st.delayed++;
+    int64_t due = arrival + d;
+    f.t_ns += d;
+
+    if (chance(fl, p->unknown)) {
+        ufm_can_frame_t u;
+        uint32_t id;
+        do
+            id = (uint32_t)(rnd(fl) & 0x7FF);
+        while (is_protocol_id(id));
+        random_frame(fl, &u, id, (uint8_t)(rnd(fl) % 9u), f.t_ns);
+        push(fl, &u, due);
+        fl->st.unknown++;
+    }
+    int dup = chance(fl, p->dup);
+    if (!fl->have_held && chance(fl, p->reorder)) {
+        fl->have_held = 1;
+        fl->held_dup = dup;
+        fl->held.f = f;
+        fl->held.due = due;
+        fl->held_deadline = arrival + p->hold_ns;
+        if (dup)
+            fl->st.duplicated++;
+        flood(fl, &f, due); /* the flood goes on while the frame is held back */
+        return;             /* handed out after the next frame */
+    }
+    push(fl, &f, due);
+    if (dup) {
+        push(fl, &f, due);
+        fl->st.duplicated++;
+    }
+    if (fl->have_held) {
+        push_held(fl);
+        fl->st.reordered++;
+    }
+    flood(fl, &f, due);
+}
+
+/* The timer fires at the next time a frame becomes due (head of the queue or the held frame). */
+static void arm_timer(ufm_can_fault_t *fl)
+{
+    int64_t t = -1;
+    if (fl->len > 0)
+        t = fl->q[fl->head].due;
+    if (fl->have_held && (t < 0 || fl->held_deadline < t))
+        t = fl->held_deadline;
+    struct itimerspec its;
+    memset(&its, 0, sizeof its);
+    if (t >= 0) {
+        if (t < 1)
+            t = 1; /* 0 would disarm it; any past time fires at once */
+        its.it_value.tv_sec = (time_t)(t / 1000000000);
+        its.it_value.tv_nsec = (long)(t % 1000000000);
+    }
+    (void)timerfd_settime(fl->tfd, TFD_TIMER_ABSTIME, &its, NULL);
+}
+
+ufm_bus_status_t ufm_can_fault_recv_(ufm_can_fault_t *fl, ufm_can_frame_t *f, int64_t timeout_ns)
+{
+    const int64_t deadline = timeout_ns > 0 ? now_ns(CLOCK_MONOTONIC) + timeout_ns : 0;
+    uint64_t expirations;
+    while (read(fl->tfd, &expirations, sizeof expirations) > 0) {
+    }
+    for (;;) {
+        int64_t mono = now_ns(CLOCK_MONOTONIC);
+        if (fl->have_held && mono >= fl->held_deadline)
+            push_held(fl); /* no successor came in time: released in place */
+        /* Read everything the inner transport has now, while the queue has room. */
+        for (;;) {
+            if (QCAP - fl->len < ROOM_NEEDED) {
+                fl->st.queue_full++;
+                break;
+            }
+            ufm_can_frame_t g;
+            ufm_bus_status_t st = ufm_can_bus_recv(fl->inner, &g, 0);
+            if (st == UFM_BUS_TIMEOUT)
+                break;
+            if (st != UFM_BUS_OK) {
+                arm_timer(fl);
+                return st;
+            }
+            take(fl, g, now_ns(CLOCK_MONOTONIC), now_ns(CLOCK_REALTIME));
+        }
+        mono = now_ns(CLOCK_MONOTONIC);
+        if (fl->len > 0 && fl->q[fl->head].due <= mono) {
+            *f = fl->q[fl->head].f;
+            fl->head = (fl->head + 1) & (QCAP - 1);
+            fl->len--;
+            fl->st.out++;
+            arm_timer(fl);
+            return UFM_BUS_OK;
+        }
+        if (timeout_ns == 0 || (timeout_ns > 0 && mono >= deadline)) {
+            arm_timer(fl);
+            return UFM_BUS_TIMEOUT;
+        }
+        /* Wait for the inner transport, the next due frame, or the caller's deadline. */
+        int64_t wake = timeout_ns > 0 ? deadline : -1;
+        if (fl->len > 0 && (wake < 0 || fl->q[fl->head].due < wake))
+            wake = fl->q[fl->head].due;
+        if (fl->have_held && (wake < 0 || fl->held_deadline < wake))
+            wake = fl->held_deadline;
+        struct timespec ts, *tsp = NULL;
+        if (wake >= 0) {
+            int64_t left = wake - mono;
+            if (left < 0)
+                left = 0;
+            ts.tv_sec = (time_t)(left / 1000000000);
+            ts.tv_nsec = (long)(left % 1000000000);
+            tsp = &ts;
+        }
+        /* With a full queue the inner descriptor stays readable: wait for the head only. */
+        struct pollfd pfd = {.fd = QCAP - fl->len < ROOM_NEEDED ? -1 : ufm_can_bus_fd(fl->inner), .events = POLLIN};
+        if (ppoll(&pfd, 1, tsp, NULL) < 0 && errno != EINTR) {
+            arm_timer(fl);
+            return UFM_BUS_E_SYS;
+        }
+    }
+}

@@ -1,0 +1,368 @@
+/* The fault: transport, end to end through the mailbox: a plain loopback node sends a stream of
+ * JointAngles frames (counter i % 16, theta1 = i * 1e-4 rad so that the index survives), a
+ * fault:...:loopback node receives them into a mailbox, and each fault's stated effect is
+ * checked against the wrapper's own counters (protocol/include/ufm/can_fault.h):
+ *   loss     the mailbox's lost count is exactly the dropped frames (less any dropped at the end,
+ *            which no later counter can reveal); bursts are burst frames long
+ *   corrupt  every corrupted frame is refused as a CRC error, and only those
+ *   counter  every rewritten counter shows in the counters: lost + 15 * repeated = 16 per fault
+ *            (for isolated ones: adjacent faults, or the first or last frame, can add less)
+ *   dup      every duplicate is refused as a repeat; nothing is lost
+ *   reorder  both frames of a swapped pair are accepted (a 4-bit counter cannot tell a late frame
+ *            from 15 lost ones): lost = 16 per swap
+ *   unknown  every inserted frame is refused as an unknown id, the stream is untouched
+ *   flood    every flood frame is refused as an unknown id, and every valid frame still arrives
+ *   delay    every frame arrives at least delay - jitter late, in order (upper bound generous)
+ * and the same seed gives the same faults, a bad spec is refused, sending passes through.
+ * Runs in a private network namespace (NETNS); timing bounds are generous on purpose. */
+#define _GNU_SOURCE
+#include <check.h>
+#include <math.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ufm/can_bus.h"
+#include "ufm/can_fault.h"
+#include "ufm/can_mailbox.h"
+
+static char inner[64];
+
+static void setup(void)
+{
+    unsigned port = 20000u + (unsigned)getpid() % 20000u;
+    snprintf(inner, sizeof inner, "loopback:239.255.76.83:%u", port);
+}
+
+static int64_t mono_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static ufm_can_bus_t *open_ok(const char *spec)
+{
+    ufm_can_bus_t *b = NULL;
+    char err[256];
+    ufm_bus_status_t st = ufm_can_bus_open(spec, NULL, 0, &b, err, sizeof err);
+    ck_assert_msg(st == UFM_BUS_OK, "%s: %s", spec, err);
+    return b;
+}
+
+static void joint_frame(int i, ufm_can_frame_t *f)
+{
+    ufm_msg_joints_t m = {{i * 1e-4, -0.5}};
+    ck_assert_int_eq(ufm_can_encode_joints(&m, (uint8_t)(i & 15), f), UFM_CAN_OK);
+}
+
+static int index_of(const ufm_msg_joints_t *m) { return (int)lround(m->theta[0] / 1e-4); }
+
+typedef struct {
+    ufm_can_mailbox_t mb;
+    ufm_can_fault_stats_t fs;
+    int accepted, last_index, in_order;
+    int foreign; /* accepted frames that are not one of ours (a forged frame that passed the CRC) */
+    uint64_t digest; /* of the sequence of frames handed out */
+    int64_t min_late_ns, max_late_ns;
+} run_t;
+
+/* Send n joint frames from a plain node to a fault:<faults>:<inner> node, one at a time
+ * (pace_ns apart), receiving into a mailbox as they come; then drain until quiet. */
+static void run(const char *faults, int n, int64_t pace_ns, run_t *r)
+{
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault:%s:%s", faults, inner);
+    ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+    memset(r, 0, sizeof *r);
+    ufm_can_mailbox_init(&r->mb, UFM_MSG_BIT(UFM_MSG_JOINTS));
+    r->last_index = -1;
+    r->in_order = 1;
+    r->digest = 1469598103934665603ull;
+    r->min_late_ns = INT64_MAX;
+    static int64_t sent_at[4096];
+    ck_assert_int_le(n, 4096);
+    ufm_can_frame_t f;
+    int i = 0;
+    for (;;) {
+        if (i < n) {
+            joint_frame(i, &f);
+            sent_at[i] = mono_ns();
+            ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+            ++i;
+        }
+        int64_t t_end = mono_ns() + pace_ns;
+        for (;;) {
+            int64_t left = t_end - mono_ns();
+            if (i == n)
+                left = 300000000; /* drain: until 300 ms pass without a frame */
+            if (left < 0)
+                left = 0;
+            ufm_bus_status_t st = ufm_can_bus_recv(rx, &f, left);
+            if (st == UFM_BUS_TIMEOUT)
+                break;
+            ck_assert_int_eq(st, UFM_BUS_OK);
+            for (int k = 0; k < 8; ++k)
+                r->digest = (r->digest ^ f.data[k] ^ (f.id << 8)) * 1099511628211ull;
+            int s = ufm_can_mailbox_put(&r->mb, &f);
+            if (s == UFM_MSG_JOINTS) {
+                int idx = index_of(&r->mb.joints);
+                if (idx < 0 || idx >= n || r->mb.joints.theta[1] != -0.5) {
+                    r->foreign++;
+                    continue;
+                }
+                if (idx < r->last_index)
+                    r->in_order = 0;
+                r->last_index = idx;
+                r->accepted++;
+                int64_t late = mono_ns() - sent_at[idx];
+                if (late < r->min_late_ns)
+                    r->min_late_ns = late;
+                if (late > r->max_late_ns)
+                    r->max_late_ns = late;
+            }
+        }
+        if (i == n)
+            break;
+    }
+    ck_assert_int_eq(ufm_can_fault_stats(rx, &r->fs), 0);
+    ufm_can_bus_stats_t bs = ufm_can_bus_stats(rx);
+    ck_assert_uint_eq(bs.rx, r->fs.out);
+    ck_assert_uint_eq(bs.rx_dropped, 0);
+    ck_assert_uint_eq(r->fs.in, (uint64_t)n); /* every sent frame reached the wrapper */
+    ck_assert_uint_eq(r->fs.queue_full, 0);
+    ufm_can_bus_close(rx);
+    ufm_can_bus_close(tx);
+}
+
+enum { N = 2000, PACE = 20000 /* 20 us: fast, but never more than the socket buffer holds */ };
+
+START_TEST(test_passthrough)
+{
+    run_t r;
+    run("", N, PACE, &r);
+    ck_assert_int_eq(r.accepted, N);
+    ck_assert_int_eq(r.foreign, 0);
+    ck_assert(r.in_order);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), 0);
+    ck_assert_uint_eq(r.fs.out, N);
+    ck_assert_uint_eq(r.fs.lost + r.fs.corrupted + r.fs.duplicated + r.fs.reordered + r.fs.unknown + r.fs.flood +
+                          r.fs.delayed + r.fs.counter_corrupted, 0);
+}
+END_TEST
+
+START_TEST(test_loss_bursts)
+{
+    run_t r;
+    run("loss=0.05,burst=3,seed=7", N, PACE, &r);
+    ck_assert_uint_gt(r.fs.loss_events, 10);
+    /* Each event drops burst frames, except perhaps the last one cut short by the end. */
+    ck_assert_uint_le(r.fs.lost, 3 * r.fs.loss_events);
+    ck_assert_uint_gt(r.fs.lost, 3 * (r.fs.loss_events - 1));
+    uint64_t trailing = (uint64_t)(N - 1 - r.last_index);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), r.fs.lost - trailing);
+    ck_assert_int_eq(r.accepted, N - (int)r.fs.lost);
+    ck_assert_uint_eq(r.mb.bad_crc + r.mb.unknown_id + ufm_can_mailbox_repeated(&r.mb), 0);
+}
+END_TEST
+
+START_TEST(test_corrupt_is_crc_error)
+{
+    run_t r;
+    run("corrupt=0.05,seed=3", N, PACE, &r);
+    ck_assert_uint_gt(r.fs.corrupted, 50);
+    ck_assert_uint_eq(r.mb.bad_crc, r.fs.corrupted);
+    ck_assert_uint_eq(r.mb.bad_range + r.mb.bad_dlc + r.mb.unknown_id, 0);
+    ck_assert_int_eq(r.accepted, N - (int)r.fs.corrupted);
+}
+END_TEST
+
+START_TEST(test_counter_corruption_detected)
+{
+    run_t r;
+    run("counter=0.005,seed=11", N, PACE, &r);
+    ck_assert_uint_gt(r.fs.counter_corrupted, 4);
+    ck_assert_uint_eq(r.mb.bad_crc, 0); /* resealed: only the counters can tell */
+    uint64_t lost = ufm_can_mailbox_lost(&r.mb), rep = ufm_can_mailbox_repeated(&r.mb);
+    ck_assert_uint_eq(lost + 15 * rep, 16 * r.fs.counter_corrupted);
+}
+END_TEST
+
+START_TEST(test_duplicates_refused)
+{
+    run_t r;
+    run("dup=0.05,seed=5", N, PACE, &r);
+    ck_assert_uint_gt(r.fs.duplicated, 50);
+    ck_assert_uint_eq(ufm_can_mailbox_repeated(&r.mb), r.fs.duplicated);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), 0);
+    ck_assert_int_eq(r.accepted, N);
+    ck_assert_uint_eq(r.fs.out, N + r.fs.duplicated);
+}
+END_TEST
+
+START_TEST(test_reorder_swaps)
+{
+    run_t r;
+    run("reorder=0.02,seed=9", N, PACE, &r);
+    ck_assert_uint_gt(r.fs.reordered, 10);
+    ck_assert(!r.in_order);
+    ck_assert_int_eq(r.accepted, N);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), 16 * r.fs.reordered);
+    ck_assert_uint_eq(ufm_can_mailbox_repeated(&r.mb), 0);
+}
+END_TEST
+
+START_TEST(test_unknown_ids_counted)
+{
+    run_t r;
+    run("unknown=0.05,seed=13", N, PACE, &r);
+    ck_assert_uint_gt(r.fs.unknown, 50);
+    ck_assert_uint_eq(r.mb.unknown_id, r.fs.unknown);
+    ck_assert_int_eq(r.accepted, N);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), 0);
+}
+END_TEST
+
+START_TEST(test_flood_does_not_starve)
+{
+    run_t r;
+    run("flood=16,seed=17", 500, 200000, &r);
+    ck_assert_uint_eq(r.fs.flood, 16u * 500u);
+    ck_assert_uint_eq(r.mb.unknown_id, r.fs.flood);
+    ck_assert_int_eq(r.accepted, 500); /* every valid frame, in order, none lost */
+    ck_assert(r.in_order);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), 0);
+    /* Flooding with a protocol id: random payloads fail the CRC, valid frames still all arrive. */
+    run("flood=8,flood_id=0x110,seed=19", 300, 200000, &r);
+    ck_assert_uint_eq(r.fs.flood, 8u * 300u);
+    ck_assert_uint_ge(r.mb.bad_crc, 8u * 300u * 97u / 100u); /* CRC-8 lets about 1 in 256 through */
+    /* A forged frame that passes the CRC is accepted (and may make the next real one look like
+     * a repeat): a limit of an 8-bit CRC, stated here, not hidden. */
+    ck_assert_int_ge(r.accepted, 300 - 2 * r.foreign - 2);
+    ck_assert_int_le(r.foreign, 40);
+}
+END_TEST
+
+START_TEST(test_delay_and_jitter)
+{
+    run_t r;
+    /* 1 kHz like the real stream, 20 +- 5 ms: never earlier than 15 ms after the send. */
+    run("delay_ms=20,jitter_ms=5,seed=23", 300, 1000000, &r);
+    ck_assert_int_eq(r.accepted, 300);
+    ck_assert(r.in_order);
+    ck_assert_uint_eq(r.fs.delayed, 300);
+    ck_assert_int_ge(r.min_late_ns, 14000000); /* 15 ms, less 1 ms for mapping kernel timestamps */
+    ck_assert_int_lt(r.max_late_ns, 1000000000); /* generous: a loaded machine is slow, not wrong */
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), 0);
+}
+END_TEST
+
+START_TEST(test_fd_polls_when_due)
+{
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault:delay_ms=50:%s", inner);
+    ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+    ufm_can_frame_t f;
+    joint_frame(0, &f);
+    int64_t t0 = mono_ns();
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    struct pollfd p = {.fd = ufm_can_bus_fd(rx), .events = POLLIN};
+    /* Readable at once (the inner socket has it), but the frame is not due yet. */
+    ck_assert_int_eq(poll(&p, 1, 1000), 1);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT);
+    /* Now only the timer can wake us: at the due time, not before. */
+    ck_assert_int_eq(poll(&p, 1, 2000), 1);
+    ck_assert_int_ge(mono_ns() - t0, 49000000);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);
+    ck_assert_uint_eq(f.id, UFM_CAN_ID_JOINT_ANGLES);
+    ufm_can_bus_close(rx);
+    ufm_can_bus_close(tx);
+}
+END_TEST
+
+START_TEST(test_reproducible)
+{
+    const char *faults = "loss=0.03,burst=2,counter=0.01,corrupt=0.02,unknown=0.02,dup=0.02,seed=42";
+    run_t a, b, c;
+    run(faults, N, PACE, &a);
+    run(faults, N, PACE, &b);
+    ck_assert_mem_eq(&a.fs, &b.fs, sizeof a.fs);
+    ck_assert_uint_eq(a.digest, b.digest);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&a.mb), ufm_can_mailbox_lost(&b.mb));
+    run("loss=0.03,burst=2,counter=0.01,corrupt=0.02,unknown=0.02,dup=0.02,seed=43", N, PACE, &c);
+    ck_assert_uint_ne(a.digest, c.digest);
+}
+END_TEST
+
+START_TEST(test_send_passes_through)
+{
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault:loss=1:%s", inner);
+    ufm_can_bus_t *fb = open_ok(spec), *plain = open_ok(inner);
+    ufm_can_frame_t f, g;
+    joint_frame(1, &f);
+    ck_assert_int_eq(ufm_can_bus_send(fb, &f), UFM_BUS_OK); /* faults are on receive only */
+    ck_assert_int_eq(ufm_can_bus_recv(plain, &g, 1000000000), UFM_BUS_OK);
+    ck_assert_mem_eq(g.data, f.data, 8);
+    ck_assert_int_eq(ufm_can_bus_send(plain, &f), UFM_BUS_OK);
+    ck_assert_int_eq(ufm_can_bus_recv(fb, &g, 100000000), UFM_BUS_TIMEOUT); /* loss=1 */
+    ck_assert(strncmp(ufm_can_bus_name(fb), "fault:lo:", 9) == 0);
+    ufm_can_fault_stats_t fs;
+    ck_assert_int_eq(ufm_can_fault_stats(plain, &fs), -1);
+    ck_assert_int_eq(ufm_can_fault_stats(fb, &fs), 0);
+    ck_assert_uint_eq(fs.lost, 1);
+    ufm_can_bus_close(fb);
+    ufm_can_bus_close(plain);
+}
+END_TEST
+
+START_TEST(test_bad_specs)
+{
+    static const char *bad[] = {"fault:", "fault:loss=0.1", "fault:loss=0.1:", "fault:loss=2:loopback",
+                                "fault:bogus=1:loopback", "fault:loss:loopback", "fault:burst=0:loopback",
+                                "fault:flood=65:loopback", "fault:flood_id=0x800:loopback",
+                                "fault:delay_ms=-1:loopback", "fault:seed=-3:loopback",
+                                "fault:loss=0.1:nonsense", "fault:dup=0.1x:loopback"};
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; ++i) {
+        ufm_can_bus_t *b = (ufm_can_bus_t *)1;
+        char err[256] = "";
+        ck_assert_int_eq(ufm_can_bus_open(bad[i], NULL, 0, &b, err, sizeof err), UFM_BUS_E_SPEC);
+        ck_assert_ptr_null(b);
+        ck_assert_msg(err[0] != '\0', "%s: no message", bad[i]);
+    }
+    /* Nested wrappers and the empty fault list are fine. */
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault:dup=0.5:fault::%s", inner);
+    ufm_can_bus_close(open_ok(spec));
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("can_fault");
+    TCase *tc = tcase_create("faults");
+    tcase_add_checked_fixture(tc, setup, NULL);
+    tcase_set_timeout(tc, 60);
+    tcase_add_test(tc, test_passthrough);
+    tcase_add_test(tc, test_loss_bursts);
+    tcase_add_test(tc, test_corrupt_is_crc_error);
+    tcase_add_test(tc, test_counter_corruption_detected);
+    tcase_add_test(tc, test_duplicates_refused);
+    tcase_add_test(tc, test_reorder_swaps);
+    tcase_add_test(tc, test_unknown_ids_counted);
+    tcase_add_test(tc, test_flood_does_not_starve);
+    tcase_add_test(tc, test_delay_and_jitter);
+    tcase_add_test(tc, test_fd_polls_when_due);
+    tcase_add_test(tc, test_reproducible);
+    tcase_add_test(tc, test_send_passes_through);
+    tcase_add_test(tc, test_bad_specs);
+    suite_add_tcase(s, tc);
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_ENV);
+    int failed = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
