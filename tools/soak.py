@@ -74,8 +74,9 @@ def main() -> int:
     for n, s in samples.items():
         if s:
             vals = [v for _, v in s]
-            # after the first 10 s (start-up: mlockall, LCM, the first pages touched)
-            steady = [v for t, v in s if t - s[0][0] > 10.0] or vals
+            # after the first 10 s (start-up: mlockall, LCM, the first pages touched) and before the
+            # last 5 s (shutdown releases memory)
+            steady = [v for t, v in s if t - s[0][0] > 10.0 and s[-1][0] - t > 5.0] or vals
             res[n] = {"rss_start_kib": steady[0], "rss_end_kib": steady[-1], "rss_max_kib": max(steady),
                       "samples": len(vals)}
     (out / "soak.json").write_text(json.dumps(res, indent=2) + "\n")

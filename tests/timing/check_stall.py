@@ -42,6 +42,7 @@ def main() -> int:
     rc, lg = run(build, out / "single", "1000:3.5")
     tim = lg["UFM_TIMING_CTRL"]
     ev = lg["UFM_EVENTS"]
+    print(f"single: telemetry gaps {lg['gaps']}")
     exec_miss = [m for m in tim if m.miss_cause == 2]
     after = [m for m in tim if exec_miss and m.cycle > exec_miss[0].cycle][:1]
     ctl_ev = [e for e in ev if e.node == "controller"]
@@ -64,6 +65,7 @@ def main() -> int:
     rc, lg = run(build, out / "repeated", "1000:1.5:12", ["--max-misses=10"])
     tim = lg["UFM_TIMING_CTRL"]
     ctl_ev = [e for e in lg["UFM_EVENTS"] if e.node == "controller"]
+    print(f"repeated: telemetry gaps {lg['gaps']}")
     n_exec = tim[-1].misses_exec
     entered = [e for e in ctl_ev if e.code == EV_SAFE_ENTERED]
     left = [e for e in ctl_ev if e.code == EV_SAFE_LEFT]
