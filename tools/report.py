@@ -3,7 +3,10 @@ reproduction issue asks for, DIR/report.md (our Table 2 beside the paper's, the 
 percentages, the effort figures, the gains, plant and transport) and PNG figures like the paper's
 figures 5-23.
 
-    python tools/report.py DIR            (DIR holds one run folder per law: DIR/runs/<LAW>/)
+    python tools/report.py DIR [--tuning FILE]   (DIR holds one run folder per law: DIR/runs/<LAW>/)
+
+--tuning: the search record of tools/tune.py (default: config/tuning.json of this tree, if present);
+it adds the "Tuning" section and the matched-effort check.
 """
 import configparser
 import json
@@ -142,15 +145,131 @@ def figures(out: pathlib.Path, data: dict) -> list:
     return made
 
 
+def _vals(v):
+    return [float(x) for x in str(v).replace(",", " ").split()]
+
+
+def effort_table(src: dict, margin: float, label: str) -> list:
+    """Matched-effort check: each comparison law's effort relative to ANFSMC's, and whether ANFSMC is
+    lowest on each paper metric (ratio ANFSMC / law in brackets). src: law -> metrics dict."""
+    L = []
+    if "ANFSMC" not in src:
+        return L
+    a = src["ANFSMC"]
+    L.append(f"Matched-effort check ({label}); budget: each law's tau_peak and dtau_rms at most "
+             f"{1 + margin:.2f} x ANFSMC's. 'yes' = ANFSMC lower on that metric (ratio ANFSMC / law).")
+    L.append("")
+    L.append("| law | tau_peak / ANFSMC | dtau_rms / ANFSMC | budget | " + " | ".join(KEYS) + " |")
+    L.append("|---|---|---|---|" + "---|" * len(KEYS))
+    worse = []
+    for law in ("NFTSMC", "IFTSMC", "NFSMC"):
+        if law not in src:
+            continue
+        m = src[law]
+        rp, rd = m["tau_peak"] / a["tau_peak"], m["dtau_rms"] / a["dtau_rms"]
+        ok = rp <= 1 + margin + 1e-9 and rd <= 1 + margin + 1e-9
+        cells = []
+        for k in KEYS:
+            r = a[k] / m[k] if m[k] else float("nan")
+            lower = a[k] < m[k]
+            cells.append(f"{'yes' if lower else '**no**'} ({r:.2f})")
+            if not lower:
+                worse.append(f"{k} against {law} ({a[k]:.4g} vs {m[k]:.4g}, {100 * (a[k] / m[k] - 1):+.0f} %)")
+        L.append(f"| {law} | {rp:.3f} | {rd:.3f} | {'pass' if ok else '**FAIL**'} | " + " | ".join(cells) + " |")
+    L.append("")
+    L.append("ANFSMC is lowest on every metric against every comparison law." if not worse else
+             "ANFSMC is **not** lowest on: " + "; ".join(worse) + ".")
+    L.append("")
+    return L
+
+
+def tuning_section(tuning, path, mets: dict, info: dict) -> list:
+    L = ["## Tuning", ""]
+    if tuning is None:
+        L.append("No tuning record (config/tuning.json from tools/tune): the table compares the laws at the")
+        L.append("configuration's gains, not at matched control effort.")
+        L.append("")
+        return L
+    margin = float(tuning.get("effort_margin", 0.10))
+    laws = tuning.get("laws", {})
+    L.append(f"Record: `{path.name}` ({tuning.get('tool')}, {tuning.get('date_utc')}), plant **{tuning.get('model')}** "
+             f"(closedloop, in process), window {tuning['window'][0]} .. {tuning['window'][1]:.4f} s, sensor-noise "
+             f"seeds {tuning['seeds']}: {tuning.get('score')}.")
+    L.append("")
+    L.append("Protocol: ANFSMC is tuned first to its lowest E_XY (stable: a joint error below "
+             f"{tuning['stability']['e_max_rad']} rad after {tuning['stability']['settle_s']} s on every seed); each "
+             f"comparison law is then tuned to its lowest E_XY with tau_peak and dtau_rms at most {1 + margin:.2f} x "
+             "ANFSMC's tuned values. NFTSMC and IFTSMC share ANFSMC's tuned observer [obs] and adaptive STA [sta] "
+             "(case study 1) and search only their own surface; NFSMC uses ANFSMC's tuned equivalent law "
+             "(surface and observer) and searches [nfsmc] (case study 2).")
+    L.append("")
+    meth = tuning.get("method", {})
+    L.append("Search: " + "; ".join(meth.get("phases", [])) + f"; {meth.get('per_joint', '')}; {meth.get('rounding', '')}; "
+             f"{meth.get('rng', '')}. {tuning.get('candidates')} candidates, {tuning.get('runs')} runs, "
+             f"{tuning.get('wall_s')} s on {tuning.get('workers')} workers.")
+    if tuning.get("budget"):
+        b = tuning["budget"]
+        L.append(f"Budget: tau_peak <= {b['tau_peak']:.1f} N m, dtau_rms <= {b['dtau_rms']:.2f} N m per step.")
+    L.append("")
+    L.append("| law | searched (range) | candidates | infeasible (over budget / unstable / failed / refused) | "
+             "E_XY start -> tuned (mean) | dtau_rms start -> tuned | tuned set |")
+    L.append("|---|---|---|---|---|---|---|")
+    for law in LAWS:
+        if law not in laws:
+            continue
+        d = laws[law]
+        rng = ", ".join(f"{sp['name'].split('.')[1]} [{sp['lo']:g}, {sp['hi']:g}]{' log' if sp['kind'] == 'log' else ''}"
+                        if sp["kind"] != "choice" else f"{sp['name'].split('.')[1]} {{" +
+                        ", ".join(f"{c:.4g}" for c in sp["choices"]) + "}" for sp in d["space"])
+        c = d["counts"]
+        st, be = d["start"], d["best"]
+        f = lambda r, k: f"{r['mean'][k]:.5f}" if "mean" in r else r["status"]  # noqa: E731
+        g = lambda r, k: f"{r['mean'][k]:.2f}" if "mean" in r else r["status"]  # noqa: E731
+        tuned = ", ".join(f"{n} = {v[0] if isinstance(v, list) else v:.4g}" for n, v in be["params"].items())
+        flag = "" if be["status"] == "feasible" else f" (**{be['status']}**: not written)"
+        L.append(f"| {law} | {rng} | {d['candidates']} | {d['infeasible']} ({c['over_budget']} / {c['unstable']} / "
+                 f"{c['failed']} / {c['invalid']}) | {f(st, 'E_XY')} -> {f(be, 'E_XY')} | {g(st, 'dtau_rms')} -> "
+                 f"{g(be, 'dtau_rms')} | {tuned}{flag} |")
+    L.append("")
+    # Do the runs of this report use the tuned values?
+    mismatch = []
+    for law, d in laws.items():
+        if d["best"]["status"] != "feasible" or not info:
+            continue  # not written into the configuration
+        run_law = law if law in info else next(iter(info))
+        cfg = info[run_law]["cfg"]
+        for name, v in d["best"]["params"].items():
+            sec, key = name.split(".", 1)
+            if sec in cfg and key in cfg[sec]:
+                want = v if isinstance(v, list) else [v]
+                have = _vals(cfg[sec][key])
+                if len(have) != len(want) or any(abs(h - w) > 1e-12 * max(1.0, abs(w)) for h, w in zip(have, want)):
+                    mismatch.append(f"{name} ({run_law}'s run: {cfg[sec][key]}, tuned {v})")
+    if mismatch:
+        L.append("**The runs of this report do not use the tuned set:** " + "; ".join(sorted(set(mismatch))[:8]) + ".")
+    else:
+        L.append("The runs of this report use the tuned set (every tuned key of the record equals the run's configuration).")
+    L.append("")
+    rec = {law: d["best"]["mean"] for law, d in laws.items() if "mean" in d["best"]}
+    L += effort_table(rec, margin, f"tuning record, mean over seeds {tuning['seeds']}")
+    if mets:
+        L += effort_table(mets, margin, "the runs of this report, two processes, the configuration's seed")
+    return L
+
+
 def pct(ours_a, ours_b):
     return 100.0 * (ours_b - ours_a) / ours_b if ours_b else float("nan")
 
 
 def main() -> int:
-    if len(sys.argv) != 2:
+    args = sys.argv[1:]
+    tuning_path = pathlib.Path(__file__).resolve().parents[1] / "config" / "tuning.json"
+    if len(args) == 3 and args[1] == "--tuning":
+        tuning_path = pathlib.Path(args[2])
+    elif len(args) != 1:
         print(__doc__)
         return 2
-    out = pathlib.Path(sys.argv[1])
+    out = pathlib.Path(args[0])
     runs = out / "runs"
     data, mets, info = {}, {}, {}
     for law in LAWS:
@@ -166,7 +285,7 @@ def main() -> int:
         data[law] = s
         m = metrics(s, w0, dur)
         m["seq_gaps"] = lg["gaps"]
-        m["safe_state_entered"] = sum(1 for e in lg["UFM_EVENTS"] if e.code == 3)
+        m["safe_state_entered"] = sum(1 for e in lg["UFM_EVENTS"] if e.code == 3 and e.node == "controller")
         mets[law] = m
         run = json.loads((runs / law / "run.json").read_text()) if (runs / law / "run.json").exists() else {}
         info[law] = {"wall_s": run.get("wall_s"), "cfg": cfg}
@@ -219,10 +338,8 @@ def main() -> int:
         if sec in cfg:
             L.append(f"- [{sec}] " + ", ".join(f"{k} = {v}" for k, v in cfg[sec].items()))
     L.append("")
-    L.append("Tuning: the gains above are the configuration's; a fair, effort-matched tuning tool is the")
-    L.append("subject of the reproduction issue and not yet run, so this table compares the laws at their")
-    L.append("starting gains, not at matched control effort.")
-    L.append("")
+    tuning = json.loads(tuning_path.read_text()) if tuning_path.is_file() else None
+    L += tuning_section(tuning, tuning_path, mets, info)
     L.append("## Figures")
     L.append("")
     for f in figs:

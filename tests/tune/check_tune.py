@@ -1,0 +1,106 @@
+"""tools/tune.py in a quick mode: a handful of candidates on the AMM plant with one seed, into a
+temporary copy of the configuration. Checks that the line editor keeps comments and layout, that
+the tuned copy differs from the original only in the values of searched keys and still loads
+(closedloop runs with it), and that the search record is well formed.
+
+    check_tune.py CLOSEDLOOP_BIN CONFIG OUT_DIR
+"""
+import json
+import pathlib
+import shutil
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+import tune  # noqa: E402
+
+INI = """; header comment
+[anfsmc]
+; section comment
+sigma = 0.1
+Gamma3 = 1.5
+C1 = 20 20          ; trailing comment, aligned
+C2 = 10 10
+
+[sta]
+K1_0 = 30
+kappa = 0.1               ; a comment that must stay
+mu = 0.04                 ; another
+[other]
+C1 = 5 5
+"""
+
+
+def check_editor(checks):
+    out = tune.edit_ini(INI, {("anfsmc", "C1"): "25.5 25.5", ("sta", "kappa"): "0.123456789012345",
+                              ("anfsmc", "sigma"): "0.2"})
+    a, b = INI.splitlines(), out.splitlines()
+    checks.append(("editor keeps the line count", len(a) == len(b)))
+    changed = [i for i in range(len(a)) if a[i] != b[i]]
+    checks.append(("editor changes only the three lines", changed == [3, 5, 10]))
+    checks.append(("editor: sigma", b[3] == "sigma = 0.2"))
+    checks.append(("editor: C1 comment kept in its column",
+                   b[5] == "C1 = 25.5 25.5      ; trailing comment, aligned"))
+    checks.append(("editor: long value keeps its comment", b[10] == "kappa = 0.123456789012345 ; a comment that must stay"))
+    checks.append(("editor: other section untouched", b[-1] == "C1 = 5 5"))
+    checks.append(("format_value", tune.format_value([20.0, 20.0]) == "20 20" and tune.format_value(0.02) == "0.02"
+                   and tune.format_value(5 / 3) == "1.6666666666666667"))
+    for bad in ({("anfsmc", "nope"): "1"}, {("nosection", "C1"): "1"}):
+        try:
+            tune.edit_ini(INI, bad)
+            checks.append((f"editor refuses to add {bad}", False))
+        except KeyError:
+            checks.append((f"editor refuses to add {list(bad)[0]}", True))
+
+
+def main() -> int:
+    exe, config, out = sys.argv[1], pathlib.Path(sys.argv[2]), pathlib.Path(sys.argv[3])
+    if out.exists():
+        shutil.rmtree(out)
+    out.mkdir(parents=True)
+    checks = []
+    check_editor(checks)
+
+    cfg = out / "ufm.ini"
+    shutil.copy(config, cfg)
+    record = out / "tuning.json"
+    r = subprocess.run([sys.executable, str(ROOT / "tools" / "tune.py"), "--config", str(cfg), "--closedloop", exe,
+                        "--model", "amm", "--quick", "--budget-evals", "16", "--seeds", "1", "--record", str(record)],
+                       capture_output=True, text=True, timeout=50)
+    print(r.stdout)
+    checks.append((f"tune.py exits 0 {r.stderr.strip()[-300:]}", r.returncode == 0))
+    if r.returncode == 0:
+        a, b = config.read_text().splitlines(), cfg.read_text().splitlines()
+        checks.append(("tuned copy keeps every line", len(a) == len(b)))
+        doc = json.loads(record.read_text())
+        searched = {sp[0].split(".", 1)[1] for law in tune.SPACE for sp in tune.SPACE[law]}
+        diff_ok = all(x.split("=")[0].strip() == y.split("=")[0].strip() and x.split("=")[0].strip() in searched
+                      and (";" not in x or x[x.index(";"):] == y[y.index(";"):])
+                      for x, y in zip(a, b) if x != y)
+        checks.append(("only searched keys changed, comments kept", diff_ok))
+        checks.append(("edits recorded match the file", all(f"{k.split('.', 1)[1]} = {v}" in "\n".join(
+            l.split(";")[0].strip() for l in b) for k, v in doc["edits"].items())))
+        for k in ("method", "seeds", "budget", "candidates", "runs", "laws", "wall_s", "window"):
+            checks.append((f"record has {k}", k in doc))
+        checks.append(("record: four laws", sorted(doc["laws"]) == sorted(tune.LAWS)))
+        for law, d in doc["laws"].items():
+            ok = ("best" in d and "params" in d["best"] and "counts" in d and "space" in d
+                  and d["candidates"] == sum(d["counts"].values()))
+            checks.append((f"record: {law} well formed", ok))
+        checks.append(("record: candidates add up", doc["candidates"] == sum(d["candidates"] for d in doc["laws"].values())))
+        checks.append(("record: budget from ANFSMC", abs(doc["budget"]["dtau_rms"] -
+                       1.1 * doc["laws"]["ANFSMC"]["best"]["mean"]["dtau_rms"]) < 1e-9))
+        for law in tune.LAWS:
+            rr = subprocess.run([exe, "--config", str(cfg), "--model", "amm", "--law", law, "--duration", "0.05",
+                                 "--out", str(out / f"{law}.csv")], capture_output=True, text=True)
+            checks.append((f"tuned copy loads and runs {law} {rr.stderr.strip()[-200:]}", rr.returncode == 0))
+    failed = [c for c, ok in checks if not ok]
+    for c, ok in checks:
+        print(("ok   " if ok else "FAIL ") + c)
+    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

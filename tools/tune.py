@@ -1,0 +1,590 @@
+"""Effort-matched tuning of the four laws (the reproduction's issue 6: fair tuning, as a tool).
+
+    tools/tune [--config FILE] [--closedloop BIN] [--model bullet|amm] [--seeds 1,2,3]
+               [--workers 2] [--budget-evals N] [--quick] [--laws ANFSMC,NFTSMC,...]
+               [--record FILE] [--rng-seed N] [--margin 0.10] [--dry-run]
+
+Protocol
+  1. ANFSMC first: its surface [anfsmc], the adaptive super-twisting law [sta] and the slow HOSM
+     observer [obs] are searched for the lowest E_XY, stable, and (--anfsmc-effort start, the
+     default) within (1 + margin) times the effort of the configuration's own ANFSMC set: the
+     reference law may not buy accuracy with more chattering than it starts with (measured on the
+     Bullet plant: unconstrained, E_XY fell only from 0.00115 at dtau_rms 24 to 0.00097 m at 92 N m
+     per step). --anfsmc-effort none removes that cap; a number caps dtau_rms at that value.
+  2. The effort budget is then ANFSMC's tuned control effort plus a margin (default 10 %): a
+     comparison law's peak torque (tau_peak) and chattering index (dtau_rms, the RMS change of
+     torque per control step) must each be at most (1 + margin) times ANFSMC's.
+  3. Each comparison law is tuned to its lowest E_XY within that budget. Case study 1 (NFTSMC,
+     IFTSMC) shares ANFSMC's tuned observer and adaptive STA (the paper: "the same HOSM observer
+     and adaptive super-twisting approach law are adopted"), so only their own surface sections
+     are searched. NFSMC (case study 2) uses ANFSMC's tuned equivalent law (surface and observer)
+     and searches its own [nfsmc] gains.
+  A candidate is infeasible if the library refuses the set (closedloop exits 2: sigma outside
+  (0, 1/e), Gamma3 <= 1, condition (67), ...), if a run fails or is not finite, if it is unstable
+  (a joint error above --e-max rad after --settle s), or (comparison laws) if it exceeds the budget.
+
+Evaluation
+  Every candidate runs `closedloop --config FILE --model M --law LAW --seed S --set key=v[,v] ...`
+  for each sensor-noise seed S (the Bullet truth plant by default, in process) and is scored by the
+  MEAN over the seeds of analyze.metrics() on the configuration's window [scenario] window_start ..
+  duration; the budget is checked on the mean tau_peak and the mean dtau_rms, stability on every
+  seed. Runs go to a pool of --workers processes.
+
+Search (reproducible: numpy default_rng(--rng-seed), no wall-clock decisions)
+  Per law: candidate 0 is the configuration's own set; then a Latin-hypercube sample over the
+  ranges below (log-uniform where marked log), 40 % of the law's budget; then a coordinate
+  refinement from the best point in normalised coordinates (u in [0, 1] per parameter, log
+  parameters in log space): each parameter in turn is moved by +-step (both trials in parallel),
+  a move is kept if it improves the ranking; after a pass without improvement the step halves
+  (0.15 -> 0.0094), until the law's budget is spent. Ranking: feasible by mean E_XY, then
+  over-budget candidates by their relative excess, then unstable/refused ones. Per-joint gains are
+  searched equal for both joints (key=a,a). Values are rounded to 4 significant digits before they
+  are run, so what is written is exactly what was evaluated. The budget of candidate evaluations
+  (--budget-evals, total over the laws) is split in proportion to (number of parameters + 2).
+  The search is global only as far as the sample goes: with 124 ANFSMC candidates, widening C2 to
+  [0.1, 40], Gamma3 to [1.1, 4] and L to [0.1, 30] led the refinement into a worse basin (mean
+  E_XY 0.00124 m against 0.00105 m with the ranges below), so the ranges are part of the record.
+
+Output
+  The tuned values are written into the existing keys of the configuration file in place (comments
+  and layout preserved; --dry-run only prints), and the search record (method, ranges, seeds,
+  budget, counts, the best set per law with its metrics, its starting set's metrics) goes to
+  --record (default: tuning.json beside the configuration), which tools/report.py includes.
+"""
+import argparse
+import concurrent.futures as cf
+import configparser
+import datetime
+import json
+import math
+import os
+import pathlib
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+from analyze import metrics, series_csv  # noqa: E402
+
+LAWS = ["ANFSMC", "NFTSMC", "IFTSMC", "NFSMC"]
+PAPER_KEYS = ["E_theta1", "E_theta2", "E_X", "E_Y", "E_XY", "w_A"]
+MEAN_KEYS = PAPER_KEYS + ["tau_rms", "tau_peak", "dtau_rms", "e_late"]
+
+# Search space per law: (library name, kind, lo, hi or choices, per_joint).
+# kind: log (log-uniform), lin (uniform), choice (one of a list).
+# Gamma5: ratios of odd numbers in (1, 2) (the paper's condition on eq. 81).
+GAMMA5_CHOICES = [9 / 7, 7 / 5, 11 / 7, 5 / 3, 9 / 5]
+SPACE = {
+    "ANFSMC": [
+        ("anfsmc.C1", "log", 5.0, 80.0, True),
+        ("anfsmc.C2", "log", 1.0, 40.0, True),
+        ("anfsmc.sigma", "lin", 0.02, 0.35, False),   # (0, 1/e)
+        ("anfsmc.Gamma3", "lin", 1.1, 3.0, False),    # > 1
+        ("sta.K1_0", "log", 8.0, 100.0, False),       # condition (67) checked by the library
+        ("sta.k1", "log", 2.0, 100.0, False),
+        ("sta.alpha_a", "log", 0.002, 0.08, False),
+        ("obs.L", "log", 0.2, 30.0, False),
+    ],
+    "NFTSMC": [
+        ("nftsmc.C5", "log", 0.1, 30.0, True),
+        ("nftsmc.C6", "log", 0.01, 3.0, True),
+        ("nftsmc.Gamma4", "lin", 1.3, 4.0, False),    # > Gamma5 (the library refuses otherwise)
+        ("nftsmc.Gamma5", "choice", GAMMA5_CHOICES, None, False),
+    ],
+    "IFTSMC": [
+        ("iftsmc.C7", "log", 0.2, 50.0, True),
+        ("iftsmc.C8", "log", 0.2, 50.0, True),
+        ("iftsmc.C9", "log", 1.0, 80.0, True),
+        ("iftsmc.Gamma6", "lin", 1.01, 3.0, False),   # > 1
+        ("iftsmc.Gamma7", "lin", 0.1, 0.95, False),   # (0, 1)
+    ],
+    "NFSMC": [
+        ("nfsmc.C10", "log", 0.3, 100.0, True),
+        ("nfsmc.C11", "log", 0.3, 100.0, True),
+        ("nfsmc.Gamma8", "lin", 1.01, 3.0, False),    # > 1
+        ("nfsmc.Gamma9", "lin", 0.1, 0.95, False),    # (0, 1)
+    ],
+}
+RANDOM_FRACTION = 0.4
+STEP0, STEP_MIN = 0.15, 0.01
+
+
+# ----------------------------------------------------------------------------------------------
+# The in-place INI line editor
+
+
+def format_value(v) -> str:
+    """A configuration value: per-joint pairs as 'a b', numbers in their shortest exact form."""
+    if isinstance(v, (list, tuple)):
+        return " ".join(format_value(x) for x in v)
+    return repr(float(v)) if float(v) != int(float(v)) or abs(float(v)) >= 1e15 else str(int(float(v)))
+
+
+_SECTION = re.compile(r"^\s*\[([^\]]+)\]\s*(;.*)?$")
+_PAIR = re.compile(r"^([ \t]*)([^=;\s\[][^=;\r\n]*?)([ \t]*=[ \t]*)([^;\r\n]*?)([ \t]*)(;[^\r\n]*)?(\r?\n)?$")
+
+
+def edit_ini(text: str, values: dict) -> str:
+    """Replace the values of existing keys in place. values: {(section, key): "new value"}.
+    Everything else (comments, blank lines, alignment, other keys) stays as it was; a trailing
+    '; comment' keeps its column where the new value fits. A key that is not in its section (or
+    appears twice there) is an error: this editor never adds keys."""
+    lines = text.splitlines(keepends=True)
+    section = None
+    found = {}
+    for i, line in enumerate(lines):
+        m = _SECTION.match(line)
+        if m:
+            section = m.group(1).strip()
+            continue
+        m = _PAIR.match(line)
+        if not m or section is None:
+            continue
+        key = m.group(2).strip()
+        if (section, key) not in values:
+            continue
+        if (section, key) in found:
+            raise ValueError(f"[{section}] {key} appears twice")
+        found[(section, key)] = i
+        indent, _, sep, old, gap, comment, eol = m.groups()
+        new = str(values[(section, key)])
+        if comment:
+            width = len(old) + len(gap)
+            gap = " " * max(1, width - len(new))
+        else:
+            gap = ""
+        lines[i] = f"{indent}{m.group(2)}{sep}{new}{gap}{comment or ''}{eol or ''}"
+    missing = [f"[{s}] {k}" for (s, k) in values if (s, k) not in found]
+    if missing:
+        raise KeyError("not in the configuration: " + ", ".join(missing))
+    return "".join(lines)
+
+
+# ----------------------------------------------------------------------------------------------
+# Configuration
+
+
+def read_config(path: str) -> configparser.ConfigParser:
+    cfg = configparser.ConfigParser(inline_comment_prefixes=(";",))
+    cfg.optionxform = str  # keys are case-sensitive (Gamma3, K1_0)
+    if not cfg.read(path):
+        raise SystemExit(f"tune: cannot read {path}")
+    return cfg
+
+
+def config_value(cfg, name: str):
+    sec, key = name.split(".", 1)
+    try:
+        raw = cfg[sec][key]
+    except KeyError:
+        raise SystemExit(f"tune: the configuration has no [{sec}] {key}")
+    vals = [float(x) for x in raw.replace(",", " ").split()]
+    return vals if len(vals) > 1 else vals[0]
+
+
+# ----------------------------------------------------------------------------------------------
+# Parameter spaces
+
+
+def q4(x: float) -> float:
+    return float(f"{x:.4g}")
+
+
+def from_u(spec, u: float):
+    name, kind, lo, hi, per_joint = spec
+    u = min(max(u, 0.0), 1.0)
+    if kind == "choice":
+        v = lo[min(int(u * len(lo)), len(lo) - 1)]
+    elif kind == "log":
+        v = q4(lo * (hi / lo) ** u)
+    else:
+        v = q4(lo + (hi - lo) * u)
+    return [v, v] if per_joint else v
+
+
+def to_u(spec, v) -> float:
+    name, kind, lo, hi, per_joint = spec
+    x = float(np.mean(v)) if isinstance(v, (list, tuple)) else float(v)
+    if kind == "choice":
+        i = int(np.argmin([abs(c - x) for c in lo]))
+        return (i + 0.5) / len(lo)
+    if kind == "log":
+        return min(max(math.log(max(x, 1e-300) / lo) / math.log(hi / lo), 0.0), 1.0)
+    return min(max((x - lo) / (hi - lo), 0.0), 1.0)
+
+
+def set_args(params: dict) -> list:
+    out = []
+    for name, v in params.items():
+        s = ",".join(repr(float(x)) for x in v) if isinstance(v, (list, tuple)) else repr(float(v))
+        out += ["--set", f"{name}={s}"]
+    return out
+
+
+def space_doc(law: str) -> list:
+    d = []
+    for name, kind, lo, hi, pj in SPACE[law]:
+        e = {"name": name, "kind": kind, "per_joint_equal": pj}
+        if kind == "choice":
+            e["choices"] = lo
+        else:
+            e["lo"], e["hi"] = lo, hi
+        d.append(e)
+    return d
+
+
+# ----------------------------------------------------------------------------------------------
+# One run (in a worker process)
+
+
+def run_one(job: dict) -> dict:
+    fd, csv = tempfile.mkstemp(suffix=".csv", dir=job["tmpdir"])
+    os.close(fd)
+    cmd = [job["closedloop"], "--config", job["config"], "--model", job["model"], "--law", job["law"],
+           "--seed", str(job["seed"]), *job["sets"], "--out", csv]
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=job["timeout"])
+        msg = r.stderr.strip().splitlines()[-1] if r.stderr.strip() else ""
+        if r.returncode == 2:
+            return {"status": "invalid", "msg": msg}
+        if r.returncode != 0:
+            return {"status": "failed", "msg": msg or f"exit {r.returncode}"}
+        s = series_csv(csv)
+        m = metrics(s, job["window_start"], job["duration"])
+        late = s["t"] >= job["settle"]
+        e = np.abs(np.stack([s["th1"] - s["th1_ref"], s["th2"] - s["th2_ref"]]))[:, late]
+        m["e_late"] = float(np.max(e)) if e.size else float("nan")
+        if not m["finite"] or not all(math.isfinite(m[k]) for k in MEAN_KEYS):
+            return {"status": "failed", "msg": "non-finite", "metrics": m}
+        if m["t_end"] < job["duration"] - 2 * s["dt"]:
+            return {"status": "failed", "msg": f"ended at {m['t_end']:.3f} s", "metrics": m}
+        if m["e_late"] > job["e_max"]:
+            return {"status": "unstable", "msg": f"|e| {m['e_late']:.3g} rad after {job['settle']} s",
+                    "metrics": m}
+        return {"status": "ok", "metrics": m}
+    except subprocess.TimeoutExpired:
+        return {"status": "failed", "msg": "timeout"}
+    finally:
+        try:
+            os.unlink(csv)
+        except OSError:
+            pass
+
+
+# ----------------------------------------------------------------------------------------------
+# The tuner
+
+
+class Tuner:
+    def __init__(self, a, cfg):
+        self.a = a
+        self.pool = cf.ProcessPoolExecutor(max_workers=a.workers)
+        self.tmp = tempfile.TemporaryDirectory(prefix="ufm-tune-", dir="/dev/shm" if os.path.isdir("/dev/shm") else None)
+        self.base = {
+            "closedloop": a.closedloop, "config": a.config, "model": a.model, "tmpdir": self.tmp.name,
+            "window_start": float(cfg["scenario"]["window_start"]), "duration": float(cfg["scenario"]["duration"]),
+            "settle": a.settle, "e_max": a.e_max, "timeout": a.run_timeout,
+        }
+        self.cache = {}
+        self.runs = 0
+
+    def close(self):
+        self.pool.shutdown()
+        self.tmp.cleanup()
+
+    def evaluate(self, law: str, cands: list, fixed: dict) -> list:
+        """Mean metrics over the seeds for each candidate (a dict name -> value); parallel."""
+        keys, todo = [], {}
+        for c in cands:
+            k = (law, json.dumps({**fixed, **c}, sort_keys=True))
+            keys.append(k)
+            if k not in self.cache and k not in todo:
+                todo[k] = {**fixed, **c}
+        futs = {}
+        for k, params in todo.items():
+            for seed in self.a.seeds:
+                job = dict(self.base, law=law, seed=seed, sets=set_args(params))
+                futs[self.pool.submit(run_one, job)] = (k, seed)
+        per = {k: {} for k in todo}
+        for f in cf.as_completed(futs):
+            k, seed = futs[f]
+            per[k][seed] = f.result()
+            self.runs += 1
+        for k, res in per.items():
+            self.cache[k] = aggregate([res[s] for s in self.a.seeds], self.a.seeds)
+        return [self.cache[k] for k in keys]
+
+
+def aggregate(results: list, seeds: list) -> dict:
+    bad = [r for r in results if r["status"] != "ok"]
+    if bad:
+        order = {"invalid": 0, "failed": 1, "unstable": 2}
+        worst = min(bad, key=lambda r: order[r["status"]])
+        return {"status": worst["status"], "msg": worst.get("msg", "")}
+    mean = {k: float(np.mean([r["metrics"][k] for r in results])) for k in MEAN_KEYS}
+    per_seed = {str(s): {k: r["metrics"][k] for k in ("E_XY", "tau_peak", "dtau_rms")} for s, r in zip(seeds, results)}
+    return {"status": "ok", "mean": mean, "per_seed": per_seed}
+
+
+def classify(res: dict, budget) -> tuple:
+    """Ranking key (lower is better) and the status with the budget applied."""
+    if res["status"] != "ok":
+        return (3 if res["status"] == "invalid" else 2, 0.0), res["status"]
+    m = res["mean"]
+    if budget is not None:
+        excess = max(m["tau_peak"] / budget["tau_peak"], m["dtau_rms"] / budget["dtau_rms"]) - 1.0
+        if excess > 1e-12:
+            return (1, excess), "over_budget"
+    return (0, m["E_XY"]), "feasible"
+
+
+def tune_law(t: Tuner, law: str, n_evals: int, fixed: dict, start: dict, budget, rng, log) -> dict:
+    space = SPACE[law]
+    counts = {"feasible": 0, "over_budget": 0, "unstable": 0, "failed": 0, "invalid": 0}
+    evaluated = []
+
+    def run(cands, phase):
+        out = []
+        for c, res in zip(cands, t.evaluate(law, cands, fixed)):
+            key, status = classify(res, budget)
+            counts[status] += 1
+            rec = {"params": c, "status": status, "key": key, "res": res, "phase": phase}
+            evaluated.append(rec)
+            out.append(rec)
+            if res["status"] == "ok":
+                m = res["mean"]
+                log(f"  {law} {phase:7s} #{len(evaluated):3d} {status:11s} E_XY {m['E_XY']:.5f} "
+                    f"dtau {m['dtau_rms']:6.2f} peak {m['tau_peak']:6.0f} " +
+                    " ".join(f"{n.split('.')[1]}={v[0] if isinstance(v, list) else v:.4g}" for n, v in c.items()))
+            else:
+                log(f"  {law} {phase:7s} #{len(evaluated):3d} {status:11s} {res.get('msg', '')[:100]}")
+        return out
+
+    # Phase 0: the configuration's own set (no --set for the searched keys beyond their values).
+    best = run([start], "start")[0]
+    start_rec = best
+    # Phase 1: Latin hypercube over the ranges.
+    n_rand = max(0, int(round(RANDOM_FRACTION * n_evals)) - 1)
+    if n_rand:
+        d = len(space)
+        lhs = (np.stack([rng.permutation(n_rand) for _ in range(d)], axis=1) + rng.random((n_rand, d))) / n_rand
+        cands = [{sp[0]: from_u(sp, u[i]) for i, sp in enumerate(space)} for u in lhs]
+        for rec in run(cands, "random"):
+            if rec["key"] < best["key"]:
+                best = rec
+    # Phase 2: coordinate refinement.
+    left = n_evals - len(evaluated)
+    step = STEP0
+    while left >= 1 and step >= STEP_MIN:
+        improved = False
+        for sp in space:
+            if left < 1:
+                break
+            u0 = {s[0]: to_u(s, best["params"][s[0]]) for s in space}
+            trials = []
+            if sp[1] == "choice":
+                n = len(sp[2])
+                i0 = min(int(u0[sp[0]] * n), n - 1)
+                moves = [(i + 0.5) / n for i in (i0 - 1, i0 + 1) if 0 <= i < n]
+            else:
+                moves = [min(1.0, u0[sp[0]] + step), max(0.0, u0[sp[0]] - step)]
+            for u in moves:
+                c = dict(best["params"])
+                c[sp[0]] = from_u(sp, u)
+                if c[sp[0]] != best["params"][sp[0]] and c not in trials:
+                    trials.append(c)
+            trials = trials[:left]
+            if not trials:
+                continue
+            recs = run(trials, f"s{step:.3g}")
+            left -= len(recs)
+            r = min(recs, key=lambda x: x["key"])
+            if r["key"] < best["key"]:
+                best, improved = r, True
+        if not improved:
+            step /= 2
+    feasible = sorted([r for r in evaluated if r["status"] == "feasible"], key=lambda r: r["key"])
+    return {"best": best, "start": start_rec, "counts": counts, "n_candidates": len(evaluated),
+            "top": feasible[:5], "final_step": step}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    ap.add_argument("--config", default=str(ROOT / "config" / "ufm.ini"))
+    ap.add_argument("--closedloop", default=str(ROOT / "build" / "tools" / "closedloop"))
+    ap.add_argument("--model", default=None, help="bullet or amm (default: the configuration's [plant] model)")
+    ap.add_argument("--seeds", default=None, help="sensor-noise seeds; the score is the mean over them (default 1,2,3)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--budget-evals", type=int, default=None,
+                    help="candidate evaluations over all laws (each runs every seed); default 360 (--quick: 24)")
+    ap.add_argument("--quick", action="store_true", help="a short run: 24 candidate evaluations, seed 1 only")
+    ap.add_argument("--laws", default=",".join(LAWS), help="subset, ANFSMC first if given")
+    ap.add_argument("--margin", type=float, default=0.10, help="effort budget: ANFSMC's times (1 + margin)")
+    ap.add_argument("--anfsmc-effort", default="start",
+                    help="ANFSMC's own effort cap: start (1 + margin times its configured set's), none, or a dtau_rms")
+    ap.add_argument("--settle", type=float, default=1.0, help="stability: joint error checked after this [s]")
+    ap.add_argument("--e-max", type=float, default=0.1, help="stability: joint error bound after --settle [rad]")
+    ap.add_argument("--rng-seed", type=int, default=2024)
+    ap.add_argument("--run-timeout", type=float, default=120.0)
+    ap.add_argument("--record", default=None, help="search record JSON (default: tuning.json beside the config)")
+    ap.add_argument("--dry-run", action="store_true", help="print the edits and the record, write nothing")
+    a = ap.parse_args(argv)
+    if a.seeds is None:
+        a.seeds = "1" if a.quick else "1,2,3"
+    if a.budget_evals is None:
+        a.budget_evals = 24 if a.quick else 360
+    a.seeds = [int(s) for s in a.seeds.split(",") if s.strip()]
+    laws = [l.strip() for l in a.laws.split(",") if l.strip()]
+    if any(l not in LAWS for l in laws) or not laws:
+        raise SystemExit(f"tune: --laws must be among {LAWS}")
+    if not os.access(a.closedloop, os.X_OK):
+        raise SystemExit(f"tune: no closedloop binary at {a.closedloop} (build first, or --closedloop)")
+    a.config = str(pathlib.Path(a.config).resolve())
+    record_path = pathlib.Path(a.record) if a.record else pathlib.Path(a.config).with_name("tuning.json")
+    cfg = read_config(a.config)
+    a.model = a.model or cfg["plant"]["model"]
+    log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+
+    weights = {l: len(SPACE[l]) + 2 for l in laws}
+    alloc = {l: max(2, int(round(a.budget_evals * w / sum(weights.values())))) for l, w in weights.items()}
+    rng = np.random.default_rng(a.rng_seed)
+    t0 = time.monotonic()
+    tuner = Tuner(a, cfg)
+    results, budget, anfsmc_cap = {}, None, None
+    shared = {}  # ANFSMC's tuned [anfsmc], [sta], [obs]: the comparison laws' fixed part
+    try:
+        for law in laws:
+            start = {sp[0]: config_value(cfg, sp[0]) for sp in SPACE[law]}
+            fixed = {} if law == "ANFSMC" else dict(shared)
+            b = budget
+            if law == "ANFSMC":
+                b = anfsmc_cap = None
+                if a.anfsmc_effort == "start":
+                    res = tuner.evaluate("ANFSMC", [start], {})[0]
+                    if res["status"] != "ok":
+                        raise SystemExit(f"tune: ANFSMC at the configuration's gains is {res['status']}")
+                    b = {k: (1 + a.margin) * res["mean"][k] for k in ("tau_peak", "dtau_rms")}
+                elif a.anfsmc_effort != "none":
+                    b = {"tau_peak": math.inf, "dtau_rms": float(a.anfsmc_effort)}
+                anfsmc_cap = b
+            if law != "ANFSMC" and b is None:
+                # ANFSMC not tuned in this run: its budget is measured at the configuration's set.
+                log("tune: ANFSMC not in --laws: budget from ANFSMC at the configuration's gains")
+                res = tuner.evaluate("ANFSMC", [{}], {})[0]
+                if res["status"] != "ok":
+                    raise SystemExit(f"tune: ANFSMC at the configuration's gains is {res['status']}")
+                budget = {k: (1 + a.margin) * res["mean"][k] for k in ("tau_peak", "dtau_rms")}
+                b = budget
+            log(f"tune: {law}: {alloc[law]} candidates x {len(a.seeds)} seeds"
+                + (f", budget tau_peak <= {b['tau_peak']:.1f}, dtau_rms <= {b['dtau_rms']:.2f}" if b else ""))
+            r = tune_law(tuner, law, alloc[law], fixed, start, b, rng, log)
+            results[law] = r
+            if r["best"]["status"] not in ("feasible",):
+                log(f"tune: {law}: NO feasible candidate (best is {r['best']['status']})")
+            if law == "ANFSMC":
+                if r["best"]["status"] != "feasible":
+                    raise SystemExit("tune: ANFSMC has no stable set: cannot define the effort budget")
+                shared = dict(r["best"]["params"])
+                m = r["best"]["res"]["mean"]
+                budget = {k: (1 + a.margin) * m[k] for k in ("tau_peak", "dtau_rms")}
+    finally:
+        tuner.close()
+    wall = time.monotonic() - t0
+
+    # Edits to the configuration: the searched keys whose value changed.
+    edits = {}
+    for law, r in results.items():
+        if r["best"]["status"] != "feasible":
+            continue
+        for name, v in r["best"]["params"].items():
+            if v != config_value(cfg, name):
+                sec, key = name.split(".", 1)
+                edits[(sec, key)] = format_value(v)
+
+    def law_doc(law, r):
+        def rec(x):
+            d = {"params": x["params"], "status": x["status"]}
+            if x["res"]["status"] == "ok":
+                d["mean"] = x["res"]["mean"]
+                d["per_seed"] = x["res"]["per_seed"]
+            else:
+                d["msg"] = x["res"].get("msg", "")
+            return d
+        return {"space": space_doc(law), "candidates": r["n_candidates"], "runs": r["n_candidates"] * len(a.seeds),
+                "counts": r["counts"], "infeasible": sum(v for k, v in r["counts"].items() if k != "feasible"),
+                "start": rec(r["start"]), "best": rec(r["best"]), "top5": [rec(x) for x in r["top"]],
+                "final_step": r["final_step"],
+                "fixed_from_ANFSMC": sorted(shared) if law != "ANFSMC" else []}
+
+    doc = {
+        "tool": "tools/tune.py",
+        "date_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "config": os.path.relpath(a.config, ROOT) if a.config.startswith(str(ROOT)) else a.config,
+        "closedloop": os.path.relpath(a.closedloop, ROOT) if os.path.abspath(a.closedloop).startswith(str(ROOT)) else a.closedloop,
+        "model": a.model,
+        "window": [tuner.base["window_start"], tuner.base["duration"]],
+        "seeds": a.seeds,
+        "score": "mean over the seeds of E_XY (analyze.metrics on the window); budget on the mean "
+                 "tau_peak and mean dtau_rms; stability on every seed",
+        "stability": {"settle_s": a.settle, "e_max_rad": a.e_max,
+                      "also": "closedloop exit 0, finite, reaches the configured duration"},
+        "effort_margin": a.margin,
+        "budget": budget,
+        "anfsmc_effort": a.anfsmc_effort,
+        "anfsmc_cap": {k: (v if math.isfinite(v) else None) for k, v in anfsmc_cap.items()} if anfsmc_cap else None,
+        "method": {
+            "rng": f"numpy default_rng({a.rng_seed})",
+            "phases": [
+                "candidate 0: the configuration's set",
+                f"Latin hypercube over the ranges ({int(100 * RANDOM_FRACTION)} % of the law's candidates)",
+                f"coordinate refinement in normalised coordinates, step {STEP0} halving to {STEP_MIN}",
+            ],
+            "per_joint": "per-joint gains searched equal for both joints",
+            "rounding": "values rounded to 4 significant digits before they are run",
+            "ranking": "feasible by mean E_XY < over budget by relative excess < unstable/failed < refused",
+            "allocation": "budget_evals split in proportion to (parameters + 2)",
+        },
+        "budget_evals": a.budget_evals,
+        "allocation": alloc,
+        "candidates": sum(r["n_candidates"] for r in results.values()),
+        "runs": tuner.runs,
+        "wall_s": round(wall, 1),
+        "workers": a.workers,
+        "laws": {law: law_doc(law, r) for law, r in results.items()},
+        "edits": {f"{s}.{k}": v for (s, k), v in edits.items()},
+    }
+
+    log(f"tune: {doc['candidates']} candidates, {tuner.runs} runs, {wall:.0f} s")
+    print(f"{'law':7s} {'status':9s} {'E_XY':>8s} {'E_th1':>8s} {'E_th2':>8s} {'w_A':>9s} {'tau_peak':>8s} {'dtau_rms':>8s}   (start E_XY, dtau)")
+    for law, r in results.items():
+        b, s = r["best"], r["start"]
+        if b["res"]["status"] == "ok":
+            m = b["res"]["mean"]
+            st = (f"{s['res']['mean']['E_XY']:.5f}, {s['res']['mean']['dtau_rms']:.2f}"
+                  if s["res"]["status"] == "ok" else s["res"]["status"])
+            print(f"{law:7s} {b['status']:9s} {m['E_XY']:8.5f} {m['E_theta1']:8.5f} {m['E_theta2']:8.5f} "
+                  f"{m['w_A']:9.3e} {m['tau_peak']:8.1f} {m['dtau_rms']:8.2f}   ({st})")
+        else:
+            print(f"{law:7s} {b['status']}")
+    for (s, k), v in edits.items():
+        print(f"[{s}] {k} = {v}")
+    if a.dry_run:
+        print(json.dumps(doc, indent=1))
+        print("tune: --dry-run: nothing written")
+        return 0
+    p = pathlib.Path(a.config)
+    if edits:
+        p.write_text(edit_ini(p.read_text(), edits))
+    record_path.write_text(json.dumps(doc, indent=1) + "\n")
+    print(f"tune: wrote {len(edits)} values into {p} and the record {record_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
