@@ -48,9 +48,13 @@ def read_log(path: str) -> dict:
             continue
         m = dec.decode(ev.data)
         seq = m.header.seq
-        if ev.channel in last and seq != last[ev.channel] + 1:
-            gaps[ev.channel] += max(0, seq - last[ev.channel] - 1)
-        last[ev.channel] = seq
+        # Sequence numbers are per publisher: events come from both nodes on one channel.
+        key = (ev.channel, getattr(m, "node", ""))
+        if key in last and seq != last[key] + 1:
+            gaps[ev.channel] += max(0, seq - last[key] - 1)
+        elif key not in last and seq != 0:
+            gaps[ev.channel] += seq  # the first messages of this publisher are missing
+        last[key] = seq
         out[ev.channel].append(m)
     out["gaps"] = gaps
     return out

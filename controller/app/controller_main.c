@@ -322,7 +322,8 @@ static void busy_stall(double seconds)
     }
 }
 
-static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_info_t *ci, int64_t period)
+static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_info_t *ci, int64_t period,
+                           int32_t injected_ns)
 {
     ufm_loop_timing_t lt;
     memset(&lt, 0, sizeof lt);
@@ -336,6 +337,7 @@ static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_i
     lt.miss_cause = (int8_t)ci->miss;
     lt.misses_wakeup = per->misses_wakeup;
     lt.misses_exec = per->misses_exec;
+    lt.injected_stall_ns = injected_ns;
     ufm_tel_timing(p->tel, &lt);
 }
 
@@ -389,9 +391,11 @@ static int run(proc_t *p)
         }
         supervise(p, fresh_set, ufm_real_ns());
         /* Counted in stalls, not cycle numbers: the skip policy jumps over cycle indices. */
+        int32_t injected_ns = 0;
         if (p->cli.stall_cycle >= 0 && cycle >= p->cli.stall_cycle && p->stalls_done < p->cli.stall_count) {
             busy_stall(p->cli.stall_periods * p->cfg.ctl.dt);
             p->stalls_done++;
+            injected_ns = (int32_t)llround(p->cli.stall_periods * p->cfg.ctl.dt * 1e9);
         }
         double tau[2];
         uint8_t mode;
@@ -415,7 +419,7 @@ static int run(proc_t *p)
             }
         }
         if (!p->cli.lockstep) /* wall-clock timing only means something in real time */
-            publish_timing(p, &per, &ci, period);
+            publish_timing(p, &per, &ci, period, injected_ns);
         publish_state(p, tau, p->cli.lockstep ? stamp(p) : ci.deadline_ns);
         if (cycle % 1000 == 0)
             publish_bus_stats(p, stamp(p));
