@@ -1,0 +1,6 @@
+# The paper's scenario over a faulty bus: 5 % frame loss, and delay jitter of two periods.
+ufm_command_test(NAME robustness_faulty_bus
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_robust.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/out
+  LABELS faults integration NETNS TIMEOUT 300)
+set_tests_properties(robustness_faulty_bus PROPERTIES RUN_SERIAL TRUE
+  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
