@@ -132,14 +132,20 @@ def figures(out: pathlib.Path, data: dict) -> list:
         fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
         ax[0].plot(s["t"], s["q1"], "k", lw=1, label="q1 (true)")
         ax[0].plot(s["t"], s["q1_meas"], "r--", lw=0.8, label="q1 from the strain gauges")
-        ax[1].plot(s["t"], s["z1h1"], "b", lw=0.8, label="zeta1_hat, mode 1")
-        ax[1].plot(s["t"], s["z2h1"], "g", lw=0.8, label="zeta2_hat, mode 1")
+        if np.any(s["z1h1"] != 0) or np.any(s["z2h1"] != 0):
+            ax[1].plot(s["t"], s["z1h1"], "b", lw=0.8, label="zeta1_hat, mode 1")
+            ax[1].plot(s["t"], s["z2h1"], "g", lw=0.8, label="zeta2_hat, mode 1")
+        else:
+            # An all-zero trace would read as a perfect estimate; the observer simply did not run.
+            ax[1].text(0.5, 0.5, "fast-subsystem law off ([fast] enabled = 0):\nno fast-observer estimates",
+                       ha="center", va="center", transform=ax[1].transAxes)
         ax[0].set_ylabel("q1 [m]")
         ax[1].set_ylabel("fast observer (eq. 52)")
         ax[1].set_xlabel("t [s]")
         for a in ax:
             a.grid(alpha=0.3)
-            a.legend(fontsize=8)
+            if a.get_legend_handles_labels()[0]:
+                a.legend(fontsize=8)
         fig.suptitle("Fast subsystem: measured mode and HOSM estimates, ANFSMC")
         save(fig, "observer_fast.png")
     return made
