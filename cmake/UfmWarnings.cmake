@@ -1,4 +1,4 @@
-# Compiler flags every target of ours gets through ufm_target_defaults(). Never -ffast-math: it lets
+# Compiler flags every target of ours gets through ufm_target_defaults(). Never fast-math (the -f flag): it lets
 # the compiler delete the isnan/isinf guards the safe state depends on (SPEC section 5).
 add_library(ufm_defaults INTERFACE)
 target_compile_options(ufm_defaults INTERFACE
