@@ -23,6 +23,7 @@ set_target_properties(ufm_plant_bullet PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_executable(bench_plant_rtf bench/bench_plant_rtf.c)
 ufm_target_defaults(bench_plant_rtf)
 target_link_libraries(bench_plant_rtf PRIVATE ufm_plant_bullet)
+target_include_directories(bench_plant_rtf PRIVATE ${PROJECT_SOURCE_DIR}/tests/fixtures)
 set_target_properties(bench_plant_rtf PROPERTIES LINKER_LANGUAGE CXX)
 ufm_add_bench(bench_plant_rtf)
 

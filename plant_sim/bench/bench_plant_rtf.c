@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <time.h>
 
+#include "spec_params.h"
 #include "ufm/plant/bullet_plant.h"
 
 /* CPU time of this (single-threaded) process: what one core delivers, unaffected by other load
@@ -34,26 +35,7 @@ static ufm_carrier_t carrier_at(double t)
 int main(void)
 {
     const double pi = 3.14159265358979323846;
-    ufm_arm_params_t p = {0};
-    p.l0 = 2.0;
-    p.l1 = 0.975;
-    p.l2 = 1.0;
-    p.rho1 = 13.507;
-    p.rho2 = 12.363;
-    p.EI = 5.3125e4;
-    p.m_tip = 2.0;
-    p.g = 9.81;
-    p.zeta[0] = 0.01;
-    p.zeta[1] = 0.10;
-    p.J_hub[0] = 0.01;
-    p.J_hub[1] = 0.01;
-    p.water = 1;
-    p.rho_f = 1025.9;
-    p.C_D = 1.1;
-    p.C_M = 1.0;
-    p.D = 0.05;
-    p.A_d = pi * p.D * p.D / 4.0;
-    p.n_units = 10;
+    ufm_arm_params_t p = ufm_spec_arm_params(); /* the arm of SPEC section 2 */
 
     ufm_bullet_options_t opt;
     ufm_bullet_default_options(&opt);
