@@ -146,6 +146,7 @@ int main(int argc, char **argv)
     std::FILE *f = std::strcmp(out, "-") == 0 ? stdout : std::fopen(out, "w");
     if (!f) {
         std::fprintf(stderr, "closedloop: cannot write %s: %s\n", out, std::strerror(errno));
+        ufm_plant_destroy(plant);
         return 2;
     }
     std::fprintf(f, "t,th1_ref,th2_ref,th1,th2,x_ref,y_ref,x,y,w_tip,q1,q2,tau1,tau2,tau_slow1,tau_slow2,"
