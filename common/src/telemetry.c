@@ -246,6 +246,7 @@ int ufm_tel_can_stats(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const char 
     m->rx_bad_range = (int64_t)mb->bad_range;
     m->rx_lost = (int64_t)ufm_can_mailbox_lost(mb);
     m->rx_repeated = (int64_t)ufm_can_mailbox_repeated(mb);
+    m->rx_late = (int64_t)ufm_can_mailbox_late(mb);
     snprintf(r.u.bus.iface, sizeof r.u.bus.iface, "%s", iface ? iface : "");
     return push(t, &r);
 }

@@ -58,7 +58,7 @@ int ufm_can_mailbox_put(ufm_can_mailbox_t *mb, const ufm_can_frame_t *f)
     default: mb->unknown_id++; return -1;
     }
     if (ufm_can_seq_update(&mb->seq[s], c) < 0)
-        return -1; /* a repeat of the frame we already have */
+        return -1; /* a repeat of the frame we already have, or older data than it (late) */
     switch (s) {
     case UFM_MSG_TORQUE: mb->torque = m.torque; break;
     case UFM_MSG_JOINTS: mb->joints = m.joints; break;
@@ -79,6 +79,14 @@ uint64_t ufm_can_mailbox_lost(const ufm_can_mailbox_t *mb)
     uint64_t n = 0;
     for (int s = 0; s < UFM_MSG_COUNT; ++s)
         n += mb->seq[s].lost;
+    return n;
+}
+
+uint64_t ufm_can_mailbox_late(const ufm_can_mailbox_t *mb)
+{
+    uint64_t n = 0;
+    for (int s = 0; s < UFM_MSG_COUNT; ++s)
+        n += mb->seq[s].late;
     return n;
 }
 

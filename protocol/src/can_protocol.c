@@ -315,6 +315,7 @@ int ufm_can_seq_update(ufm_can_seq_t *s, uint8_t c)
     if (!s->have) {
         s->have = 1;
         s->last = c;
+        s->missing = 0;
         s->received++;
         return 0;
     }
@@ -322,10 +323,26 @@ int ufm_can_seq_update(ufm_can_seq_t *s, uint8_t c)
         s->repeated++;
         return -1;
     }
+    const int behind = (s->last - c) & 0x0F;
+    if (behind <= UFM_CAN_SEQ_LATE_WINDOW) {
+        s->late++;
+        if (s->missing & (1u << c)) {
+            s->missing &= (uint16_t)~(1u << c);
+            s->lost--;
+        }
+        return -2;
+    }
     /* A 4-bit counter cannot tell 16 lost frames from none: watchdogs on time cover that. */
-    int gap = (int)((c - s->last - 1) & 0x0F);
+    const int gap = (c - s->last - 1) & 0x0F;
+    for (int k = 1; k <= gap; ++k)
+        s->missing |= (uint16_t)(1u << ((s->last + k) & 0x0F));
     s->lost += (uint64_t)gap;
     s->received++;
     s->last = c;
+    /* Only the window behind the new newest frame can still come late. */
+    uint16_t keep = 0;
+    for (int k = 1; k <= UFM_CAN_SEQ_LATE_WINDOW; ++k)
+        keep |= (uint16_t)(1u << ((c - k) & 0x0F));
+    s->missing &= keep;
     return gap;
 }

@@ -5,11 +5,11 @@
  *   loss     the mailbox's lost count is exactly the dropped frames (less any dropped at the end,
  *            which no later counter can reveal); bursts are burst frames long
  *   corrupt  every corrupted frame is refused as a CRC error, and only those
- *   counter  every rewritten counter shows in the counters: lost + 15 * repeated = 16 per fault
- *            (for isolated ones: adjacent faults, or the first or last frame, can add less)
+ *   counter  every rewritten counter shows in the counters (lost, repeated or late), and costs
+ *            at most 1 + UFM_CAN_SEQ_LATE_WINDOW real frames
  *   dup      every duplicate is refused as a repeat; nothing is lost
- *   reorder  both frames of a swapped pair are accepted (a 4-bit counter cannot tell a late frame
- *            from 15 lost ones): lost = 16 per swap
+ *   reorder  of a swapped pair the newer frame is used and the older one refused as late (it
+ *            must not overwrite newer data): late = reordered, nothing lost, values in order
  *   unknown  every inserted frame is refused as an unknown id, the stream is untouched
  *   flood    every flood frame is refused as an unknown id, and every valid frame still arrives
  *   delay    every frame arrives at least delay - jitter late, in order (upper bound generous)
@@ -186,8 +186,12 @@ START_TEST(test_counter_corruption_detected)
     run("counter=0.005,seed=11", N, PACE, &r);
     ck_assert_uint_gt(r.fs.counter_corrupted, 4);
     ck_assert_uint_eq(r.mb.bad_crc, 0); /* resealed: only the counters can tell */
-    uint64_t lost = ufm_can_mailbox_lost(&r.mb), rep = ufm_can_mailbox_repeated(&r.mb);
-    ck_assert_uint_eq(lost + 15 * rep, 16 * r.fs.counter_corrupted);
+    uint64_t lost = ufm_can_mailbox_lost(&r.mb), rep = ufm_can_mailbox_repeated(&r.mb),
+             late = ufm_can_mailbox_late(&r.mb);
+    /* Each rewrite is seen: the frame itself comes early (a gap), again or late, and none of
+     * these happen on the clean stream. */
+    ck_assert_uint_ge(lost + rep + late, r.fs.counter_corrupted);
+    ck_assert_int_ge(r.accepted, N - (int)((1 + UFM_CAN_SEQ_LATE_WINDOW) * r.fs.counter_corrupted));
 }
 END_TEST
 
@@ -208,9 +212,10 @@ START_TEST(test_reorder_swaps)
     run_t r;
     run("reorder=0.02,seed=9", N, PACE, &r);
     ck_assert_uint_gt(r.fs.reordered, 10);
-    ck_assert(!r.in_order);
-    ck_assert_int_eq(r.accepted, N);
-    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), 16 * r.fs.reordered);
+    ck_assert(r.in_order); /* the mailbox never went back to older data */
+    ck_assert_int_eq(r.accepted, N - (int)r.fs.reordered);
+    ck_assert_uint_eq(ufm_can_mailbox_late(&r.mb), r.fs.reordered);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&r.mb), 0);
     ck_assert_uint_eq(ufm_can_mailbox_repeated(&r.mb), 0);
 }
 END_TEST

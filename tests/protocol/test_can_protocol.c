@@ -157,11 +157,37 @@ START_TEST(test_rolling_counter)
     ck_assert_int_eq(ufm_can_seq_update(&s, 15), 0);
     ck_assert_int_eq(ufm_can_seq_update(&s, 0), 0);  /* wraps */
     ck_assert_int_eq(ufm_can_seq_update(&s, 0), -1); /* duplicate */
-    ck_assert_int_eq(ufm_can_seq_update(&s, 3), 2);  /* 1 and 2 lost */
-    ck_assert_int_eq(ufm_can_seq_update(&s, 2), 14); /* reordered: looks like a long gap */
-    ck_assert_uint_eq(s.received, 5);
-    ck_assert_uint_eq(s.lost, 16);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 3), 2);  /* 1 and 2 lost ... */
+    ck_assert_uint_eq(s.lost, 2);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 2), -2); /* ... then 2 comes late: refused, not lost */
+    ck_assert_uint_eq(s.lost, 1);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 2), -2); /* again: still late, no longer "found" */
+    ck_assert_uint_eq(s.lost, 1);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 4), 0);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 1), -2); /* 3 behind: late; it was counted lost */
+    ck_assert_uint_eq(s.lost, 0);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 0), 11); /* 4 behind: a new lap after 11 lost */
+    ck_assert_uint_eq(s.received, 6);
+    ck_assert_uint_eq(s.lost, 11);
     ck_assert_uint_eq(s.repeated, 1);
+    ck_assert_uint_eq(s.late, 3);
+    /* A swapped pair: the newer frame is used, the older one refused, nothing counted lost. */
+    ufm_can_seq_t r = {0};
+    const uint8_t order[] = {0, 1, 3, 2, 4, 6, 5, 7};
+    int used = 0;
+    for (size_t i = 0; i < sizeof order; ++i)
+        used += ufm_can_seq_update(&r, order[i]) >= 0;
+    ck_assert_int_eq(used, 6);
+    ck_assert_uint_eq(r.lost, 0);
+    ck_assert_uint_eq(r.late, 2);
+    /* Counted-lost marks older than the window are forgotten: 8 - 3 is 5 behind, a new lap. */
+    ufm_can_seq_t w = {0};
+    ufm_can_seq_update(&w, 0);
+    ck_assert_int_eq(ufm_can_seq_update(&w, 4), 3); /* 1, 2, 3 lost */
+    ck_assert_int_eq(ufm_can_seq_update(&w, 8), 3); /* 5, 6, 7 lost */
+    ck_assert_int_eq(ufm_can_seq_update(&w, 3), 10); /* not late: 3 is 5 behind 8 */
+    ck_assert_uint_eq(w.late, 0);
+    ck_assert_uint_eq(w.lost, 16);
 }
 END_TEST
 
@@ -200,6 +226,15 @@ START_TEST(test_mailbox_classifies)
     ck_assert_double_eq_tol(mb.joints.theta[0], 3.3, 1e-6);
     ck_assert_uint_eq(ufm_can_mailbox_lost(&mb), 2);
     ck_assert_uint_eq(ufm_can_mailbox_repeated(&mb), 1);
+    /* Counter 6 arrives after 7: older data, refused; the value stays 7's, 6 is no longer lost. */
+    j.theta[0] = 3.2;
+    ufm_can_encode_joints(&j, 6, &f);
+    mb.fresh = 0;
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), -1);
+    ck_assert_double_eq_tol(mb.joints.theta[0], 3.3, 1e-6);
+    ck_assert_uint_eq(mb.fresh, 0);
+    ck_assert_uint_eq(ufm_can_mailbox_late(&mb), 1);
+    ck_assert_uint_eq(ufm_can_mailbox_lost(&mb), 1);
 }
 END_TEST
 

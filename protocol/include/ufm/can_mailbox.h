@@ -1,7 +1,8 @@
 /* Receive side of the protocol for one node: every frame goes through ufm_can_mailbox_put, which
  * decodes it, keeps the latest value of each message with its receive time and counter, and
  * classifies what it refuses (unknown or unexpected id, wrong length, CRC, raw range, duplicate
- * counter). A refused frame never changes a value. No allocation, no I/O. */
+ * or late counter). A refused frame never changes a value, and a late frame never replaces newer
+ * data (ufm_can_seq_update). No allocation, no I/O. */
 #ifndef UFM_CAN_MAILBOX_H
 #define UFM_CAN_MAILBOX_H
 
@@ -49,13 +50,15 @@ void ufm_can_mailbox_init(ufm_can_mailbox_t *mb, uint32_t accept);
 
 /**
  * Take one frame. Returns the slot it updated, or -1 if it was refused (and counted):
- * unknown or not-accepted id, wrong length, CRC, raw range, or a repeated counter.
+ * unknown or not-accepted id, wrong length, CRC, raw range, a repeated or a late counter.
  */
 int ufm_can_mailbox_put(ufm_can_mailbox_t *mb, const ufm_can_frame_t *f);
 
-/** Frames lost according to the rolling counters, and duplicates, summed over all slots. */
+/** Frames lost according to the rolling counters, duplicates, and late frames, summed over all
+ *  slots. */
 uint64_t ufm_can_mailbox_lost(const ufm_can_mailbox_t *mb);
 uint64_t ufm_can_mailbox_repeated(const ufm_can_mailbox_t *mb);
+uint64_t ufm_can_mailbox_late(const ufm_can_mailbox_t *mb);
 
 #ifdef __cplusplus
 }

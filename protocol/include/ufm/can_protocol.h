@@ -81,16 +81,29 @@ ufm_can_status_t ufm_can_decode_carrier_rate(const ufm_can_frame_t *f, ufm_msg_c
 ufm_can_status_t ufm_can_decode_ctrl_status(const ufm_can_frame_t *f, ufm_msg_ctrl_status_t *m, uint8_t *counter);
 ufm_can_status_t ufm_can_decode_plant_status(const ufm_can_frame_t *f, ufm_msg_plant_status_t *m, uint8_t *counter);
 
+/** Frames at most this many counters behind the newest accepted one are taken as late (reordered
+ *  or delayed) rather than as the 13-15 frames a 4-bit counter would otherwise imply were lost.
+ *  The fault transport's reorder swaps neighbours and a 2-period jitter moves a frame by at most
+ *  2; a real burst of 16 - 3 = 13 to 15 lost frames then costs at most 3 more refused frames. */
+#define UFM_CAN_SEQ_LATE_WINDOW 3
+
 /** Rolling-counter bookkeeping for one received message stream. */
 typedef struct {
     int have;          /**< 0 until the first frame */
-    uint8_t last;      /**< last counter seen */
-    uint64_t received, lost, repeated;
+    uint8_t last;      /**< counter of the newest accepted frame */
+    uint16_t missing;  /**< bit c: counter c was skipped (counted lost) within the late window */
+    uint64_t received; /**< frames accepted */
+    uint64_t lost;     /**< frames skipped by the counter and not (yet) seen late */
+    uint64_t repeated; /**< frames with the newest counter again (duplicates, re-sends) */
+    uint64_t late;     /**< frames within UFM_CAN_SEQ_LATE_WINDOW behind the newest: refused */
 } ufm_can_seq_t;
 
 /**
- * Account for a frame with counter @p c. Returns the number of frames missing before it
- * (0 for the expected counter), or -1 if it repeats the last counter (a duplicate: ignore it).
+ * Account for a frame with counter @p c. Returns the number of frames missing before it (0 for
+ * the expected counter) if it is to be used; -1 if it repeats the newest counter (a duplicate);
+ * -2 if it is late: 1 to UFM_CAN_SEQ_LATE_WINDOW behind the newest (older data than what the
+ * node already has, so it must not overwrite it; a late frame that had been counted lost is
+ * moved from lost to late).
  */
 int ufm_can_seq_update(ufm_can_seq_t *s, uint8_t c);
 
