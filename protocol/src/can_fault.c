@@ -42,6 +42,7 @@ struct ufm_can_fault {
     params_t p;
     ufm_can_bus_t *inner;
     int epfd, tfd;
+    int64_t armed; /* expiry the timer is set to (-1: disarmed) */
     char name[96];
     uint64_t rng;
     unsigned burst_left;
@@ -210,6 +211,7 @@ ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size
         return UFM_BUS_E_SYS;
     }
     fl->epfd = fl->tfd = -1;
+    fl->armed = -1;
     fl->p.burst = 1;
     fl->p.hold_ns = 10000000;
     fl->p.seed = 1;
@@ -397,7 +399,12 @@ static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t r
     flood(fl, &f, due);
 }
 
-/* The timer fires at the next time a frame becomes due (head of the queue or the held frame). */
+/* The timer fires at the next time a frame becomes due (head of the queue or the held frame).
+ * Its expirations are never read: timerfd_settime clears them, so the descriptor stays readable
+ * from the due time until the next re-arm or disarm, as "a frame may be due" wants. Re-arming
+ * costs a timer reprogramming (measured: 73 % of a flooded controller's time when it was done
+ * per frame), so it is skipped when the timer already says the right thing: set to this time,
+ * or fired already and the next frame is due already too. */
 static void arm_timer(ufm_can_fault_t *fl)
 {
     int64_t t = -1;
@@ -405,23 +412,28 @@ static void arm_timer(ufm_can_fault_t *fl)
         t = fl->q[fl->head].due;
     if (fl->have_held && (t < 0 || fl->held_deadline < t))
         t = fl->held_deadline;
+    if (t >= 0 && t < 1)
+        t = 1; /* 0 would disarm it; any past time fires at once */
+    if (t == fl->armed)
+        return;
+    if (t >= 0 && fl->armed >= 0) {
+        const int64_t now = now_ns(CLOCK_MONOTONIC);
+        if (t <= now && fl->armed <= now)
+            return;
+    }
     struct itimerspec its;
     memset(&its, 0, sizeof its);
     if (t >= 0) {
-        if (t < 1)
-            t = 1; /* 0 would disarm it; any past time fires at once */
         its.it_value.tv_sec = (time_t)(t / 1000000000);
         its.it_value.tv_nsec = (long)(t % 1000000000);
     }
     (void)timerfd_settime(fl->tfd, TFD_TIMER_ABSTIME, &its, NULL);
+    fl->armed = t;
 }
 
 ufm_bus_status_t ufm_can_fault_recv_(ufm_can_fault_t *fl, ufm_can_frame_t *f, int64_t timeout_ns)
 {
     const int64_t deadline = timeout_ns > 0 ? now_ns(CLOCK_MONOTONIC) + timeout_ns : 0;
-    uint64_t expirations;
-    while (read(fl->tfd, &expirations, sizeof expirations) > 0) {
-    }
     for (;;) {
         int64_t mono = now_ns(CLOCK_MONOTONIC);
         if (fl->have_held && mono >= fl->held_deadline)
