@@ -16,6 +16,8 @@ set_source_files_properties(${gen}/ufm_can.c PROPERTIES COMPILE_OPTIONS "-w")
 add_library(ufm_protocol STATIC src/can_protocol.c src/can_bus.c src/can_mailbox.c ${gen}/ufm_can.c ${gen}/ufm_can_limits.h)
 # The fault: transport (fault injection behind the same interface; ufm/can_fault.h).
 target_sources(ufm_protocol PRIVATE src/can_fault.c)
+# Counters to fault reports (ufm/can_watch.h), used by both processes.
+target_sources(ufm_protocol PRIVATE src/can_watch.c)
 ufm_target_defaults(ufm_protocol)
 target_include_directories(ufm_protocol PUBLIC include PRIVATE ${gen})
 target_link_libraries(ufm_protocol PUBLIC m)

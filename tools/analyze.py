@@ -25,19 +25,20 @@ import numpy as np
 
 def _types():
     import lcm  # noqa: F401  (the generated modules need the lcm package only for LCM itself)
-    from ufm import ctrl_state_t, event_t, loop_timing_t, plant_truth_t
+    from ufm import bus_stats_t, ctrl_state_t, event_t, loop_timing_t, plant_truth_t
 
-    return ctrl_state_t, plant_truth_t, loop_timing_t, event_t
+    return ctrl_state_t, plant_truth_t, loop_timing_t, event_t, bus_stats_t
 
 
 def read_log(path: str) -> dict:
     """All messages of the log, decoded, by channel, plus sequence gaps per channel."""
     import lcm
 
-    ctrl_state_t, plant_truth_t, loop_timing_t, event_t = _types()
+    ctrl_state_t, plant_truth_t, loop_timing_t, event_t, bus_stats_t = _types()
     decoders = {
         "UFM_CTRL_STATE": ctrl_state_t, "UFM_PLANT_TRUTH": plant_truth_t,
         "UFM_TIMING_CTRL": loop_timing_t, "UFM_TIMING_PLANT": loop_timing_t, "UFM_EVENTS": event_t,
+        "UFM_BUS_STATS": bus_stats_t,
     }
     out = {ch: [] for ch in decoders}
     gaps = {ch: 0 for ch in decoders}

@@ -251,6 +251,33 @@ int ufm_tel_can_stats(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const char 
     return push(t, &r);
 }
 
+static int32_t report_code(ufm_can_watch_kind_t k)
+{
+    switch (k) {
+    case UFM_WATCH_LOST: return UFM_EVENT_T_EV_FRAME_LOST;
+    case UFM_WATCH_LATE: return UFM_EVENT_T_EV_FRAME_LATE;
+    case UFM_WATCH_REPEATED: return UFM_EVENT_T_EV_FRAME_REPEATED;
+    case UFM_WATCH_MALFORMED:
+    case UFM_WATCH_ERROR_FRAMES:
+    case UFM_WATCH_RX_DROPPED:
+    case UFM_WATCH_TX_FAILED: return UFM_EVENT_T_EV_BUS_ERROR;
+    default: return UFM_EVENT_T_EV_BAD_FRAME;
+    }
+}
+
+int ufm_tel_can_reports(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const ufm_can_report_t *r, int n)
+{
+    int pushed = 0;
+    for (int i = 0; i < n; ++i) {
+        char text[128];
+        snprintf(text, sizeof text, "%llu %s (%llu so far)", (unsigned long long)r[i].since,
+                 ufm_can_watch_what(r[i].kind), (unsigned long long)r[i].total);
+        pushed += ufm_tel_event(t, t_mono_ns, t_sim, UFM_EVENT_T_SEV_WARN, report_code(r[i].kind),
+                                (int64_t)r[i].total, (double)r[i].since, text);
+    }
+    return pushed;
+}
+
 uint64_t ufm_tel_dropped(const ufm_tel_t *t) { return ufm_ring_dropped(&t->ring); }
 
 uint64_t ufm_tel_published(const ufm_tel_t *t) { return atomic_load(&((ufm_tel_t *)t)->published); }

@@ -30,6 +30,7 @@
 #include "ufm/amm.h"
 #include "ufm/can_bus.h"
 #include "ufm/can_mailbox.h"
+#include "ufm/can_watch.h"
 #include "ufm/rt.h"
 #include "ufm/telemetry.h"
 
@@ -71,7 +72,8 @@ typedef struct {
     long long sets;           /* sensor sets consumed (lockstep) */
     uint8_t tx_counter, status_counter;
     int64_t t0_ns;            /* monotonic time of cycle 0 */
-    int64_t events[16];
+    int64_t events[32];
+    ufm_can_watch_t watch;    /* frame and bus faults -> events with counts */
     double t_run;             /* reference time of the current cycle [s] */
     ufm_can_frame_t last_torque; /* for lockstep re-sends */
     long stalls_done;            /* test hook bookkeeping */
@@ -168,7 +170,7 @@ static int64_t stamp(const proc_t *p)
 
 static void event(proc_t *p, int8_t sev, int32_t code, double value, const char *text)
 {
-    int64_t n = ++p->events[code & 15];
+    int64_t n = ++p->events[code & 31];
     /* Printed by the telemetry thread, never here: the control path does no blocking I/O. */
     ufm_tel_event(p->tel, stamp(p), p->t_run, sev, code, n, value, text);
 }
@@ -304,6 +306,16 @@ static int drain(proc_t *p, int64_t timeout_ns)
     return n;
 }
 
+/* Every faulty frame the node saw since the last report of its kind, as events with counts. */
+static void report_faults(proc_t *p)
+{
+    ufm_can_bus_stats_t bs = ufm_can_bus_stats(p->bus);
+    ufm_can_report_t r[UFM_WATCH_COUNT];
+    int n = ufm_can_watch_poll(&p->watch, &p->mb, &bs, stamp(p), r);
+    if (n > 0)
+        ufm_tel_can_reports(p->tel, stamp(p), p->t_run, r, n);
+}
+
 static void heartbeat(proc_t *p, long long cycle)
 {
     if (cycle % 100 != 0)
@@ -390,6 +402,7 @@ static int run(proc_t *p)
             counter = p->tx_counter++;
         }
         supervise(p, fresh_set, ufm_real_ns());
+        report_faults(p);
         /* Counted in stalls, not cycle numbers: the skip policy jumps over cycle indices. */
         int32_t injected_ns = 0;
         if (p->cli.stall_cycle >= 0 && cycle >= p->cli.stall_cycle && p->stalls_done < p->cli.stall_count) {
@@ -486,7 +499,10 @@ int main(int argc, char **argv)
     }
     fprintf(stderr, "ufm_controller: %s on %s, %s, %.0f Hz\n", ufm_ctl_law_name(p.cfg.ctl.law),
             ufm_can_bus_name(p.bus), p.cli.lockstep ? "lockstep" : "real-time", p.cfg.proc.rate_hz);
+    ufm_can_watch_init(&p.watch, 100000000); /* at most 10 reports of a kind a second */
     run(&p);
+    p.watch.min_interval_ns = 0; /* the last counts, whatever the time since the previous ones */
+    report_faults(&p);
     publish_bus_stats(&p, stamp(&p));
     ufm_tel_stop(p.tel);
     ufm_can_bus_close(p.bus);

@@ -24,6 +24,7 @@
 extern "C" {
 #include "ufm/can_bus.h"
 #include "ufm/can_mailbox.h"
+#include "ufm/can_watch.h"
 #include "ufm/plant/plant.h"
 #include "ufm/rt.h"
 #include "ufm/telemetry.h"
@@ -152,7 +153,8 @@ struct Plant {
     long long step = 0;
     uint8_t nav_counter = 0, status_counter = 0;
     int brakes = 0;
-    int64_t events[16] = {0};
+    int64_t events[32] = {0};
+    ufm_can_watch_t watch;  // frame and bus faults -> events with counts
 };
 
 // Header time of telemetry: the clock in real time; in lockstep the simulated time, so that a
@@ -170,10 +172,23 @@ void event(Plant *p, int8_t sev, int32_t code, const char *text)
 {
     ufm_plant_truth_state_t tr;
     ufm_plant_truth(p->plant, &tr);
-    ufm_tel_event(p->tel, stamp(p), tr.t, sev, code, ++p->events[code & 15], 0.0, text);
+    ufm_tel_event(p->tel, stamp(p), tr.t, sev, code, ++p->events[code & 31], 0.0, text);
 }
 
 void send(Plant *p, const ufm_can_frame_t *f) { ufm_can_bus_send(p->bus, f); }
+
+// Every faulty frame the node saw since the last report of its kind, as events with counts.
+void report_faults(Plant *p)
+{
+    const ufm_can_bus_stats_t bs = ufm_can_bus_stats(p->bus);
+    ufm_can_report_t r[UFM_WATCH_COUNT];
+    const int n = ufm_can_watch_poll(&p->watch, &p->mb, &bs, stamp(p), r);
+    if (n > 0) {
+        ufm_plant_truth_state_t tr;
+        ufm_plant_truth(p->plant, &tr);
+        ufm_tel_can_reports(p->tel, stamp(p), tr.t, r, n);
+    }
+}
 
 // The sensor frames of step k: joints and strain every period, navigation every 10, status every 100.
 void send_sensors(Plant *p)
@@ -278,9 +293,10 @@ int advance(Plant *p, double dt)
 
 int run_lockstep(Plant *p, double dt, long long n_steps)
 {
-    // Lockstep is as fast as the whole chain allows, and lcm-logger is part of the chain: above
-    // about [plant_process] lockstep_max_rtf times real time it starts to drop messages (its
-    // subscription queue is bounded), so the exchange is paced to at most that. 0: unpaced.
+    // Lockstep is as fast as the whole chain allows, and the logger is part of the chain: a bare
+    // lcm-logger drops messages at 2-4x real time on two busy cores (its LCM subscription queue
+    // holds 30), so the exchange can be paced to [plant_process] lockstep_max_rtf times real
+    // time. 0: unpaced (tools/run_stack.py runs lcm-logger with a deep queue).
     const double pace = p->proc.lockstep_max_rtf > 0 ? dt / p->proc.lockstep_max_rtf : 0.0;
     const int64_t t_start = ufm_mono_ns();
     for (p->step = 0; p->step < n_steps && !g_stop; ++p->step) {
@@ -316,6 +332,7 @@ int run_lockstep(Plant *p, double dt, long long n_steps)
             return 1;
         }
         apply_mode(p);
+        report_faults(p);
         if (advance(p, dt) != 0)
             return 1;
         publish_truth(p, stamp(p));
@@ -350,6 +367,7 @@ int run_realtime(Plant *p, double dt, long long n_steps)
             watchdog = 0;
             apply_mode(p);
         }
+        report_faults(p);
         if (advance(p, dt) != 0)
             return 1;
         ufm_period_end(&per, &ci);
@@ -435,9 +453,12 @@ int main(int argc, char **argv)
     std::fprintf(stderr, "ufm_plant: %s model on %s, %s, %lld periods of %.3f ms\n",
                  p.cfg.plant.model == UFM_PLANT_BULLET ? "Bullet" : "AMM", ufm_can_bus_name(p.bus),
                  p.cli.lockstep ? "lockstep" : "real-time", n_steps, dt * 1e3);
+    ufm_can_watch_init(&p.watch, 100000000);  // at most 10 reports of a kind a second
     event(&p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STARTED, "plant started");
     publish_truth(&p, stamp(&p));
     int rc = p.cli.lockstep ? run_lockstep(&p, dt, n_steps) : run_realtime(&p, dt, n_steps);
+    p.watch.min_interval_ns = 0;  // the last counts, whatever the time since the previous ones
+    report_faults(&p);
     event(&p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STOPPED, rc ? "plant stopped early" : "plant finished");
     publish_bus(&p, stamp(&p));
     ufm_tel_stop(p.tel);

@@ -1,10 +1,20 @@
-"""Closed-loop robustness over a faulty bus (real time, both processes, loopback bus inside a
-fault-injecting transport, private network namespace): the paper's scenario with 5 % random
-frame loss in both directions, and with a delay jitter of up to two periods, against a clean run.
-Each must stay stable (finite, no safe state, joint error after 1 s below 0.1 rad); the tracking
-errors are printed beside the clean run's.      check_robust.py BUILD_DIR OUT_DIR
+"""Closed-loop behaviour over a faulty bus: both processes in real time on the loopback bus inside
+the fault-injecting transport (ufm/can_fault.h), each fault injected on what both nodes receive,
+in a private network namespace.
+
+For every fault the stated behaviour is checked:
+  - the loop stays stable: finite, never in the safe state, both exit 0, joint error after 1 s
+    below 0.1 rad (the paper's scenario; loss5 and jitter2 run it whole and print the tracking
+    errors beside the clean run's, the others run 3 s);
+  - both nodes report the fault as LCM events with counts: for each kind of faulty frame the
+    fault produces (lost, late, repeated, bad CRC, unexpected id) there is an event of the
+    right code on each node, and the count of its last event equals the node's final bus
+    counter of that kind (nothing summarised away); the clean run has no such event;
+  - the telemetry has no sequence gaps.
+    check_robust.py BUILD_DIR OUT_DIR
 """
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -14,33 +24,100 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from analyze import metrics, read_log, series  # noqa: E402
 
-CASES = {
-    "clean": "loopback",
-    "loss5": "fault:loss=0.05,seed=11:loopback",
-    "jitter2": "fault:delay_ms=1,jitter_ms=1,seed=12:loopback",
+EV_SAFE_ENTERED, EV_BAD_FRAME = 3, 8
+EV_FRAME_LOST, EV_FRAME_LATE, EV_FRAME_REPEATED = 15, 16, 17
+# kind -> (event code, words of its text, bus_stats_t field)
+KINDS = {
+    "lost": (EV_FRAME_LOST, "frames lost", "rx_lost"),
+    "late": (EV_FRAME_LATE, "late frames refused", "rx_late"),
+    "repeated": (EV_FRAME_REPEATED, "repeated frames", "rx_repeated"),
+    "crc": (EV_BAD_FRAME, "frames with a bad CRC", "rx_bad_crc"),
+    "unknown": (EV_BAD_FRAME, "frames with unexpected ids", "rx_unknown_id"),
 }
+# name -> (transport spec, duration [s] or None for the whole scenario, kinds that must be reported
+# by both nodes, or by node)
+CASES = {
+    "clean": ("loopback", None, []),
+    "loss5": ("fault:loss=0.05,seed=11:loopback", None, ["lost"]),
+    "jitter2": ("fault:delay_ms=1,jitter_ms=1,seed=12:loopback", None, []),
+    "burst5": ("fault:loss=0.01,burst=5,seed=13:loopback", 3.0, ["lost"]),
+    "counter": ("fault:counter=0.01,seed=14:loopback", 3.0, []),  # lost, late or repeated: see below
+    "corrupt": ("fault:corrupt=0.02,seed=15:loopback", 3.0, ["crc"]),
+    "unknown": ("fault:unknown=0.05,seed=16:loopback", 3.0, ["unknown"]),
+    "dup": ("fault:dup=0.05,seed=17:loopback", 3.0, ["repeated"]),
+    # A held frame is handed out after the next frame of any id: the controller's joint and strain
+    # frames come in pairs, so it sees a pair swapped (no stream goes back); the plant's torque
+    # commands follow one another, so it sees late commands.
+    "reorder": ("fault:reorder=0.05,seed=18:loopback", 3.0, {"controller": [], "plant": ["late"]}),
+    "flood": ("fault:flood=8,seed=19:loopback", 3.0, ["unknown"]),
+}
+TEXT = re.compile(r"^(\d+) (.*) \((\d+) so far\)$")
+
+
+def reported(events, node):
+    """kind -> (number of events, count of the last one) from one node's frame-fault events."""
+    out = {}
+    for ev in events:
+        if ev.node != node or ev.code not in (EV_BAD_FRAME, EV_FRAME_LOST, EV_FRAME_LATE, EV_FRAME_REPEATED, 18):
+            continue
+        m = TEXT.match(ev.text)
+        for kind, (code, words, _) in KINDS.items():
+            if m and ev.code == code and m.group(2).startswith(words):
+                n, _ = out.get(kind, (0, 0))
+                out[kind] = (n + 1, ev.count)
+                break
+        else:
+            out.setdefault("other", (0, 0))
+            out["other"] = (out["other"][0] + 1, ev.count)
+    return out
 
 
 def main() -> int:
     build, out = sys.argv[1], pathlib.Path(sys.argv[2])
-    checks, rows = [], []
-    for name, spec in CASES.items():
+    checks = []
+    for name, (spec, duration, kinds) in CASES.items():
         d = out / name
-        r = subprocess.run([sys.executable, str(ROOT / "tools" / "run_stack.py"), "--build-dir", build, "--out",
-                            str(d), "--model", "amm", "--quiet", "--no-record", "--can", spec],
-                           capture_output=True, text=True)
+        cmd = [sys.executable, str(ROOT / "tools" / "run_stack.py"), "--build-dir", build, "--out", str(d),
+               "--model", "amm", "--quiet", "--no-record", "--can", spec]
+        if duration:
+            cmd += ["--duration", str(duration)]
+        r = subprocess.run(cmd, capture_output=True, text=True)
         lg = read_log(str(d / "telemetry.lcmlog"))
         s = series(lg)
-        m = metrics(s, 0.3, 2 * np.pi)
+        m = metrics(s, 0.3, duration or 2 * np.pi)
         late = s["t"] >= 1.0
         e = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max()))
-        safe = sum(1 for ev in lg["UFM_EVENTS"] if ev.code == 3 and ev.node == "controller")
-        rows.append((name, m, e, safe))
+        safe = sum(1 for ev in lg["UFM_EVENTS"] if ev.code == EV_SAFE_ENTERED and ev.node == "controller")
+        gaps = sum(lg["gaps"].values())
+        rep = {node: reported(lg["UFM_EVENTS"], node) for node in ("controller", "plant")}
+        last_bus = {b.node: b for b in lg["UFM_BUS_STATS"]}
         print(f"{name:8s} ({spec}): E_theta {m['E_theta1']:.4f}/{m['E_theta2']:.4f} rad, E_XY {m['E_XY']:.4f} m, "
-              f"max |e| after 1 s {e:.4f} rad, safe {safe}, exit {r.returncode}")
+              f"max |e| after 1 s {e:.4f} rad, safe {safe}, gaps {gaps}, exit {r.returncode}")
+        for node in ("controller", "plant"):
+            b = last_bus.get(node)
+            counters = {k: getattr(b, f) for k, (_, _, f) in KINDS.items()} if b else {}
+            print(f"         {node:10s} counters {counters} events {rep[node]}")
+            checks.append((f"{name}: {node} published its bus counters", b is not None))
+            if b is None:
+                continue
+            if name == "clean":
+                checks.append((f"clean: {node} reports no frame faults", not rep[node]))
+            want = kinds.get(node, []) if isinstance(kinds, dict) else kinds
+            if name == "counter":
+                want = [k for k in ("lost", "late", "repeated") if counters[k]]
+            if name == "counter":
+                checks.append((f"counter: {node} saw the rewritten counters", bool(want)))
+            for k in want:
+                n, last = rep[node].get(k, (0, 0))
+                checks.append((f"{name}: {node} reported {k} frames ({n} events)", n > 0))
+                # A frame counted lost can arrive late afterwards: the lost count then shrinks below
+                # what was reported, by at most the late frames.
+                ok = last == counters[k] or (k == "lost" and counters[k] <= last <= counters[k] + counters["late"])
+                checks.append((f"{name}: {node}'s last {k} event counts all {counters[k]} (says {last})", ok))
         checks.append((f"{name}: run exits 0", r.returncode == 0))
         checks.append((f"{name}: finite", m["finite"]))
         checks.append((f"{name}: never in the safe state", safe == 0))
+        checks.append((f"{name}: no telemetry gaps", gaps == 0))
         checks.append((f"{name}: joint error after 1 s below 0.1 rad ({e:.4f})", e < 0.1))
     failed = [c for c, ok in checks if not ok]
     for c, ok in checks:

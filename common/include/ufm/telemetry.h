@@ -12,6 +12,7 @@
 
 #include "ufm/can_bus.h"
 #include "ufm/can_mailbox.h"
+#include "ufm/can_watch.h"
 #include "ufm_bus_stats_t.h"
 #include "ufm_ctrl_state_t.h"
 #include "ufm_event_t.h"
@@ -56,6 +57,11 @@ int ufm_tel_event(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, int8_t severity
 /** Push the counters of a node's CAN interface (transport and receive path); @p iface is copied. */
 int ufm_tel_can_stats(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const char *iface,
                       const ufm_can_bus_stats_t *bus, const ufm_can_mailbox_t *mb);
+
+/** Push one event per fault report of ufm_can_watch_poll (EV_FRAME_LOST, EV_FRAME_LATE,
+ *  EV_FRAME_REPEATED, EV_BAD_FRAME or EV_BUS_ERROR; count = the kind's total, value = since its
+ *  last report). Returns the number pushed. */
+int ufm_tel_can_reports(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const ufm_can_report_t *r, int n);
 
 /** Records refused so far because the ring was full. */
 uint64_t ufm_tel_dropped(const ufm_tel_t *t);
