@@ -41,6 +41,23 @@ def parse_args(argv):
     return ap.parse_args(argv)
 
 
+def logger_command(build: pathlib.Path, url: str, path: pathlib.Path) -> list:
+    """lcm-logger on url into path. It asks for a large socket buffer: lockstep runs publish
+    faster than real time."""
+    url += ("&" if "?" in url else "?") + "recv_buf_size=16777216"
+    return ["lcm-logger", "--quiet", f"--lcm-url={url}", "-f", str(path)]
+
+
+def logger_env(build: pathlib.Path, env: dict) -> dict:
+    """The environment for lcm-logger: with the preload that deepens its subscription queue
+    (tools/src/lcm_queue_preload.c says why), when the build has it."""
+    lib = build / "tools" / "libufm_lcm_queue.so"
+    if not lib.exists():
+        print(f"run: {lib} is missing: lcm-logger may drop messages when it is descheduled", file=sys.stderr)
+        return env
+    return dict(env, LD_PRELOAD=str(lib))
+
+
 def stop(proc, sig=signal.SIGINT, wait=5.0):
     if proc is None or proc.poll() is not None:
         return
@@ -95,15 +112,13 @@ def main(argv=None) -> int:
     procs = {}
     files = []
 
-    def start(name, cmd):
+    def start(name, cmd, env=env):
         f = open(out / f"{name}.log", "w")
         files.append(f)
         procs[name] = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, env=env, cwd=out)
         return procs[name]
 
-    # The logger asks for a large socket buffer: lockstep runs publish faster than real time.
-    logger_url = env["LCM_DEFAULT_URL"] + ("&" if "?" in env["LCM_DEFAULT_URL"] else "?") + "recv_buf_size=16777216"
-    start("logger", ["lcm-logger", "--quiet", f"--lcm-url={logger_url}", "-f", str(out / "telemetry.lcmlog")])
+    start("logger", logger_command(build, env["LCM_DEFAULT_URL"], out / "telemetry.lcmlog"), env=logger_env(build, env))
     if not a.no_record:
         start("recorder", [str(rec_bin), "--can", a.can, "--out", str(out / "bus.log"),
                            "--iface-name", a.can.split(":")[1] if a.can.startswith("socketcan:") else "vcan0"])

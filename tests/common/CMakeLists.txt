@@ -9,3 +9,9 @@ ufm_check_test(NAME test_rt SOURCES test_rt.c LIBS ufm_common LABELS unit timing
 
 # LCM traffic of tests stays in a private network namespace (tools/netns-run).
 ufm_check_test(NAME test_telemetry SOURCES test_telemetry.c LIBS ufm_telemetry LABELS unit NETNS)
+
+# lcm-logger, as the stack runs it, loses nothing while it is descheduled (SIGSTOP 3 x 0.3 s).
+ufm_command_test(NAME logger_stall
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_logger_stall.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/logger_stall
+  LABELS faults integration NETNS TIMEOUT 120
+  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")

@@ -1,0 +1,64 @@
+"""lcm-logger as the stack runs it (tools/run_stack.py: with the preload that deepens its LCM
+subscription queue) loses no telemetry when it is descheduled: the controller and the AMM plant
+run 4 s in real time while the logger is stopped (SIGSTOP) three times for 0.3 s; the log must
+have every message (no sequence gaps on any channel). The same run with the bare lcm-logger is
+printed beside it, for the record: LCM's 30-message default queue is why the preload exists.
+    check_logger_stall.py BUILD_DIR OUT_DIR      (inside a private network namespace)
+"""
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+from analyze import read_log  # noqa: E402
+from run_stack import LCM_URL, logger_command, logger_env  # noqa: E402
+
+
+def run(build: pathlib.Path, out: pathlib.Path, preload: bool) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, LCM_DEFAULT_URL=LCM_URL)
+    log = out / "telemetry.lcmlog"
+    lg = subprocess.Popen(logger_command(build, LCM_URL, log), env=logger_env(build, env) if preload else env,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    time.sleep(0.5)
+    common = ["--config", str(ROOT / "config" / "ufm.ini"), "--can", "loopback", "--no-rt"]
+    ctl = subprocess.Popen([str(build / "controller" / "app" / "ufm_controller"), *common, "--duration", "4"],
+                           env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    time.sleep(0.2)
+    plant = subprocess.Popen([str(build / "plant_sim" / "ufm_plant"), *common, "--model", "amm", "--duration", "4.2"],
+                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+    time.sleep(1.0)
+    for _ in range(3):
+        lg.send_signal(signal.SIGSTOP)
+        time.sleep(0.3)
+        lg.send_signal(signal.SIGCONT)
+        time.sleep(0.5)
+    rc = (ctl.wait(30), plant.wait(30))
+    time.sleep(0.5)
+    lg.send_signal(signal.SIGINT)
+    lg.wait(10)
+    r = read_log(str(log))
+    return {"rc": rc, "gaps": r["gaps"], "ctrl_states": len(r["UFM_CTRL_STATE"]), "truth": len(r["UFM_PLANT_TRUTH"])}
+
+
+def main() -> int:
+    build, out = pathlib.Path(sys.argv[1]).resolve(), pathlib.Path(sys.argv[2])
+    bare = run(build, out / "bare", preload=False)
+    print(f"bare lcm-logger:        {sum(bare['gaps'].values())} messages lost {bare['gaps']}")
+    deep = run(build, out / "preload", preload=True)
+    print(f"with libufm_lcm_queue:  {sum(deep['gaps'].values())} messages lost {deep['gaps']}")
+    checks = [("both processes exit 0", deep["rc"] == (0, 0)),
+              ("the run was logged (> 3500 controller states, > 3500 truth messages)",
+               deep["ctrl_states"] > 3500 and deep["truth"] > 3500),
+              ("no message lost across three 0.3 s logger stalls", sum(deep["gaps"].values()) == 0)]
+    for c, ok in checks:
+        print(("ok   " if ok else "FAIL ") + c)
+    return 0 if all(ok for _, ok in checks) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
