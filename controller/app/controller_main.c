@@ -77,6 +77,7 @@ typedef struct {
     double t_run;             /* reference time of the current cycle [s] */
     ufm_can_frame_t last_torque; /* for lockstep re-sends */
     long stalls_done;            /* test hook bookkeeping */
+    unsigned stale;              /* UFM_CTL_CORE_*_STALE of the last computed cycle */
     int have_last_torque;
 } proc_t;
 
@@ -210,6 +211,7 @@ static void publish_state(proc_t *p, const double tau_sent[2], int64_t t_mono)
     m.law = (int8_t)p->cfg.ctl.law;
     m.mode = (int8_t)p->mode;
     m.fast_enabled = (int8_t)p->cfg.ctl.fast.enabled;
+    m.sensors_stale = (int8_t)(p->mode == MODE_RUN ? p->stale : 0);
     const ufm_ctl_output_t *o = &p->core.out;
     for (int j = 0; j < 2; ++j) {
         m.saturated |= (int8_t)(o->sat[j] ? 1 << j : 0);
@@ -245,7 +247,9 @@ static void publish_bus_stats(proc_t *p, int64_t t_mono)
     ufm_tel_can_stats(p->tel, t_mono, p->t_run, ufm_can_bus_name(p->bus), &bs, &p->mb);
 }
 
-/* One control computation on the latest sensor values; returns the torque to send. */
+/* One control computation on the latest sensor values; returns the torque to send. A sensor
+ * whose frame did not come this cycle (lost, or late in real time) is marked stale: the
+ * observers predict through it rather than correct towards an old value. */
 static void control(proc_t *p, double tau[2], uint8_t *mode)
 {
     tau[0] = tau[1] = 0.0;
@@ -253,7 +257,12 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     if (p->mode != MODE_RUN)
         return;
     p->t_run = (double)p->run_cycles * p->cfg.ctl.dt;
-    ufm_ctl_status_t st = ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, tau);
+    unsigned stale = ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) ? 0u : UFM_CTL_CORE_THETA_STALE) |
+                     ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) ? 0u : UFM_CTL_CORE_Q_STALE);
+    if (!p->cfg.proc.predict_stale)
+        stale = 0;
+    p->stale = stale;
+    ufm_ctl_status_t st = ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale, tau);
     if (st != UFM_CTL_OK) {
         char why[128];
         snprintf(why, sizeof why, "control law: %s", ufm_ctl_strerror(st));

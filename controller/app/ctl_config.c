@@ -114,6 +114,7 @@ ufm_cfg_status_t ufm_ctl_config_load(const char *path, ufm_ctl_config_t *c, char
         {"controller", "lock_memory", UFM_CFG_BOOL, &pr->lock_memory, 0, 1},
         {"controller", "sensor_timeout", UFM_CFG_DOUBLE, &pr->sensor_timeout, 1e-4, 10.0},
         {"controller", "recover_frames", UFM_CFG_INT, &pr->recover_frames, 1, 100000},
+        {"controller", "predict_stale", UFM_CFG_INT, &pr->predict_stale, 0, 1},
         {"controller", "telemetry_slots", UFM_CFG_INT, &pr->telemetry_slots, 2, 1 << 22},
         {"gauges", "x1", UFM_CFG_DOUBLE, &c->strain_x[0], 0.0, 100.0},
         {"gauges", "x2", UFM_CFG_DOUBLE, &c->strain_x[1], 0.0, 100.0},

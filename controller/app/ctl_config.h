@@ -18,6 +18,7 @@ typedef struct {
     int cpu, priority, lock_memory;
     double sensor_timeout;     /**< [s] */
     int recover_frames;
+    int predict_stale;         /**< 1: a cycle without a new sensor frame is predicted through */
     int telemetry_slots;
 } ufm_ctl_process_t;
 

@@ -61,7 +61,7 @@ void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2]
 }
 
 ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double theta[2],
-                                   const double strain[2], double tau[2])
+                                   const double strain[2], unsigned stale, double tau[2])
 {
     tau[0] = tau[1] = 0.0;
     ufm_ctl_input_t in;
@@ -70,6 +70,11 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     in.theta[0] = theta[0];
     in.theta[1] = theta[1];
     ufm_ctl_core_q(c, strain, in.q);
+    in.theta_stale = (stale & UFM_CTL_CORE_THETA_STALE) != 0;
+    in.q_stale = (stale & UFM_CTL_CORE_Q_STALE) != 0;
+    /* The model at the observer's prediction of the pose when the sample is old. */
+    const double predicted[2] = {c->x.obs[0].z0, c->x.obs[1].z0};
+    const double *pose = in.theta_stale && c->x.primed ? predicted : in.theta;
     /* The carrier's nominal motion is known (paper section 5); its disturbance is not. */
     ufm_carrier_t car;
     ufm_carrier_nominal(&c->cfg.scenario.carrier, t, &car);
@@ -77,7 +82,7 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     const double zero[2] = {0.0, 0.0};
     const double *rates = c->n_steps > 0 ? c->out.x2_hat_next : zero;
     ufm_slow_terms_t slow;
-    if (ufm_slow_terms_fill(&c->model, in.theta, rates, &car, &slow) != UFM_MODEL_OK) {
+    if (ufm_slow_terms_fill(&c->model, pose, rates, &car, &slow) != UFM_MODEL_OK) {
         c->out.status = UFM_CTL_E_SLOW_TERMS;
         return UFM_CTL_E_SLOW_TERMS;
     }

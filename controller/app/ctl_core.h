@@ -31,12 +31,18 @@ void ufm_ctl_core_restart(ufm_ctl_core_t *c);
 /** The modal coordinates the gauges' readings @p strain [m/m] imply [m]. */
 void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2]);
 
+/** Bits of ufm_ctl_core_step's @p stale: no new sample of that sensor this period. */
+#define UFM_CTL_CORE_THETA_STALE 1u
+#define UFM_CTL_CORE_Q_STALE 2u
+
 /**
- * One control step at run time @p t [s] from the encoder angles and gauge readings.
+ * One control step at run time @p t [s] from the encoder angles and gauge readings (the last
+ * ones received; @p stale says which of them are not new this period: the observers then
+ * predict, and the model terms are taken at the predicted pose).
  * Returns UFM_CTL_OK with the torque in @p tau, or the law's status (then tau is zero and
  * c->out.status says why); UFM_CTL_E_SLOW_TERMS if the model could not be evaluated.
  */
 ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double theta[2],
-                                   const double strain[2], double tau[2]);
+                                   const double strain[2], unsigned stale, double tau[2]);
 
 #endif

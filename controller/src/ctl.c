@@ -119,7 +119,8 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         x1h[i] = n.obs[i].z0;
         x2h[i] = n.obs[i].z1; /* joint rates are not measured: the observer's estimate */
         x3h[i] = n.obs[i].z2; /* lumped disturbance M^-1 F_L + F_o */
-        e[i] = (p->obs.e_from_x1_hat ? x1h[i] : in->theta[i]) - ref.theta[i];
+        /* A stale sample is older than the observer's prediction of now. */
+        e[i] = (p->obs.e_from_x1_hat || in->theta_stale ? x1h[i] : in->theta[i]) - ref.theta[i];
         ed[i] = x2h[i] - ref.dtheta[i];
     }
 
@@ -212,6 +213,9 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
             for (int j = 0; j < 2; ++j)
                 NK[i][j] = st->N_qq[i][j] * Kt[j];
         }
+        if (in->q_stale && n.primed)
+            for (int i = 0; i < 2; ++i)
+                zeta1[i] = n.fobs[i].z0; /* the prediction is newer than the held sample */
         if (!n.primed)
             for (int i = 0; i < 2; ++i) {
                 n.fobs[i].z0 = zeta1[i];
@@ -290,8 +294,12 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
     for (int i = 0; i < 2; ++i)
         rhs[i] = -st->C_r[i] + tau[i] + st->F_theta[i];
     ufm_mul2(Minv, rhs, u); /* eq. (46): M^-1 (-C_r + tau + F_theta) */
-    for (int i = 0; i < 2; ++i)
-        ufm_hosm_step(&g, &lim, &n.obs[i], dt, in->theta[i], u[i]);
+    for (int i = 0; i < 2; ++i) {
+        if (in->theta_stale && n.primed)
+            ufm_hosm_predict(&lim, &n.obs[i], dt, u[i]);
+        else
+            ufm_hosm_step(&g, &lim, &n.obs[i], dt, in->theta[i], u[i]);
+    }
 
     double zh[3][2] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
     if (p->fast.enabled) {
@@ -309,8 +317,12 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         double nkz[2], nt[2];
         ufm_mul2(NK, zeta1, nkz);
         ufm_mul2(st->N_qth, tf_app, nt);
-        for (int i = 0; i < 2; ++i)
-            ufm_hosm_step(&gf, &limf, &n.fobs[i], dt / eps, zeta1[i], -nkz[i] + nt[i]);
+        for (int i = 0; i < 2; ++i) {
+            if (in->q_stale && n.primed)
+                ufm_hosm_predict(&limf, &n.fobs[i], dt / eps, -nkz[i] + nt[i]);
+            else
+                ufm_hosm_step(&gf, &limf, &n.fobs[i], dt / eps, zeta1[i], -nkz[i] + nt[i]);
+        }
     }
     n.primed = 1;
 

@@ -26,3 +26,10 @@ void ufm_hosm_step(const ufm_hosm_gains_t *g, const ufm_hosm_limits_t *lim, ufm_
     x->z1 = ufm_clamp_sym(z1, lim->z1_max);
     x->z2 = ufm_clamp_sym(z2, lim->z2_max);
 }
+
+void ufm_hosm_predict(const ufm_hosm_limits_t *lim, ufm_hosm_t *x, double tau, double u)
+{
+    const double a = x->z2 + u;
+    x->z0 = x->z0 + tau * x->z1 + 0.5 * tau * tau * a;
+    x->z1 = ufm_clamp_sym(x->z1 + tau * a, lim->z1_max);
+}

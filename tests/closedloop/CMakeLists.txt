@@ -7,3 +7,9 @@ ufm_command_test(NAME closed_loop_amm
 ufm_check_test(NAME test_gauges SOURCES test_gauges.c LIBS ufm_ctl_core ufm_plant LABELS plant controller)
 target_compile_definitions(test_gauges PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
 set_target_properties(test_gauges PROPERTIES LINKER_LANGUAGE CXX)
+
+# Lost sensor samples: the controller's core predicts through them (tools/closedloop --loss).
+ufm_command_test(NAME closed_loop_sensor_loss
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_sensor_loss.py $<TARGET_FILE:closedloop>
+          ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/sensor_loss
+  LABELS controller faults TIMEOUT 300)

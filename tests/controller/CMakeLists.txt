@@ -22,3 +22,6 @@ target_link_options(test_ctl_guards PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
                     -Wl,--wrap=realloc -Wl,--wrap=free)
 ufm_check_test(NAME test_ctl_fast SOURCES test_ctl_fast.c LIBS ufm_ctl_test_fixture
                LABELS controller TIMEOUT 300)
+# Lost encoder samples: the observer predicts through them.
+ufm_check_test(NAME test_ctl_loss SOURCES test_ctl_loss.c LIBS ufm_ctl_test_fixture
+               LABELS controller faults TIMEOUT 120)

@@ -130,6 +130,9 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
     ufm_ctl_reference(&p.ref, 0.0, &ref0);
     double y[4] = {ref0.theta[0] + PI / 12.0, ref0.theta[1] + PI / 12.0, 0.0, 0.0};
     uint64_t seed = o->seed ? o->seed : 0x9E3779B97F4A7C15ULL;
+    uint64_t loss_seed = seed ^ 0xD1B54A32D192ED03ULL;
+    double last_theta[2] = {0.0, 0.0}, sx2 = 0.0;
+    int burst_left = 0;
     const int N = (int)lround(o->T / p.dt);
     const int sub = 10;
     const double h = p.dt / sub;
@@ -147,6 +150,19 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
             in.theta[i] = y[i] + o->noise * fx_uniform(&seed);
             in.q[i] = 0.0;
         }
+        /* A loss is drawn from its own generator, so that the noise sequence is the same with
+         * and without losses. */
+        if (o->loss > 0.0 && k > 0 && burst_left == 0 && 0.5 * (fx_uniform(&loss_seed) + 1.0) < o->loss)
+            burst_left = o->loss_burst > 0 ? o->loss_burst : 1;
+        if (burst_left > 0) {
+            burst_left--;
+            in.theta[0] = last_theta[0];
+            in.theta[1] = last_theta[1];
+            in.theta_stale = !o->loss_hold;
+            r.lost++;
+        }
+        last_theta[0] = in.theta[0];
+        last_theta[1] = in.theta[1];
         ufm_slow_terms_t st;
         fx_slow_terms(&model, in.theta, x2n, &st);
         in.slow = &st;
@@ -184,6 +200,7 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
             r.K1_end[i] = out.K1[i];
         }
         if (t >= 0.3) {
+            sx2 += (out.x2_hat[0] - y[2]) * (out.x2_hat[0] - y[2]) + (out.x2_hat[1] - y[3]) * (out.x2_hat[1] - y[3]);
             sxy += (xy[0] - xyd[0]) * (xy[0] - xyd[0]) + (xy[1] - xyd[1]) * (xy[1] - xyd[1]);
             sdt += (out.tau[0] - tau_last[0]) * (out.tau[0] - tau_last[0]) +
                    (out.tau[1] - tau_last[1]) * (out.tau[1] - tau_last[1]);
@@ -217,6 +234,7 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
     for (int i = 0; i < 2; ++i)
         r.rmse[i] = sqrt(se[i] / nw);
     r.rmse_xy = sqrt(sxy / nw);
+    r.x2_err_rms = sqrt(sx2 / (2 * nw));
     r.dtau_rms = sqrt(sdt / nw);
     return r;
 }

@@ -49,6 +49,8 @@ typedef struct {
     double t_last_sat;  /**< time of the last saturated step [s] (-1: none) */
     int status;         /**< first non-OK status, or 0 */
     double final_abs_e[2];
+    double x2_err_rms;  /**< RMS of x2_hat - true joint rate over [0.3, T], both joints [rad/s] */
+    int lost;           /**< encoder samples lost */
 } fx_run_t;
 
 /** Options of a run. */
@@ -61,6 +63,10 @@ typedef struct {
     double tau_limit_early; /**< if > 0: tau_max is this for t < t_switch, p's after */
     double t_switch;        /**< [s] */
     double late_from;       /**< max_late is taken over [late_from, T] (0: 1 s) */
+    double loss;            /**< probability that a period's encoder sample is lost */
+    int loss_burst;         /**< a loss lasts this many periods (0: 1) */
+    int loss_hold;          /**< 1: a lost sample is handed over as the last one marked fresh
+                                 (no prediction), for comparison */
 } fx_opts_t;
 
 /** Run law p on the rigid arm from theta_d(0) + (pi/12, pi/12) at rest. */

@@ -3,7 +3,11 @@
 // processes in lockstep, but no CAN and no LCM, so that sweeps and tuning run as fast as the
 // physics allows. Writes one CSV row per control period with the columns tools/analyze.py uses.
 //   closedloop --config FILE [--law NAME] [--model bullet|amm] [--seed N] [--set KEY=V[,V]]...
-//              [--out CSV] [--duration S]
+//              [--out CSV] [--duration S] [--loss P [--burst N] [--hold]]
+// --loss drops each period's sensor sample (joints and gauges together) with probability P, in
+// bursts of N periods, from a generator of its own (seeded by --seed): the law then gets the
+// last sample marked stale, as the controller process does when a frame is lost; --hold hands
+// it over as if new instead (predict_stale = 0), for comparison.
 // --set overrides a controller parameter by its library name (e.g. anfsmc.C1=25,25, obs.L=5).
 #include <getopt.h>
 
@@ -60,13 +64,18 @@ int main(int argc, char **argv)
     double duration = -1.0;
     const char *sets[64];
     int n_sets = 0;
+    double loss = 0.0;
+    long burst = 1;
+    int hold = 0;
     static const struct option opts[] = {
         {"config", required_argument, nullptr, 'c'}, {"law", required_argument, nullptr, 'w'},
         {"model", required_argument, nullptr, 'm'},  {"seed", required_argument, nullptr, 's'},
         {"set", required_argument, nullptr, 'S'},    {"out", required_argument, nullptr, 'o'},
         {"duration", required_argument, nullptr, 'd'}, {"help", no_argument, nullptr, 'h'},
+        {"loss", required_argument, nullptr, 'L'},   {"burst", required_argument, nullptr, 'B'},
+        {"hold", no_argument, nullptr, 'H'},
         {nullptr, 0, nullptr, 0}};
-    for (int o; (o = getopt_long(argc, argv, "c:w:m:s:S:o:d:h", opts, nullptr)) != -1;) {
+    for (int o; (o = getopt_long(argc, argv, "c:w:m:s:S:o:d:hL:B:H", opts, nullptr)) != -1;) {
         char *end = nullptr;
         switch (o) {
         case 'c': config = optarg; break;
@@ -95,9 +104,19 @@ int main(int argc, char **argv)
             duration = std::strtod(optarg, &end);
             if (*end || !(duration > 0)) { std::fprintf(stderr, "closedloop: bad --duration\n"); return 2; }
             break;
+        case 'L':
+            loss = std::strtod(optarg, &end);
+            if (*end || !(loss >= 0.0 && loss < 1.0)) { std::fprintf(stderr, "closedloop: --loss needs 0 <= P < 1\n"); return 2; }
+            break;
+        case 'B':
+            burst = std::strtol(optarg, &end, 10);
+            if (*end || burst < 1) { std::fprintf(stderr, "closedloop: --burst needs N >= 1\n"); return 2; }
+            break;
+        case 'H': hold = 1; break;
         case 'h':
             std::printf("usage: closedloop --config FILE [--law NAME] [--model bullet|amm] [--seed N]\n"
-                        "                  [--set KEY=V[,V]]... [--out CSV] [--duration S]\n");
+                        "                  [--set KEY=V[,V]]... [--out CSV] [--duration S]\n"
+                        "                  [--loss P [--burst N] [--hold]]\n");
             return 0;
         default: return 2;
         }
@@ -156,14 +175,31 @@ int main(int argc, char **argv)
     const double T = duration > 0 ? duration : pcfg.scenario.duration;
     const long n = std::lround(std::floor(T / dt + 0.5));
     int rc = 0;
+    ufm_plant_sensed_t se{}, fresh{};
+    uint64_t loss_rng = 0x9E3779B97F4A7C15ULL ^ static_cast<uint64_t>(seed >= 0 ? seed : 1);
+    long burst_left = 0, lost = 0;
     for (long k = 0; k < n; ++k) {
         const double t = k * dt;
         ufm_plant_truth_state_t tr;
         ufm_plant_truth(plant, &tr);
-        ufm_plant_sensed_t se;
-        ufm_plant_sense(plant, &se);
+        ufm_plant_sense(plant, &fresh);
+        // The sensor model draws its errors every period either way, so that the same seed gives
+        // the same noise with and without losses.
+        unsigned stale = 0;
+        if (loss > 0.0 && k > 0 && burst_left == 0) {
+            loss_rng ^= loss_rng >> 12, loss_rng ^= loss_rng << 25, loss_rng ^= loss_rng >> 27;
+            if (static_cast<double>((loss_rng * 2685821657736338717ULL) >> 11) * 0x1.0p-53 < loss)
+                burst_left = burst;
+        }
+        if (burst_left > 0) {
+            --burst_left;
+            ++lost;
+            stale = hold ? 0u : UFM_CTL_CORE_THETA_STALE | UFM_CTL_CORE_Q_STALE;
+        } else {
+            se = fresh;
+        }
         double tau[2];
-        ufm_ctl_status_t st = ufm_ctl_core_step(&core, t, se.theta, se.strain, tau);
+        ufm_ctl_status_t st = ufm_ctl_core_step(&core, t, se.theta, se.strain, stale, tau);
         if (st != UFM_CTL_OK) {
             std::fprintf(stderr, "closedloop: t = %.3f s: %s\n", t, ufm_ctl_strerror(st));
             rc = 1;
@@ -191,6 +227,9 @@ int main(int argc, char **argv)
     }
     if (f != stdout)
         std::fclose(f);
+    if (loss > 0.0)
+        std::fprintf(stderr, "closedloop: %ld of %ld sensor samples lost (%s)\n", lost, n,
+                     hold ? "held as new" : "predicted through");
     ufm_plant_destroy(plant);
     return rc;
 }

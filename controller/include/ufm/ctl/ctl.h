@@ -47,6 +47,10 @@ typedef struct {
     const ufm_slow_terms_t *slow; /**< model terms at q = 0 (C_r at the rates the caller chose,
                                        normally the previous output's x2_hat) */
     const ufm_ctl_ref_t *ref;     /**< NULL: computed from p->ref at t; else used as given */
+    int theta_stale;   /**< 1: no new encoder sample this period (frame lost or late); theta is
+                            the last one. The slow observer then predicts instead of correcting
+                            and e is taken from x1_hat: rides through isolated losses */
+    int q_stale;       /**< 1: no new gauge sample this period; the fast observer predicts */
 } ufm_ctl_input_t;
 
 /** Outputs of one step: the torque and everything telemetry wants. */

@@ -45,6 +45,13 @@ void ufm_hosm_gains(double L, ufm_hosm_gains_t *g);
 void ufm_hosm_step(const ufm_hosm_gains_t *g, const ufm_hosm_limits_t *lim, ufm_hosm_t *x,
                    double tau, double f, double u);
 
+/**
+ * One step of length tau without a measurement (the sample was lost or is late): the model
+ * alone, z0+ = z0 + tau z1 + tau^2/2 (z2 + u), z1+ = z1 + tau (z2 + u), z2 held - the
+ * correction terms are what a missing sample cannot give. z1 and z2 are clamped as in a step.
+ */
+void ufm_hosm_predict(const ufm_hosm_limits_t *lim, ufm_hosm_t *x, double tau, double u);
+
 #ifdef __cplusplus
 }
 #endif

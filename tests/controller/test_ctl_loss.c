@@ -1,0 +1,99 @@
+/* Lost encoder samples (ufm_ctl_input_t.theta_stale): the slow observer predicts through a
+ * missing sample instead of correcting towards the last, older one. On the closed-form arm of
+ * test_ctl_laws (noise +-0.006 rad, mass errors, disturbance), ANFSMC at 1 kHz:
+ *   - one step of prediction is the model's Taylor step: checked against the closed form;
+ *   - with 5 % and 20 % of the samples lost at random, and with every other sample lost,
+ *     tracking stays within a stated factor of the run without losses (rides through);
+ *   - in losses of 8 and 16 periods in a row, prediction tracks better than handing the law the
+ *     stale sample as if fresh (the behaviour before prediction): smaller worst joint error and
+ *     smaller observer rate error. For single losses the two are within the noise of each other
+ *     (measured: x2 error 0.0238 vs 0.0233 rad/s at 20 %): a 1 ms old sample is off by about
+ *     1 mrad, well inside the encoder's 6 mrad, so only longer gaps tell them apart.
+ * The figures are printed; the bounds are the measured ones with margin. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+
+#include "fixture.h"
+
+static const double TWO_PI = 6.283185307179586;
+
+START_TEST(test_predict_is_the_model_step)
+{
+    const ufm_hosm_limits_t lim = {100.0, 100.0};
+    ufm_hosm_t x = {0.3, -1.2, 4.0};
+    ufm_hosm_predict(&lim, &x, 1e-3, 2.0);
+    ck_assert_double_eq_tol(x.z0, 0.3 - 1.2e-3 + 0.5e-6 * 6.0, 1e-15);
+    ck_assert_double_eq_tol(x.z1, -1.2 + 6.0e-3, 1e-15);
+    ck_assert_double_eq(x.z2, 4.0);
+    const ufm_hosm_limits_t tight = {1.0, 100.0};
+    ufm_hosm_predict(&tight, &x, 1e-3, 2.0);
+    ck_assert_double_le(fabs(x.z1), 1.0);
+}
+END_TEST
+
+static fx_run_t run_b(double loss, int burst, int hold)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    fx_opts_t o = {.T = TWO_PI, .noise = 0.006, .seed = 12345, .dist_amp = 5.0, .mass_err = 0.05,
+                   .loss = loss, .loss_burst = burst, .loss_hold = hold};
+    fx_run_t r = fx_run(&p, &o);
+    printf("loss %4.1f %% x %d (%4d lost), %-10s rmse = (%.5f, %.5f) rad, max|e|[1,2pi] = (%.5f, %.5f), "
+           "rmse_xy = %.5f m, x2 error rms %.4f rad/s\n", loss * 100, burst, r.lost, hold ? "held:" : "predicted:",
+           r.rmse[0], r.rmse[1], r.max_late[0], r.max_late[1], r.rmse_xy, r.x2_err_rms);
+    fflush(stdout);
+    ck_assert_int_eq(r.status, 0);
+    return r;
+}
+
+static fx_run_t run(double loss, int hold) { return run_b(loss, 1, hold); }
+
+START_TEST(test_bursts)
+{
+    for (int b = 8; b <= 16; b *= 2) {
+        const fx_run_t pr = run_b(0.02, b, 0), ho = run_b(0.02, b, 1);
+        ck_assert_double_lt(fmax(pr.max_late[0], pr.max_late[1]), fmax(ho.max_late[0], ho.max_late[1]));
+        ck_assert_double_lt(pr.x2_err_rms, ho.x2_err_rms);
+    }
+}
+END_TEST
+
+START_TEST(test_random_losses)
+{
+    const fx_run_t clean = run(0.0, 0);
+    for (int k = 0; k < 2; ++k) {
+        const double loss = k == 0 ? 0.05 : 0.20;
+        const fx_run_t pr = run(loss, 0);
+        run(loss, 1); /* printed for comparison */
+        ck_assert_int_gt(pr.lost, (int)(0.5 * loss * 6283));
+        ck_assert_double_lt(pr.rmse_xy, 1.5 * clean.rmse_xy);
+        ck_assert_double_lt(fmax(pr.max_late[0], pr.max_late[1]),
+                            1.5 * fmax(clean.max_late[0], clean.max_late[1]));
+    }
+}
+END_TEST
+
+START_TEST(test_every_other_sample)
+{
+    const fx_run_t clean = run(0.0, 0), pr = run(0.5, 0);
+    ck_assert_double_lt(pr.rmse_xy, 3.0 * clean.rmse_xy);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("ctl_loss");
+    TCase *tc = tcase_create("loss");
+    tcase_set_timeout(tc, 60);
+    tcase_add_test(tc, test_predict_is_the_model_step);
+    tcase_add_test(tc, test_random_losses);
+    tcase_add_test(tc, test_every_other_sample);
+    tcase_add_test(tc, test_bursts);
+    suite_add_tcase(s, tc);
+    SRunner *sr = srunner_create(s);
+    srunner_run_all(sr, CK_NORMAL);
+    const int nf = srunner_ntests_failed(sr);
+    srunner_free(sr);
+    return nf ? 1 : 0;
+}
