@@ -47,7 +47,7 @@ typedef struct {
     const char *can;        /* overrides [controller] can */
     const char *lcm_url;
     int lockstep;
-    double duration;        /* [s] of run time; <= 0: until stopped */
+    double duration;        /* [s] of mission time; <= 0: [scenario] duration */
     int law;                /* -1: from the configuration */
     int no_rt;              /* 1: do not ask for SCHED_FIFO / affinity / mlockall */
     long stall_cycle;       /* test hook: from this cycle on ... */
@@ -67,14 +67,22 @@ typedef struct {
     ufm_tel_t *tel;
     mode_t_ mode;
     int good_frames;          /* consecutive fresh sensor sets while SAFE */
+    int64_t seen_ns[UFM_MSG_COUNT]; /* CLOCK_MONOTONIC when each slot last took a frame: the
+                                       watchdog's clock (the frames' stamps are CLOCK_REALTIME,
+                                       which a clock step would move) */
     int consecutive_misses;
-    long long run_cycles;     /* cycles computed in RUN since the last (re)start */
-    long long sets;           /* sensor sets consumed (lockstep) */
+    int have_clock;           /* a PlantStatus has given the mission clock */
+    double clock_t0;          /* its sim_time [s] ... */
+    long long clock_cycle0;   /* ... received in this cycle */
     uint8_t tx_counter, status_counter;
     int64_t t0_ns;            /* monotonic time of cycle 0 */
     int64_t events[32];
     ufm_can_watch_t watch;    /* frame and bus faults -> events with counts */
-    double t_run;             /* reference time of the current cycle [s] */
+    double t_run;             /* mission time of the current cycle [s]: the plant's sim_time from
+                                 its last status frame plus the cycles since, dt each. The
+                                 reference and the carrier model run on it, so they follow the
+                                 plant (the world) through skipped releases, the safe state and
+                                 a restart of either process */
     ufm_can_frame_t last_torque; /* for lockstep re-sends */
     long stalls_done;            /* test hook bookkeeping */
     unsigned stale;              /* UFM_CTL_CORE_*_STALE of the last computed cycle */
@@ -88,7 +96,8 @@ static void usage(FILE *to)
             "  --can SPEC          socketcan:<ifname> | loopback[:<group>:<port>] (default: [controller] can)\n"
             "  --lockstep          one cycle per sensor set from the plant (deterministic)\n"
             "  --law NAME          ANFSMC | NFTSMC | IFTSMC | NFSMC (default: [ctl] law)\n"
-            "  --duration S        stop after S seconds of run time (default: [scenario] duration)\n"
+            "  --duration S        stop when the mission time (the plant's) reaches S seconds\n"
+            "                      (default: [scenario] duration)\n"
             "  --lcm-url URL       LCM provider for telemetry (default: $LCM_DEFAULT_URL or LCM's)\n"
             "  --no-rt             do not ask for SCHED_FIFO, affinity or mlockall\n"
             "  --max-misses N      consecutive deadline misses that force the safe state (default 10)\n"
@@ -256,7 +265,6 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     *mode = UFM_TORQUE_MODE_SAFE;
     if (p->mode != MODE_RUN)
         return;
-    p->t_run = (double)p->run_cycles * p->cfg.ctl.dt;
     unsigned stale = ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) ? 0u : UFM_CTL_CORE_THETA_STALE) |
                      ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) ? 0u : UFM_CTL_CORE_Q_STALE);
     if (!p->cfg.proc.predict_stale)
@@ -271,17 +279,40 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
         return;
     }
     *mode = UFM_TORQUE_MODE_RUN;
-    p->run_cycles++;
+}
+
+/* The mission clock: the plant's time, from its status frames (every 100 periods; CRC'd), advanced
+ * by dt per cycle in between. A status is always adopted: small differences are the two loops'
+ * skipped releases; one that differs by more than a status interval means the plant's time jumped
+ * - a restarted plant starts again at 0 - and is said. */
+static void mission_clock(proc_t *p, long long cycle)
+{
+    const double dt = p->cfg.ctl.dt;
+    if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_PLANT_STATUS)) {
+        const double t = p->mb.plant_status.sim_time;
+        const double ahead = (double)(cycle - p->clock_cycle0) * dt + p->clock_t0;
+        if (p->have_clock && fabs(t - ahead) > 100.0 * dt) {
+            char why[128];
+            snprintf(why, sizeof why, "plant time jumped from %.3f to %.3f s%s", ahead, t,
+                     t < ahead ? ": plant restarted" : "");
+            p->t_run = t;
+            event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_PEER_BACK, t - ahead, why);
+        }
+        p->have_clock = 1;
+        p->clock_t0 = t;
+        p->clock_cycle0 = cycle;
+    }
+    p->t_run = p->have_clock ? p->clock_t0 + (double)(cycle - p->clock_cycle0) * dt : 0.0;
 }
 
 /* Supervision after the frames of a cycle are in: the watchdog and the mode machine. */
-static void supervise(proc_t *p, int fresh_set, int64_t now_real)
+static void supervise(proc_t *p, int fresh_set, int64_t now)
 {
-    int64_t age = p->mb.t_ns[UFM_MSG_JOINTS] ? now_real - p->mb.t_ns[UFM_MSG_JOINTS] : INT64_MAX;
+    int64_t age = p->seen_ns[UFM_MSG_JOINTS] ? now - p->seen_ns[UFM_MSG_JOINTS] : INT64_MAX;
     int stale = p->cli.lockstep ? !fresh_set : age > (int64_t)(p->cfg.proc.sensor_timeout * 1e9);
     switch (p->mode) {
     case MODE_INIT:
-        if (!stale && p->mb.t_ns[UFM_MSG_STRAIN]) {
+        if (!stale && p->mb.t_ns[UFM_MSG_STRAIN] && p->have_clock) {
             p->mode = MODE_RUN;
             event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STARTED, 0.0, "first sensor frames: running");
         }
@@ -309,7 +340,9 @@ static int drain(proc_t *p, int64_t timeout_ns)
     int n = 0;
     ufm_can_frame_t f;
     while (ufm_can_bus_recv(p->bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
-        ufm_can_mailbox_put(&p->mb, &f);
+        const int slot = ufm_can_mailbox_put(&p->mb, &f);
+        if (slot >= 0)
+            p->seen_ns[slot] = ufm_mono_ns();
         ++n;
     }
     return n;
@@ -410,7 +443,8 @@ static int run(proc_t *p)
             fresh_set = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) != 0;
             counter = p->tx_counter++;
         }
-        supervise(p, fresh_set, ufm_real_ns());
+        mission_clock(p, cycle);
+        supervise(p, fresh_set, ufm_mono_ns());
         report_faults(p);
         /* Counted in stalls, not cycle numbers: the skip policy jumps over cycle indices. */
         int32_t injected_ns = 0;
@@ -446,8 +480,9 @@ static int run(proc_t *p)
         if (cycle % 1000 == 0)
             publish_bus_stats(p, stamp(p));
         ++cycle;
-        /* run_cycles periods of dt have been answered: the plant's duration is covered. */
-        if ((double)p->run_cycles * p->cfg.ctl.dt + 0.5 * p->cfg.ctl.dt >= duration)
+        /* The periods up to the end of this one have been answered: the plant's duration is
+         * covered. */
+        if (p->have_clock && p->t_run + 1.5 * p->cfg.ctl.dt >= duration)
             break;
     }
     const double zero[2] = {0.0, 0.0};
@@ -512,6 +547,8 @@ int main(int argc, char **argv)
     run(&p);
     p.watch.min_interval_ns = 0; /* the last counts, whatever the time since the previous ones */
     report_faults(&p);
+    event(&p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STOPPED, p.t_run,
+          g_stop ? "controller stopped by a signal" : "controller finished");
     publish_bus_stats(&p, stamp(&p));
     ufm_tel_stop(p.tel);
     ufm_can_bus_close(p.bus);

@@ -155,6 +155,9 @@ struct Plant {
     int brakes = 0;
     int64_t events[32] = {0};
     ufm_can_watch_t watch;  // frame and bus faults -> events with counts
+    // CLOCK_MONOTONIC when each slot last took a frame: the watchdog's clock (the frames' stamps
+    // are CLOCK_REALTIME, which a clock step would move)
+    int64_t seen_ns[UFM_MSG_COUNT] = {0};
 };
 
 // Header time of telemetry: the clock in real time; in lockstep the simulated time, so that a
@@ -190,13 +193,23 @@ void report_faults(Plant *p)
     }
 }
 
-// The sensor frames of step k: joints and strain every period, navigation every 10, status every 100.
+// The sensor frames of step k: joints and strain every period, navigation every 10, status every
+// 100. The status goes first: its sim_time is the mission clock the controller's reference and
+// carrier model run on, and the set it belongs to must find it there.
 void send_sensors(Plant *p)
 {
     ufm_plant_sensed_t s;
     ufm_plant_sense(p->plant, &s);
     const uint8_t c = static_cast<uint8_t>(p->step & 0x0F);
     ufm_can_frame_t f;
+    if (p->step % 100 == 0) {
+        ufm_plant_truth_state_t tr;
+        ufm_plant_truth(p->plant, &tr);
+        ufm_msg_plant_status_t ps = {static_cast<uint8_t>(p->brakes ? UFM_NODE_SAFE : UFM_NODE_RUN),
+                                     static_cast<uint8_t>(p->cli.lockstep), 0, tr.t};
+        ufm_can_encode_plant_status(&ps, p->status_counter++, &f);
+        send(p, &f);
+    }
     ufm_msg_joints_t j = {{s.theta[0], s.theta[1]}};
     ufm_can_encode_joints(&j, c, &f);
     send(p, &f);
@@ -209,14 +222,6 @@ void send_sensors(Plant *p)
         send(p, &f);
         ufm_msg_carrier_rate_t rate = {s.rate[0], s.rate[1], s.rate[2], 1};
         ufm_can_encode_carrier_rate(&rate, p->nav_counter++, &f);
-        send(p, &f);
-    }
-    if (p->step % 100 == 0) {
-        ufm_plant_truth_state_t tr;
-        ufm_plant_truth(p->plant, &tr);
-        ufm_msg_plant_status_t ps = {static_cast<uint8_t>(p->brakes ? UFM_NODE_SAFE : UFM_NODE_RUN),
-                                     static_cast<uint8_t>(p->cli.lockstep), 0, tr.t};
-        ufm_can_encode_plant_status(&ps, p->status_counter++, &f);
         send(p, &f);
     }
 }
@@ -264,7 +269,9 @@ void drain(Plant *p, int64_t timeout_ns)
     ufm_can_frame_t f;
     int n = 0;
     while (ufm_can_bus_recv(p->bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
-        ufm_can_mailbox_put(&p->mb, &f);
+        const int slot = ufm_can_mailbox_put(&p->mb, &f);
+        if (slot >= 0)
+            p->seen_ns[slot] = ufm_mono_ns();
         ++n;
     }
 }
@@ -355,7 +362,7 @@ int run_realtime(Plant *p, double dt, long long n_steps)
         ufm_period_wait(&per, &ci);
         send_sensors(p);
         drain(p, 0);
-        const int64_t age = p->mb.t_ns[UFM_MSG_TORQUE] ? ufm_real_ns() - p->mb.t_ns[UFM_MSG_TORQUE] : INT64_MAX;
+        const int64_t age = p->seen_ns[UFM_MSG_TORQUE] ? ufm_mono_ns() - p->seen_ns[UFM_MSG_TORQUE] : INT64_MAX;
         if (age > timeout) {
             if (!watchdog) {
                 watchdog = 1;

@@ -288,12 +288,13 @@ ufm_can_status_t ufm_can_encode_plant_status(const ufm_msg_plant_status_t *m, ui
     ENC(plant_status, PLANT_STATUS, fault, FAULT, (double)m->fault);
     ENC(plant_status, PLANT_STATUS, sim_time, SIM_TIME, m->sim_time);
     raw.counter = counter & 0x0F;
-    return finish(f, UFM_CAN_ID_PLANT_STATUS, ufm_can_plant_status_pack(f->data, &raw, 8), 0, clamped);
+    /* CRC'd: its sim_time is the controller's mission clock */
+    return finish(f, UFM_CAN_ID_PLANT_STATUS, ufm_can_plant_status_pack(f->data, &raw, 8), 1, clamped);
 }
 
 ufm_can_status_t ufm_can_decode_plant_status(const ufm_can_frame_t *f, ufm_msg_plant_status_t *m, uint8_t *counter)
 {
-    ufm_can_status_t st = check(f, UFM_CAN_ID_PLANT_STATUS, 0);
+    ufm_can_status_t st = check(f, UFM_CAN_ID_PLANT_STATUS, 1);
     if (st != UFM_CAN_OK)
         return st;
     struct ufm_can_plant_status_t raw;

@@ -1,3 +1,12 @@
 # The fault: transport end to end through the mailbox, on the loopback bus in a private network
 # namespace (protocol/include/ufm/can_fault.h states each fault's behaviour).
 ufm_check_test(NAME test_can_fault SOURCES test_can_fault.c LIBS ufm_protocol LABELS faults NETNS TIMEOUT 180)
+# A peer process killed and restarted, in real time on the loopback bus with the AMM plant: the
+# plant, then the controller, each SIGKILLed and started again (check_peer_restart.py says what
+# is checked). RUN_SERIAL: two real-time loops and the recorder must not share 2 cores with others.
+ufm_command_test(NAME peer_restart
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_peer_restart.py ${CMAKE_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/peer_restart
+  LABELS faults integration NETNS TIMEOUT 180)
+set_tests_properties(peer_restart PROPERTIES RUN_SERIAL TRUE
+  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")

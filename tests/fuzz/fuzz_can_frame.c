@@ -45,7 +45,7 @@ static const uint64_t k_used[] = {
     ~0ull,                  /* CarrierPose: 20+20+16+4+4 */
     (1ull << 56) - 1,       /* CarrierRate: bits 0..55 */
     (1ull << 60) - 1,       /* CtrlStatus: bits 0..59 */
-    ((1ull << 48) - 1) | (0xFull << 56), /* PlantStatus: bits 0..47 and the counter 56..59 */
+    ((1ull << 48) - 1) | (0xFFFull << 52), /* PlantStatus: bits 0..47, counter 52..55, CRC */
 };
 
 static uint64_t le64(const uint8_t *d)
