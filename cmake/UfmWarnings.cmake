@@ -1,13 +1,18 @@
 # Compiler flags every target of ours gets through ufm_target_defaults(). Never fast-math (the -f flag): it lets
 # the compiler delete the isnan/isinf guards the safe state depends on (SPEC section 5).
-add_library(ufm_defaults INTERFACE)
-target_compile_options(ufm_defaults INTERFACE
+# ufm_warnings is the part without instrumentation, for code that is loaded into programs that
+# are not ours (the lcm-logger preload: an ASan-built library cannot go into an uninstrumented
+# process).
+add_library(ufm_warnings INTERFACE)
+target_compile_options(ufm_warnings INTERFACE
   -Wall -Wextra -Wshadow -Wformat=2 -Wundef
   $<$<COMPILE_LANGUAGE:C>:-Wstrict-prototypes -Wmissing-prototypes>
   -fno-fast-math)
 if(UFM_WERROR)
-  target_compile_options(ufm_defaults INTERFACE -Werror)
+  target_compile_options(ufm_warnings INTERFACE -Werror)
 endif()
+add_library(ufm_defaults INTERFACE)
+target_link_libraries(ufm_defaults INTERFACE ufm_warnings)
 if(UFM_FUZZ)
   # libFuzzer (tests/fuzz, tools/fuzz): coverage instrumentation everywhere, ASan + UBSan with
   # it; the fuzz targets themselves add -fsanitize=fuzzer for libFuzzer's main.

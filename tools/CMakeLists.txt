@@ -19,5 +19,5 @@ ufm_add_bench_command(${UFM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/busload.py --dbc
 # Preloaded into lcm-logger so that its subscription queue outlasts scheduling hiccups (the
 # source says why); tools/run_stack.py uses it.
 add_library(ufm_lcm_queue SHARED src/lcm_queue_preload.c)
-ufm_target_defaults(ufm_lcm_queue)
+target_link_libraries(ufm_lcm_queue PRIVATE ufm_warnings) # never instrumented: see UfmWarnings
 target_link_libraries(ufm_lcm_queue PRIVATE PkgConfig::LCM ${CMAKE_DL_LIBS})

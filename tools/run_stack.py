@@ -123,6 +123,13 @@ def main(argv=None) -> int:
         start("recorder", [str(rec_bin), "--can", a.can, "--out", str(out / "bus.log"),
                            "--iface-name", a.can.split(":")[1] if a.can.startswith("socketcan:") else "vcan0"])
     time.sleep(0.5)  # subscribers first, so the run's first messages are recorded
+    if procs["logger"].poll() is not None:
+        for f in files:
+            f.flush()
+        print(f"run: lcm-logger exited at once ({procs['logger'].returncode}): "
+              f"{(out / 'logger.log').read_text().strip()[-300:]}", file=sys.stderr)
+        stop(procs.get("recorder"))
+        return 2
     t0 = time.monotonic()
     ctl = start("controller", ctl_cmd)
     time.sleep(0.2)
