@@ -1,7 +1,11 @@
 """Soak run: both processes in real time for a long time (default 10 minutes), with lcm-logger.
-Samples the resident memory of both processes every second and reports, at the end: resident
-memory at start, end and peak per process, telemetry sequence gaps, deadline misses by cause,
-safe-state entries and the controller's worst wake-up latency. Not a CI test; run it by hand:
+Samples the resident memory of both processes every second and the machine's steal time (the
+hypervisor running something else on our virtual CPUs, /proc/stat) every 20 ms, and reports, at
+the end: resident memory at start, end and peak per process, telemetry sequence gaps, deadline
+misses by cause and loop, how many of them fall where steal time was booked (explained: the host
+took the CPU away, which no guest-side fix can prevent) and how many do not (unexplained),
+safe-state entries, frame-fault events and the controller's worst wake-up latency. Not a CI
+test; run it by hand:
 
     tools/soak [--minutes 10] [--out DIR] [--model amm|bullet]
 
@@ -9,6 +13,7 @@ A scenario longer than its circle period simply keeps tracking the circle.
 """
 import argparse
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -30,6 +35,28 @@ def rss_kib(name: str):
         except OSError:
             continue
     return None
+
+
+def steal_ticks():
+    """Total steal time of all CPUs [USER_HZ ticks] (8th value of the cpu line of /proc/stat)."""
+    with open("/proc/stat") as f:
+        return int(f.readline().split()[8])
+
+
+def attribute(misses, steal, window_ns=30_000_000):
+    """Split deadline misses into those with steal time booked between window_ns before the
+    release and window_ns after the cycle's end, and the rest. steal: [(t_mono_ns, ticks)]."""
+    import bisect
+
+    ts = [t for t, _ in steal]
+    explained = []
+    unexplained = []
+    for m in misses:
+        t0 = m.header.t_mono_ns - window_ns
+        t1 = m.header.t_mono_ns + m.wakeup_latency_ns + m.exec_ns + window_ns
+        i, j = max(bisect.bisect_left(ts, t0) - 1, 0), min(bisect.bisect_right(ts, t1), len(ts) - 1)
+        (explained if ts and steal[j][1] > steal[i][1] else unexplained).append(m)
+    return explained, unexplained
 
 
 def main() -> int:
@@ -56,21 +83,40 @@ def main() -> int:
                     samples[n].append((time.monotonic(), v))
             time.sleep(1.0)
 
+    steal = []
+
+    def steal_sampler():
+        while not stop.is_set():
+            steal.append((time.monotonic_ns(), steal_ticks()))
+            time.sleep(0.02)
+
     th = threading.Thread(target=sampler, daemon=True)
     th.start()
+    th2 = threading.Thread(target=steal_sampler, daemon=True)
+    th2.start()
     seconds = a.minutes * 60.0
     r = subprocess.run([sys.executable, str(ROOT / "tools" / "run_stack.py"), "--duration", str(seconds),
                         "--model", a.model, "--build-dir", a.build_dir, "--out", str(out / "stack"), "--no-record",
                         "--quiet", "--timeout", str(seconds + 120)], capture_output=True, text=True)
     stop.set()
     th.join()
+    th2.join()
     log = read_log(str(out / "stack" / "telemetry.lcmlog"))
     tim = log["UFM_TIMING_CTRL"]
     res = {"minutes": a.minutes, "model": a.model, "run_ok": r.returncode == 0, "cycles": len(tim),
            "seq_gaps": log["gaps"], "misses_exec": tim[-1].misses_exec if tim else None,
            "misses_wakeup": tim[-1].misses_wakeup if tim else None,
            "worst_wakeup_us": max((m.wakeup_latency_ns for m in tim), default=0) / 1e3,
-           "safe_entered": sum(1 for e in log["UFM_EVENTS"] if e.code == 3 and e.node == "controller")}
+           "safe_entered": sum(1 for e in log["UFM_EVENTS"] if e.code == 3 and e.node == "controller"),
+           "steal_s": (steal[-1][1] - steal[0][1]) / os.sysconf("SC_CLK_TCK") if steal else None,
+           "frame_fault_events": sum(1 for e in log["UFM_EVENTS"] if e.code in (8, 15, 16, 17, 18))}
+    for ch, loop in (("UFM_TIMING_CTRL", "controller"), ("UFM_TIMING_PLANT", "plant")):
+        for cause, name in ((1, "wakeup"), (2, "exec")):
+            ms = [m for m in log[ch] if m.miss_cause == cause]
+            ex, un = attribute(ms, steal)
+            res[f"{loop}_misses_{name}"] = {"total": len(ms), "with_steal": len(ex), "unexplained": len(un),
+                                            "unexplained_worst_us": max((m.wakeup_latency_ns + m.exec_ns
+                                                                         for m in un), default=0) / 1e3}
     for n, s in samples.items():
         if s:
             vals = [v for _, v in s]
