@@ -55,6 +55,7 @@ const char *ufm_bus_strerror(ufm_bus_status_t st)
     case UFM_BUS_E_SPEC: return "bad transport spec";
     case UFM_BUS_E_NOCAN: return "kernel has no CAN support";
     case UFM_BUS_E_IFACE: return "no such CAN interface";
+    case UFM_BUS_E_DOWN: return "CAN interface is down";
     case UFM_BUS_E_SYS: return "system call failed";
     case UFM_BUS_E_AGAIN: return "transmit queue full";
     case UFM_BUS_E_FRAME: return "malformed frame";
@@ -281,6 +282,12 @@ ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f)
         memcpy(cf.data, f->data, f->dlc);
         want = (ssize_t)sizeof cf;
         n = write(bus->fd, &cf, sizeof cf);
+        /* A down transition leaves ENETDOWN pending on the socket until some call reads it, and
+         * a write does: after a down and up that nobody saw, the first write fails although the
+         * interface is up again. The second attempt asks the interface itself (af_can refuses
+         * each frame while it is down), so a frame is only dropped while the bus really is. */
+        if (n < 0 && errno == ENETDOWN)
+            n = write(bus->fd, &cf, sizeof cf);
     } else {
         uint8_t d[UFM_LB_SIZE] = {0};
         put_u32(d + 0, UFM_LB_MAGIC);
@@ -295,6 +302,13 @@ ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f)
     }
     if (n != want) {
         bus->stats.tx_failed++;
+        if (n < 0 && errno == ENETDOWN) {
+            bus->stats.tx_down++;
+            return UFM_BUS_E_DOWN;
+        }
+        /* The interface was deleted: the kernel has unbound the socket (ENXIO from then on). */
+        if (n < 0 && (errno == ENODEV || errno == ENXIO))
+            return UFM_BUS_E_IFACE;
         return (n < 0 && (errno == EAGAIN || errno == ENOBUFS)) ? UFM_BUS_E_AGAIN : UFM_BUS_E_SYS;
     }
     bus->stats.tx++;
@@ -324,7 +338,7 @@ static int64_t read_cmsgs(ufm_can_bus_t *bus, struct msghdr *msg)
     return t ? t : realtime_ns();
 }
 
-/* One non-blocking read: 1 = frame in *f, 0 = nothing (or skipped), -1 = error. */
+/* One non-blocking read: 1 = frame in *f, 0 = nothing (or skipped), -1 = error (errno). */
 static int read_one(ufm_can_bus_t *bus, ufm_can_frame_t *f)
 {
     uint8_t buf[64];
@@ -382,6 +396,22 @@ static int64_t mono_ns(void)
     return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
+/* The status of a failed receive. A down interface is not an error of the handle: SocketCAN
+ * reports the transition once, as the socket's pending error (POLLERR, then ENETDOWN from the
+ * next recvmsg, ahead of frames still queued), and reading it clears it, so the next call waits
+ * as on a silent bus instead of spinning on the error. */
+static ufm_bus_status_t recv_failed(ufm_can_bus_t *bus, int err)
+{
+    if (err == ENETDOWN) {
+        bus->stats.rx_down++;
+        return UFM_BUS_E_DOWN;
+    }
+    /* The interface was deleted: the kernel has unbound the socket, nothing will come again. */
+    if (err == ENODEV)
+        return UFM_BUS_E_IFACE;
+    return UFM_BUS_E_SYS;
+}
+
 ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_t timeout_ns)
 {
     if (bus->fault)
@@ -394,7 +424,7 @@ ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_
             if (r > 0)
                 return UFM_BUS_OK;
             if (r < 0)
-                return UFM_BUS_E_SYS;
+                return recv_failed(bus, errno);
             int more;
             if (ioctl(bus->fd, FIONREAD, &more) < 0 || more == 0)
                 break;

@@ -2,15 +2,18 @@
  * node never sees its own), filters work, garbage is counted and never handed out, bad specs are
  * refused with a message, and the candump log line is byte-exact.
  * With UFM_TEST_CAN_SPEC=socketcan:vcan0 (the vcan test runs it so inside the VM) the same
- * semantics are checked on a real SocketCAN interface; the datagram-garbage case is loopback's. */
+ * semantics are checked on a real SocketCAN interface; the datagram-garbage case is loopback's,
+ * and the interface-down case SocketCAN's (it sets the interface down and up: root only). */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
 #include <check.h>
 #include <errno.h>
+#include <net/if.h>
 #include <netinet/in.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
@@ -190,6 +193,118 @@ START_TEST(test_socketcan_open_explains)
 }
 END_TEST
 
+/* Set the interface of the SocketCAN spec up or down: 0, or the errno (EPERM without
+ * CAP_NET_ADMIN). ioctl rather than `ip link`: the same dev_change_flags in the kernel. */
+static int link_set(int up)
+{
+    int s = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    struct ifreq ifr;
+    memset(&ifr, 0, sizeof ifr);
+    snprintf(ifr.ifr_name, sizeof ifr.ifr_name, "%.15s", spec + strlen("socketcan:")); /* IFNAMSIZ */
+    int e = 0;
+    if (s < 0 || ioctl(s, SIOCGIFFLAGS, &ifr) < 0)
+        e = errno;
+    if (!e) {
+        ifr.ifr_flags = (short)(up ? ifr.ifr_flags | IFF_UP : ifr.ifr_flags & ~IFF_UP);
+        if (ioctl(s, SIOCSIFFLAGS, &ifr) < 0)
+            e = errno;
+    }
+    if (s >= 0)
+        close(s);
+    return e;
+}
+
+static double since(const struct timespec *t0)
+{
+    struct timespec t1;
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    return (double)(t1.tv_sec - t0->tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0->tv_nsec);
+}
+
+/* A failed check must not leave the interface down for the cases after this one. */
+static void ifdown_teardown(void)
+{
+    if (socketcan)
+        link_set(1);
+}
+
+START_TEST(test_interface_down)
+{
+    if (!socketcan) {
+        printf("can_bus: interface down/up: not checked, loopback has no interface to take down\n");
+        return;
+    }
+    ufm_can_bus_t *tx = open_ok(NULL, 0), *rx = open_ok(NULL, 0);
+    int e = link_set(0);
+    if (e == EPERM) {
+        printf("can_bus: interface down/up: not checked, setting %s down needs CAP_NET_ADMIN\n", spec);
+        ufm_can_bus_close(tx);
+        ufm_can_bus_close(rx);
+        return;
+    }
+    ck_assert_msg(e == 0, "setting %s down: %s", spec, strerror(e));
+    ufm_can_frame_t f = {.id = 0x123, .dlc = 2, .data = {1, 2}}, g;
+    /* Every frame while down is refused as such, not as a system error. */
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_E_DOWN);
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_E_DOWN);
+    ufm_can_bus_stats_t st = ufm_can_bus_stats(tx);
+    ck_assert_uint_eq(st.tx, 0);
+    ck_assert_uint_eq(st.tx_failed, 2);
+    ck_assert_uint_eq(st.tx_down, 2);
+    /* The receiver hears of the transition at once, once; then it waits as on a silent bus. */
+    struct timespec t0;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 1000000000), UFM_BUS_E_DOWN);
+    ck_assert_double_lt(since(&t0), 0.5);
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 100000000), UFM_BUS_TIMEOUT);
+    ck_assert_double_ge(since(&t0), 0.1); /* no busy loop on the error */
+    ck_assert_uint_eq(ufm_can_bus_stats(rx).rx_down, 1);
+
+    ck_assert_int_eq(link_set(1), 0);
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK); /* the same handles, not reopened */
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 1000000000), UFM_BUS_OK);
+    ck_assert_uint_eq(g.id, 0x123);
+
+    /* A down and up that neither handle saw: the stale error costs the sender no frame, and the
+     * receiver is told of the outage once, before the frame. */
+    ck_assert_int_eq(link_set(0), 0);
+    ck_assert_int_eq(link_set(1), 0);
+    f.data[0] = 7;
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    ck_assert_uint_eq(ufm_can_bus_stats(tx).tx_down, 2);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 1000000000), UFM_BUS_E_DOWN);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 1000000000), UFM_BUS_OK);
+    ck_assert_uint_eq(g.data[0], 7);
+    ck_assert_uint_eq(ufm_can_bus_stats(rx).rx_down, 2);
+    ck_assert_str_eq(ufm_bus_strerror(UFM_BUS_E_DOWN), "CAN interface is down");
+    ufm_can_bus_close(tx);
+    ufm_can_bus_close(rx);
+}
+END_TEST
+
+/* Unlike a down interface, a deleted one is gone for good: the kernel unbinds the socket. On an
+ * interface of its own (vcan, created with ip as root), so that the spec's stays. */
+START_TEST(test_interface_deleted)
+{
+    if (!socketcan || system("ip link add dev ufmdel1 type vcan 2>/dev/null && ip link set dev ufmdel1 up") != 0) {
+        printf("can_bus: interface deleted: not checked, needs SocketCAN, ip and CAP_NET_ADMIN\n");
+        return;
+    }
+    ufm_can_bus_t *tx = NULL, *rx = NULL;
+    char err[256];
+    ck_assert_msg(ufm_can_bus_open("socketcan:ufmdel1", NULL, 0, &tx, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ck_assert_msg(ufm_can_bus_open("socketcan:ufmdel1", NULL, 0, &rx, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ck_assert_int_eq(system("ip link del dev ufmdel1"), 0);
+    ufm_can_frame_t f = {.id = 0x123, .dlc = 1}, g;
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 1000000000), UFM_BUS_E_IFACE);
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_E_IFACE);
+    ck_assert_uint_eq(ufm_can_bus_stats(tx).tx_down, 0);
+    ufm_can_bus_close(tx);
+    ufm_can_bus_close(rx);
+}
+END_TEST
+
 START_TEST(test_candump_log_format)
 {
     ufm_can_frame_t f = {.id = 0x100, .dlc = 8, .data = {0x40, 0x42, 0x0F, 0x00, 0x80, 0x84, 0x1E, 0x00},
@@ -220,6 +335,12 @@ int main(void)
     printf("can_bus: transport under test: %s\n", spec);
     tcase_add_test(tc, test_candump_log_format);
     suite_add_tcase(su, tc);
+    TCase *down = tcase_create("interface_down");
+    tcase_set_timeout(down, 30);
+    tcase_add_checked_fixture(down, NULL, ifdown_teardown);
+    tcase_add_test(down, test_interface_down);
+    tcase_add_test(down, test_interface_deleted);
+    suite_add_tcase(su, down);
     SRunner *sr = srunner_create(su);
     srunner_set_fork_status(sr, CK_NOFORK); /* one process: the port is ours for the whole suite */
     srunner_run_all(sr, CK_ENV);

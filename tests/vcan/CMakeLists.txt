@@ -19,6 +19,18 @@ ufm_command_test(NAME vcan_stack
   LABELS vcan integration
   TIMEOUT 600)
 
+# vcan0 set down and up under the running stack (issue #8's interface fault), one more boot:
+# what a raw socket sees then (can_ifdown_probe), a lockstep run that must ride through a 0.5 s
+# outage unchanged, a real-time run whose watchdogs must trip on a 1 s outage and recover.
+# About 2-3 minutes.
+add_executable(can_ifdown_probe can_ifdown_probe.c)
+ufm_target_defaults(can_ifdown_probe)
+ufm_command_test(NAME vcan_ifdown
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_ifdown.sh ${PROJECT_SOURCE_DIR}/tools/vm-run ${CMAKE_BINARY_DIR}
+          ${UFM_PYTHON} ${UFM_DBC} $<TARGET_FILE:can_ifdown_probe> ${CMAKE_CURRENT_BINARY_DIR}/vcan_ifdown
+  LABELS vcan faults
+  TIMEOUT 420)
+
 # A TCG virtual machine is slow and reads the live root file system: run the VM tests one at a
 # time and alone, so that neither competes with the other or with the rest of the suite.
-set_tests_properties(vcan_smoke vcan_stack PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(vcan_smoke vcan_stack vcan_ifdown PROPERTIES RUN_SERIAL TRUE)

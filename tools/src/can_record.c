@@ -90,6 +90,12 @@ int main(int argc, char **argv)
         ufm_bus_status_t st = ufm_can_bus_recv(bus, &fr, 100000000);
         if (st == UFM_BUS_TIMEOUT)
             continue;
+        if (st == UFM_BUS_E_DOWN) {
+            /* An outage is part of what a recording should show, not its end: the same socket
+             * receives again once the interface is up. */
+            fprintf(stderr, "can_record: %s went down; recording on\n", iface);
+            continue;
+        }
         if (st != UFM_BUS_OK) {
             if (errno == EINTR)
                 continue;

@@ -32,10 +32,13 @@ typedef enum {
     UFM_BUS_TIMEOUT,      /**< nothing received within the timeout */
     UFM_BUS_E_SPEC,       /**< the --can spec is malformed or names an unknown transport */
     UFM_BUS_E_NOCAN,      /**< the kernel has no CAN support (EAFNOSUPPORT) */
-    UFM_BUS_E_IFACE,      /**< no such interface, or it is down */
+    UFM_BUS_E_IFACE,      /**< no such interface (at open), or it was deleted since (the
+                               kernel unbinds the handle for good: reopen it) */
     UFM_BUS_E_SYS,        /**< another system call failed (errno in the message) */
     UFM_BUS_E_AGAIN,      /**< send would block: the transmit queue is full; frame not sent */
-    UFM_BUS_E_FRAME       /**< the frame to send is malformed (dlc > 8, id > 0x7FF) */
+    UFM_BUS_E_FRAME,      /**< the frame to send is malformed (dlc > 8, id > 0x7FF) */
+    UFM_BUS_E_DOWN        /**< the interface is down (ENETDOWN); the handle stays valid and
+                               works again once it is up: see send and recv */
 } ufm_bus_status_t;
 
 /** Counters of one bus handle, since it was opened. */
@@ -45,6 +48,9 @@ typedef struct {
     uint64_t rx_dropped;        /**< frames the kernel dropped for us (SO_RXQ_OVFL) */
     uint64_t rx_error_frames;   /**< CAN error frames (SocketCAN) */
     uint64_t rx_malformed;      /**< datagrams or frames that are not valid CAN frames */
+    uint64_t tx_down;           /**< sends refused with UFM_BUS_E_DOWN (also in tx_failed) */
+    uint64_t rx_down;           /**< receives that returned UFM_BUS_E_DOWN: one per down
+                                     transition that a receive saw first (a send may see it) */
 } ufm_can_bus_stats_t;
 
 /** Short text for a status code. */
@@ -53,6 +59,8 @@ const char *ufm_bus_strerror(ufm_bus_status_t st);
 /**
  * Open the transport named by @p spec. @p ids / @p n_ids: receive filter (exact 11-bit ids);
  * n_ids = 0 receives everything. On failure *bus is NULL and @p err says why, with the fix.
+ * A SocketCAN interface that exists but is down opens fine (the bus may come up later); the
+ * first send or receive then says UFM_BUS_E_DOWN.
  */
 ufm_bus_status_t ufm_can_bus_open(const char *spec, const uint32_t *ids, size_t n_ids,
                                   ufm_can_bus_t **bus, char *err, size_t err_len);
@@ -66,13 +74,20 @@ int ufm_can_bus_fd(const ufm_can_bus_t *bus);
 /** The interface name for logs ("vcan0", or "lo0" style name for loopback). */
 const char *ufm_can_bus_name(const ufm_can_bus_t *bus);
 
-/** Send one frame without blocking. f->t_ns is ignored. */
+/**
+ * Send one frame without blocking. f->t_ns is ignored.
+ * UFM_BUS_E_DOWN: the interface is down now and the frame is dropped (SocketCAN refuses every
+ * frame while down, so this repeats until it is up again; nothing is queued for later).
+ */
 ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f);
 
 /**
  * Receive one frame, waiting at most @p timeout_ns (0: do not wait; < 0: wait forever).
  * f->t_ns is the receive timestamp (kernel's where available) on CLOCK_REALTIME.
  * Error frames and malformed datagrams are counted and skipped, never returned.
+ * UFM_BUS_E_DOWN: the interface went down since the last call (the kernel says so once per
+ * down transition, at once, even to a receive that is waiting). While it stays down, receives
+ * wait and time out as on a silent bus; frames flow again on the same handle once it is up.
  */
 ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_t timeout_ns);
 

@@ -1,0 +1,113 @@
+#!/usr/bin/env bash
+# In-VM half of the vcan interface-down test (see vcan_ifdown.sh), as root with a real vcan0.
+#   1. can_ifdown_probe: what a raw socket sees while vcan0 goes down and up (probe.txt);
+#   2. the stack in lockstep over vcan0, clean (ls_clean), then with vcan0 down for 0.5 s from
+#      simulated t = 1 s (ls_down): the re-sends must ride through it;
+#   3. the stack in real time over vcan0 with vcan0 down for 1 s, 1.5 s after the controller
+#      started (rt_down): both watchdogs must trip and both sides recover.
+# Each run's folder (tools/run_stack.py) and when vcan0 was down (NAME.flap.json, ifflap.py) end
+# up in WORK for the host's check_ifdown.py. A run that goes wrong is the host's to judge; this
+# script fails only when it cannot do its part.
+# Usage: vcan_ifdown_guest.sh WORK BUILD PYTHON ROOT PROBE
+set -euo pipefail
+work=$1 build=$2 python=$3 root=$4 probe=$5
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+say() { printf 'vcan_ifdown_guest: %s\n' "$*"; }
+die() { printf 'vcan_ifdown_guest: FAIL: %s\n' "$*" >&2; exit 1; }
+is_up() { ip -br link show dev vcan0 | grep -q UP; }
+is_up || die "vcan0 is not up"
+
+# wait_for CMD...: retries CMD for up to 60 s (everything is slow under TCG)
+wait_for() {
+  local i
+  for ((i = 0; i < 600; i++)); do "$@" && return 0; sleep 0.1; done
+  return 1
+}
+
+say "1. a raw socket while vcan0 goes down and up"
+"$probe" vcan0 > "$work/probe.txt" 2>&1 || { cat "$work/probe.txt" >&2; die "can_ifdown_probe: see above"; }
+cat "$work/probe.txt"
+is_up || die "can_ifdown_probe left vcan0 down"
+
+# The runs write to the guest's own /tmp (a RAM overlay) and are copied to WORK afterwards:
+# lcm-logger writing through the --rwdir share is one more stall for it under TCG.
+scratch=$(mktemp -d /tmp/vcan_ifdown.XXXXXX)
+# lcm-logger runs at SCHED_FIFO 90 here, above both processes (run_stack.py finds it first on
+# PATH). LCM queues at most 30 messages per subscription (its default) until the logger's thread takes
+# them, and in the real-time run the two processes run at SCHED_FIFO 80/70 (root may): with the
+# logger at the default policy that run lost 395 of its ~4700 messages, although both publishers
+# had sent them all; at FIFO 90 it lost none.
+mkdir "$scratch/bin"
+logger=$(command -v lcm-logger) || die "no lcm-logger"
+printf '#!/bin/sh\nexec chrt -f 90 %q "$@"\n' "$logger" > "$scratch/bin/lcm-logger"
+chmod +x "$scratch/bin/lcm-logger"
+
+# Configuration copies; the loader rejects unknown keys, so only values change, and each change
+# is checked to have happened.
+# Lockstep: no sensor errors. The plant draws new errors for every re-sent sensor set, so with
+# them a ridden-through outage changes the run after it; without them it must not change a bit.
+sed -e 's/^encoder_noise = [^ ;]*/encoder_noise = 0/' -e 's/^strain_noise = [^ ;]*/strain_noise = 0/' \
+  "$root/config/ufm.ini" > "$work/lockstep.ini"
+# Real time: TCG runs about 20x slower than the host, too slow for 1 kHz and for the Bullet model
+# (59 ms per 10 ms period). 200 Hz with the AMM keeps up, at a 1 ms step rather than 0.25 ms
+# (which took 3 of every 5 ms; on the host E_XY goes from 6.74 to 6.78 mm). The law is chosen
+# on the command line: ANFSMC's gains, tuned at 1 kHz, do not track at 200 Hz (E_XY 0.24 m in
+# lockstep on the host, NFTSMC 0.007 m). The watchdogs stay at 20 periods, as 20 ms are at
+# 1 kHz: shorter ones trip on TCG's own stalls (35 ms seen), and 0.1 s is a tenth of the outage.
+sed -e 's/^rate_hz = [^ ;]*/rate_hz = 200/' -e 's/^model = [^ ;]*/model = amm/' -e 's/^dt_amm = [^ ;]*/dt_amm = 1e-3/' \
+  -e 's/^sensor_timeout = [^ ;]*/sensor_timeout = 0.1/' -e 's/^torque_timeout = [^ ;]*/torque_timeout = 0.1/' \
+  "$root/config/ufm.ini" > "$work/realtime.ini"
+[ "$(grep -cE '^(encoder_noise|strain_noise) = 0 ' "$work/lockstep.ini")" = 2 ] || die "lockstep.ini: the noise keys did not change"
+[ "$(grep -cE '^(rate_hz = 200|model = amm|dt_amm = 1e-3|sensor_timeout = 0.1|torque_timeout = 0.1) ' "$work/realtime.ini")" = 5 ] ||
+  die "realtime.ini: not all of rate_hz, model, dt_amm, sensor_timeout, torque_timeout changed"
+
+# stack NAME ARGS...: one run of the stack over vcan0, its folder copied to WORK/NAME
+stack() {
+  local name=$1 rc=0
+  shift
+  PATH=$scratch/bin:$PATH "$python" "$root/tools/run_stack.py" --can socketcan:vcan0 --build-dir "$build" \
+    --quiet --out "$scratch/$name" "$@" || rc=$?
+  [ "$rc" = 0 ] || say "run_stack $name exited $rc (the host checks why)"
+  cp -r "$scratch/$name" "$work/$name"
+  is_up || die "vcan0 is down after run $name"
+}
+
+# flap NAME ARGS...: ifflap.py in the background, subscribed before the run starts
+flap_pid=
+flap() {
+  local name=$1
+  shift
+  "$python" "$here/ifflap.py" vcan0 --out "$work/$name.flap.json" --ready "$scratch/$name.ready" "$@" \
+    > "$work/$name.flap.log" 2>&1 &
+  flap_pid=$!
+  wait_for test -e "$scratch/$name.ready" || { cat "$work/$name.flap.log" >&2; die "ifflap.py did not start"; }
+}
+
+flap_wait() {
+  local rc=0
+  wait "$flap_pid" || rc=$?
+  cat "$work/$1.flap.log"
+  [ "$rc" = 0 ] || say "ifflap.py for $1 exited $rc (the host checks why)"
+}
+
+# Lockstep with the AMM plant: what rides through is the transport's re-sending, whatever the
+# model, and the Bullet model makes each run three times as long under TCG.
+say "2a. lockstep over vcan0, clean"
+stack ls_clean --lockstep --no-rt --no-record --model amm --config "$work/lockstep.ini" --duration 1.5 --timeout 240
+
+say "2b. lockstep over vcan0, down for 0.5 s from t_sim = 1 s"
+flap ls_down --at-sim 1.0 --down 0.5 --timeout 240
+stack ls_down --lockstep --no-rt --no-record --model amm --config "$work/lockstep.ini" --duration 1.5 --timeout 240
+flap_wait ls_down
+
+say "3. real time at 200 Hz over vcan0, down for 1 s, 1.5 s after the controller started"
+# The controller stops after 3.5 s of run time, which stands still while it is safe; the plant
+# runs 6.2 s, so that the controller ends first and the run's end is not a second outage. Deadline
+# misses are TCG's, not the bus's: the controller's trip on 10 in a row is out of the way, so that
+# the watchdogs are what the outage trips. SCHED_FIFO as configured (root may), and can_record.
+flap rt_down --after-start 1.5 --down 1.0 --timeout 120
+stack rt_down --config "$work/realtime.ini" --law NFTSMC --duration 6 --timeout 60 \
+  --controller-arg=--duration --controller-arg=3.5 --controller-arg=--max-misses --controller-arg=1000000
+flap_wait rt_down
+rm -rf "$scratch"
+say "done"
