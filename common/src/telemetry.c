@@ -240,6 +240,8 @@ int ufm_tel_can_stats(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const char 
     m->rx_dropped = (int64_t)bus->rx_dropped;
     m->rx_error_frames = (int64_t)bus->rx_error_frames;
     m->rx_malformed = (int64_t)bus->rx_malformed;
+    m->tx_down = (int64_t)bus->tx_down;
+    m->rx_down = (int64_t)bus->rx_down;
     m->rx_unknown_id = (int64_t)mb->unknown_id;
     m->rx_bad_dlc = (int64_t)mb->bad_dlc;
     m->rx_bad_crc = (int64_t)mb->bad_crc;
@@ -260,7 +262,8 @@ static int32_t report_code(ufm_can_watch_kind_t k)
     case UFM_WATCH_MALFORMED:
     case UFM_WATCH_ERROR_FRAMES:
     case UFM_WATCH_RX_DROPPED:
-    case UFM_WATCH_TX_FAILED: return UFM_EVENT_T_EV_BUS_ERROR;
+    case UFM_WATCH_TX_FAILED:
+    case UFM_WATCH_DOWN: return UFM_EVENT_T_EV_BUS_ERROR;
     default: return UFM_EVENT_T_EV_BAD_FRAME;
     }
 }

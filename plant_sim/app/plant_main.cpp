@@ -158,6 +158,8 @@ struct Plant {
     // CLOCK_MONOTONIC when each slot last took a frame: the watchdog's clock (the frames' stamps
     // are CLOCK_REALTIME, which a clock step would move)
     int64_t seen_ns[UFM_MSG_COUNT] = {0};
+    ufm_can_frame_t set[6];  // the sensor frames of the current period, for lockstep re-sends
+    int n_set = 0;
 };
 
 // Header time of telemetry: the clock in real time; in lockstep the simulated time, so that a
@@ -196,8 +198,17 @@ void report_faults(Plant *p)
 // The sensor frames of step k: joints and strain every period, navigation every 10, status every
 // 100. The status goes first: its sim_time is the mission clock the controller's reference and
 // carrier model run on, and the set it belongs to must find it there.
+// The frames of the current set again, as they were (lockstep re-sends): sensing again would draw
+// new sensor errors, and a lossy bus would then change the run.
+void resend_sensors(Plant *p)
+{
+    for (int i = 0; i < p->n_set; ++i)
+        send(p, &p->set[i]);
+}
+
 void send_sensors(Plant *p)
 {
+    p->n_set = 0;
     ufm_plant_sensed_t s;
     ufm_plant_sense(p->plant, &s);
     const uint8_t c = static_cast<uint8_t>(p->step & 0x0F);
@@ -208,22 +219,23 @@ void send_sensors(Plant *p)
         ufm_msg_plant_status_t ps = {static_cast<uint8_t>(p->brakes ? UFM_NODE_SAFE : UFM_NODE_RUN),
                                      static_cast<uint8_t>(p->cli.lockstep), 0, tr.t};
         ufm_can_encode_plant_status(&ps, p->status_counter++, &f);
-        send(p, &f);
+        p->set[p->n_set++] = f;
     }
     ufm_msg_joints_t j = {{s.theta[0], s.theta[1]}};
     ufm_can_encode_joints(&j, c, &f);
-    send(p, &f);
+    p->set[p->n_set++] = f;
     ufm_msg_strain_t st = {{s.strain[0], s.strain[1]}, 3};
     ufm_can_encode_strain(&st, c, &f);
-    send(p, &f);
+    p->set[p->n_set++] = f;
     if (p->step % 10 == 0) {
         ufm_msg_carrier_pose_t pose = {s.pose[0], s.pose[1], s.pose[2], 1};
         ufm_can_encode_carrier_pose(&pose, p->nav_counter, &f);
-        send(p, &f);
+        p->set[p->n_set++] = f;
         ufm_msg_carrier_rate_t rate = {s.rate[0], s.rate[1], s.rate[2], 1};
         ufm_can_encode_carrier_rate(&rate, p->nav_counter++, &f);
-        send(p, &f);
+        p->set[p->n_set++] = f;
     }
+    resend_sensors(p);
 }
 
 void publish_truth(Plant *p, int64_t t_mono)
@@ -326,8 +338,8 @@ int run_lockstep(Plant *p, double dt, long long n_steps)
                 got = ufm_can_mailbox_put(&p->mb, &f) == UFM_MSG_TORQUE && p->mb.counter[UFM_MSG_TORQUE] == want;
             if (!got && ufm_mono_ns() > resend) {
                 // The set (or its answer) was lost, or the controller started after us: say it
-                // again. The sensor errors are drawn again too, which only a lossy bus sees.
-                send_sensors(p);
+                // again, the same frames.
+                resend_sensors(p);
                 resend = ufm_mono_ns() + 100000000LL;
             }
         }
@@ -366,9 +378,11 @@ int run_realtime(Plant *p, double dt, long long n_steps)
         if (age > timeout) {
             if (!watchdog) {
                 watchdog = 1;
-                p->brakes = 1;
                 event(p, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_COMMAND_TIMEOUT,
                       "no torque command within torque_timeout: brakes on");
+                if (!p->brakes)
+                    event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_SAFE_ENTERED, "command timeout: brakes on");
+                p->brakes = 1;
             }
         } else {
             watchdog = 0;

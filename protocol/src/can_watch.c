@@ -25,7 +25,8 @@ int ufm_can_watch_poll(ufm_can_watch_t *w, const ufm_can_mailbox_t *mb, const uf
         [UFM_WATCH_MALFORMED] = bus->rx_malformed,
         [UFM_WATCH_ERROR_FRAMES] = bus->rx_error_frames,
         [UFM_WATCH_RX_DROPPED] = bus->rx_dropped,
-        [UFM_WATCH_TX_FAILED] = bus->tx_failed,
+        [UFM_WATCH_TX_FAILED] = bus->tx_failed - bus->tx_down,
+        [UFM_WATCH_DOWN] = bus->rx_down + bus->tx_down,
     };
     int n = 0;
     for (int k = 0; k < UFM_WATCH_COUNT; ++k) {
@@ -57,6 +58,7 @@ const char *ufm_can_watch_what(ufm_can_watch_kind_t kind)
     case UFM_WATCH_ERROR_FRAMES: return "CAN error frames";
     case UFM_WATCH_RX_DROPPED: return "frames dropped by the kernel";
     case UFM_WATCH_TX_FAILED: return "frames the transport refused to send";
+    case UFM_WATCH_DOWN: return "interface-down reports (sends refused, transitions seen)";
     case UFM_WATCH_COUNT: break;
     }
     return "?";

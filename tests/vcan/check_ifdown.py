@@ -4,10 +4,11 @@ ran over vcan0 in the VM while vcan0 was set down and up.     check_ifdown.py DB
 probe      can_ifdown_probe found the kernel as protocol/src/can_bus.c assumes it.
 lockstep   vcan0 down for 0.5 s (< the 2 s give-up) from t_sim = 1 s: both exit 0, the plant's
            truth stream stood still through the outage and its sensor sets were refused (so the
-           outage did hit the run), no telemetry gaps, all finite, never safe, and the run is the
-           clean run of the same boot: equal metrics, bit-identical controller state, plant truth
-           and events (lockstep is deterministic; the configuration has no sensor errors, which
-           the plant would draw anew for every re-sent set).
+           outage did hit the run), no telemetry gaps, all finite, never safe, both nodes
+           reported the outage (EV_BUS_ERROR), and the run is the clean run of the same boot:
+           equal metrics, bit-identical controller state and plant truth, the same events apart
+           from the fault reports (lockstep is deterministic; a re-sent sensor set is the same
+           frames, sensor errors included).
 real time  vcan0 down for 1 s (10x the 0.1 s watchdogs): the controller logs EV_SENSOR_TIMEOUT
            and EV_SAFE_ENTERED in the outage and EV_SAFE_LEFT after it, the plant
            EV_COMMAND_TIMEOUT in it (brakes on: mode SAFE, zero torque, joints held) and brakes
@@ -54,13 +55,27 @@ def raw_events(log: pathlib.Path):
     return list(lcm.EventLog(str(log), "r"))
 
 
+# Frame and bus fault reports (EV_BAD_FRAME, EV_FRAME_*, EV_BUS_ERROR): what the outage itself
+# produces, so they are checked for in the outage run, not compared with the clean one.
+FAULT_REPORTS = (8, 15, 16, 17, 18)
+
+
 def payloads(evs) -> dict:
     from ufm import event_t
 
     out = {}
     for ev in evs:
         if ev.channel in DETERMINISTIC:
-            key = ev.channel + ("/" + event_t.decode(ev.data).node if ev.channel == "UFM_EVENTS" else "")
+            key = ev.channel
+            if ev.channel == "UFM_EVENTS":
+                m = event_t.decode(ev.data)
+                if m.code in FAULT_REPORTS:
+                    continue
+                key += "/" + m.node
+                # The fault reports took sequence numbers: compare the rest of each event.
+                out.setdefault(key, []).append((m.header.t_mono_ns, m.header.t_sim, m.severity, m.code, m.count,
+                                                m.value, m.text))
+                continue
             out.setdefault(key, []).append(bytes(ev.data))
     return out
 
@@ -137,6 +152,9 @@ def check_lockstep(work, checks):
     unwanted = [c for c in codes if c[1] in (event_t.EV_SAFE_ENTERED, event_t.EV_SENSOR_TIMEOUT,
                                             event_t.EV_COMMAND_TIMEOUT, event_t.EV_PEER_LOST)]
     checks.append((f"lockstep: rode through: no safe state, timeout or lost peer ({unwanted})", not unwanted))
+    down_reports = {n for n, c in codes if c == event_t.EV_BUS_ERROR}
+    checks.append((f"lockstep: both nodes reported the outage as EV_BUS_ERROR ({sorted(down_reports)})",
+                   down_reports == {"controller", "plant"}))
     mc, md = clean.get("metrics", {}), down.get("metrics", {})
     keys = sorted(k for k in mc if k != "seq_gaps")
     diff = {k: (mc[k], md.get(k)) for k in keys if mc[k] != md.get(k)}
@@ -246,9 +264,11 @@ def check_realtime(dbc, work, checks):
     checks.append((f"real time: the plant leaves its safe state after the up, "
                    f"{pl_after[0] - up0 if pl_after else float('nan'):.3f} s later, after the controller",
                    bool(pl_after) and bool(left) and pl_after[0] >= left[0]))
-    # Braking on command follows a safe state of the controller (its final one at the run's end).
-    ps_stray = [t for t in ps if not any(0 <= t - b < 0.5 for b in se) and t <= c_end]
-    checks.append((f"real time: the plant braked on command only after the controller went safe "
+    # Braking follows a safe state of the controller (its final one at the run's end) or the
+    # plant's own command timeout (which it reports as a safe entry too).
+    ps_stray = [t for t in ps if not any(0 <= t - b < 0.5 for b in se) and not any(abs(t - c) < 1e-3 for c in pc)
+                and t <= c_end]
+    checks.append((f"real time: the plant braked only after the controller went safe or on its timeout "
                    f"({[round(t - down1, 3) for t in ps]}, {len(ps_stray)} not)", not ps_stray))
     # The plant's safe torque: brakes on, zero torque, joints held, from the timeout until the bus is
     # back. (A truth message carries its period's deadline, which precedes the period's event.)

@@ -18,10 +18,8 @@ mkdir -p "$work"
 t0=$SECONDS
 status=0
 # ctest stops the test at 420 s; the VM's own limit comes first, so that a hang says what it was.
-# One CPU: with two, TCG on a busy host stalls one vCPU while the other runs on, and lcm-logger
-# on the stalled one fell behind the publishers on the other (13 messages lost in a lockstep run,
-# 300 in the real-time one, host load 3.9 on 2 cores); on one, a stall stops them all, and the
-# logger, at SCHED_FIFO above both processes (see the guest script), catches up before they go on.
+# One CPU: under TCG on a busy host a second vCPU is stalled while the first runs on, which
+# splits the two loops' time bases; on one, a stall stops everything together.
 "$vm_run" --ro --cpus 1 --rwdir "$work" --timeout 360 --env PYTHONPATH="$build/lcmtypes/python" -- \
   bash "$here/vcan_ifdown_guest.sh" "$work" "$build" "$python" "$root" "$probe" || status=$?
 case $status in

@@ -32,40 +32,31 @@ is_up || die "can_ifdown_probe left vcan0 down"
 # The runs write to the guest's own /tmp (a RAM overlay) and are copied to WORK afterwards:
 # lcm-logger writing through the --rwdir share is one more stall for it under TCG.
 scratch=$(mktemp -d /tmp/vcan_ifdown.XXXXXX)
-# lcm-logger runs at SCHED_FIFO 90 here, above both processes (run_stack.py finds it first on
-# PATH). LCM queues at most 30 messages per subscription (its default) until the logger's thread takes
-# them, and in the real-time run the two processes run at SCHED_FIFO 80/70 (root may): with the
-# logger at the default policy that run lost 395 of its ~4700 messages, although both publishers
-# had sent them all; at FIFO 90 it lost none.
-mkdir "$scratch/bin"
-logger=$(command -v lcm-logger) || die "no lcm-logger"
-printf '#!/bin/sh\nexec chrt -f 90 %q "$@"\n' "$logger" > "$scratch/bin/lcm-logger"
-chmod +x "$scratch/bin/lcm-logger"
-
 # Configuration copies; the loader rejects unknown keys, so only values change, and each change
 # is checked to have happened.
-# Lockstep: no sensor errors. The plant draws new errors for every re-sent sensor set, so with
-# them a ridden-through outage changes the run after it; without them it must not change a bit.
-sed -e 's/^encoder_noise = [^ ;]*/encoder_noise = 0/' -e 's/^strain_noise = [^ ;]*/strain_noise = 0/' \
-  "$root/config/ufm.ini" > "$work/lockstep.ini"
+# Lockstep: the configuration as it is (a re-sent sensor set is the same frames, so a ridden-
+# through outage must not change a bit).
+cp "$root/config/ufm.ini" "$work/lockstep.ini"
 # Real time: TCG runs about 20x slower than the host, too slow for 1 kHz and for the Bullet model
 # (59 ms per 10 ms period). 200 Hz with the AMM keeps up, at a 1 ms step rather than 0.25 ms
 # (which took 3 of every 5 ms; on the host E_XY goes from 6.74 to 6.78 mm). The law is chosen
 # on the command line: ANFSMC's gains, tuned at 1 kHz, do not track at 200 Hz (E_XY 0.24 m in
 # lockstep on the host, NFTSMC 0.007 m). The watchdogs stay at 20 periods, as 20 ms are at
 # 1 kHz: shorter ones trip on TCG's own stalls (35 ms seen), and 0.1 s is a tenth of the outage.
+# The innovation watch at 0.5 rad: at a 5 ms step the tuned observer's start-up transient alone
+# reaches 0.33 rad (0.013 rad at 1 kHz), which the 0.1 rad bound for 1 kHz takes for divergence.
 sed -e 's/^rate_hz = [^ ;]*/rate_hz = 200/' -e 's/^model = [^ ;]*/model = amm/' -e 's/^dt_amm = [^ ;]*/dt_amm = 1e-3/' \
   -e 's/^sensor_timeout = [^ ;]*/sensor_timeout = 0.1/' -e 's/^torque_timeout = [^ ;]*/torque_timeout = 0.1/' \
+  -e 's/^innovation_max = [^ ;]*/innovation_max = 0.5/' \
   "$root/config/ufm.ini" > "$work/realtime.ini"
-[ "$(grep -cE '^(encoder_noise|strain_noise) = 0 ' "$work/lockstep.ini")" = 2 ] || die "lockstep.ini: the noise keys did not change"
-[ "$(grep -cE '^(rate_hz = 200|model = amm|dt_amm = 1e-3|sensor_timeout = 0.1|torque_timeout = 0.1) ' "$work/realtime.ini")" = 5 ] ||
-  die "realtime.ini: not all of rate_hz, model, dt_amm, sensor_timeout, torque_timeout changed"
+[ "$(grep -cE '^(rate_hz = 200|model = amm|dt_amm = 1e-3|sensor_timeout = 0.1|torque_timeout = 0.1|innovation_max = 0.5) ' "$work/realtime.ini")" = 6 ] ||
+  die "realtime.ini: not all of rate_hz, model, dt_amm, sensor_timeout, torque_timeout, innovation_max changed"
 
 # stack NAME ARGS...: one run of the stack over vcan0, its folder copied to WORK/NAME
 stack() {
   local name=$1 rc=0
   shift
-  PATH=$scratch/bin:$PATH "$python" "$root/tools/run_stack.py" --can socketcan:vcan0 --build-dir "$build" \
+  "$python" "$root/tools/run_stack.py" --can socketcan:vcan0 --build-dir "$build" \
     --quiet --out "$scratch/$name" "$@" || rc=$?
   [ "$rc" = 0 ] || say "run_stack $name exited $rc (the host checks why)"
   cp -r "$scratch/$name" "$work/$name"

@@ -28,6 +28,8 @@ typedef enum {
     UFM_WATCH_ERROR_FRAMES, /**< CAN error frames */
     UFM_WATCH_RX_DROPPED,   /**< frames the kernel dropped for this node */
     UFM_WATCH_TX_FAILED,    /**< frames the transport refused to send */
+    UFM_WATCH_DOWN,         /**< the interface went down (transitions a receive saw, plus sends
+                                 refused while down) */
     UFM_WATCH_COUNT
 } ufm_can_watch_kind_t;
 
