@@ -86,6 +86,7 @@ typedef struct {
     ufm_can_frame_t last_torque; /* for lockstep re-sends */
     long stalls_done;            /* test hook bookkeeping */
     unsigned stale;              /* UFM_CTL_CORE_*_STALE of the last computed cycle */
+    int innovation_run;          /* consecutive fresh cycles with |theta - x1_hat| > innovation_max */
     int have_last_torque;
 } proc_t;
 
@@ -277,6 +278,23 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
         enter_safe(p, UFM_EVENT_T_EV_NONFINITE, why);
         tau[0] = tau[1] = 0.0;
         return;
+    }
+    /* The law tracks x1_hat (e_from_x1_hat): if the observer runs away from the encoders - a
+     * model that does not fit the plant, say - the law can look converged while the arm is
+     * not. Innovation = the fresh measurement against the observer's prior for this cycle. */
+    if (!(stale & UFM_CTL_CORE_THETA_STALE)) {
+        const ufm_ctl_output_t *o = &p->core.out;
+        const double d = fmax(fabs(p->mb.joints.theta[0] - o->x1_hat[0]), fabs(p->mb.joints.theta[1] - o->x1_hat[1]));
+        p->innovation_run = d > p->cfg.proc.innovation_max ? p->innovation_run + 1 : 0;
+        if (p->innovation_run >= p->cfg.proc.innovation_cycles) {
+            char why[128];
+            snprintf(why, sizeof why, "observer %.3f rad from the encoders for %d cycles (bound %.3f): estimate diverged",
+                     d, p->innovation_run, p->cfg.proc.innovation_max);
+            p->innovation_run = 0;
+            enter_safe(p, UFM_EVENT_T_EV_ESTIMATE, why);
+            tau[0] = tau[1] = 0.0;
+            return;
+        }
     }
     *mode = UFM_TORQUE_MODE_RUN;
 }

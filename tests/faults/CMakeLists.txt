@@ -10,3 +10,9 @@ ufm_command_test(NAME peer_restart
   LABELS faults integration NETNS TIMEOUT 180)
 set_tests_properties(peer_restart PROPERTIES RUN_SERIAL TRUE
   ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+# A diverging estimate (the controller's carrier model off by 0.14 rad) fails safe, loudly.
+ufm_command_test(NAME estimate_divergence
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_estimate.py ${CMAKE_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/estimate
+  LABELS faults integration NETNS TIMEOUT 180
+  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
