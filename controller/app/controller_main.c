@@ -473,6 +473,8 @@ static int run(proc_t *p)
         }
         double tau[2];
         uint8_t mode;
+        if (!p->cli.lockstep)
+            ufm_ctl_core_skipped(&p->core, ci.skipped);
         control(p, tau, &mode);
         send_torque(p, tau, mode, counter);
         heartbeat(p, cycle);

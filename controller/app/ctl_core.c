@@ -54,6 +54,8 @@ void ufm_ctl_core_restart(ufm_ctl_core_t *c)
     c->n_steps = 0;
 }
 
+void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n) { c->skipped = n > 0 ? n : 0; }
+
 void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2])
 {
     for (int i = 0; i < 2; ++i)
@@ -70,6 +72,8 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     in.theta[0] = theta[0];
     in.theta[1] = theta[1];
     ufm_ctl_core_q(c, strain, in.q);
+    in.skipped = c->skipped;
+    c->skipped = 0;
     in.theta_stale = (stale & UFM_CTL_CORE_THETA_STALE) != 0;
     in.q_stale = (stale & UFM_CTL_CORE_Q_STALE) != 0;
     /* The model at the observer's prediction of the pose when the sample is old. */

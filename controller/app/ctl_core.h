@@ -19,6 +19,7 @@ typedef struct {
     ufm_ctl_output_t out;
     double q_of_strain[2][2]; /**< q = this * strain: inverse of (D/2) phi_i''(x_s) */
     long long n_steps;        /**< steps since the last (re)start */
+    int skipped;              /**< for the next step: periods skipped before it */
 } ufm_ctl_core_t;
 
 /** Set up from a loaded configuration. -1 with @p err on failure (e.g. gauges that cannot
@@ -44,5 +45,8 @@ void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2]
  */
 ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double theta[2],
                                    const double strain[2], unsigned stale, double tau[2]);
+
+/** Periods skipped before the next step (ufm_ctl_input_t.skipped); reset by each step. */
+void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n);
 
 #endif

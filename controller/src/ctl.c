@@ -108,6 +108,21 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         ufm_ctl_reference(&p->ref, in->t, &ref);
 
     /* ---- stage 3: estimates (prior of the slow observer, eq. 46) ---- */
+    if (n.primed && in->skipped > 0) {
+        /* Periods the process skipped passed for the arm too, under the torque it held: the
+         * observer makes them up by prediction, one step per period, so that its prior is for
+         * now and not for the last computed cycle (measured: 0.11 rad of innovation after 20 ms
+         * host stalls, which the innovation watch took for divergence). */
+        const ufm_hosm_limits_t lim0 = {p->obs.x2_max, p->obs.x3_max};
+        double rhs0[2], u0[2];
+        for (int i = 0; i < 2; ++i)
+            rhs0[i] = -st->C_r[i] + n.tau_prev[i] + st->F_theta[i];
+        ufm_mul2(Minv, rhs0, u0);
+        const int k = in->skipped < UFM_CTL_MAX_SKIP ? in->skipped : UFM_CTL_MAX_SKIP;
+        for (int j = 0; j < k; ++j)
+            for (int i = 0; i < 2; ++i)
+                ufm_hosm_predict(&lim0, &n.obs[i], dt, u0[i]);
+    }
     if (!n.primed)
         for (int i = 0; i < 2; ++i) {
             n.obs[i].z0 = in->theta[i];

@@ -132,7 +132,9 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
     uint64_t seed = o->seed ? o->seed : 0x9E3779B97F4A7C15ULL;
     uint64_t loss_seed = seed ^ 0xD1B54A32D192ED03ULL;
     double last_theta[2] = {0.0, 0.0}, sx2 = 0.0;
-    int burst_left = 0;
+    int burst_left = 0, pending = 0;
+    ufm_ctl_output_t out;
+    memset(&out, 0, sizeof out);
     const int N = (int)lround(o->T / p.dt);
     const int sub = 10;
     const double h = p.dt / sub;
@@ -145,7 +147,12 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         const int early = o->tau_limit_early > 0.0 && t < o->t_switch;
         p.tau_max[0] = early ? o->tau_limit_early : p0->tau_max[0];
         p.tau_max[1] = early ? o->tau_limit_early : p0->tau_max[1];
-        ufm_ctl_input_t in = {.t = t};
+        const int skip_now = o->skip_every > 0 && k > 0 && (k % o->skip_every) < o->skip_len;
+        if (skip_now) {
+            pending += o->skip_tell;
+            goto plant_step;
+        }
+        ufm_ctl_input_t in = {.t = t, .skipped = pending};
         for (int i = 0; i < 2; ++i) {
             in.theta[i] = y[i] + o->noise * fx_uniform(&seed);
             in.q[i] = 0.0;
@@ -166,12 +173,15 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         ufm_slow_terms_t st;
         fx_slow_terms(&model, in.theta, x2n, &st);
         in.slow = &st;
-        ufm_ctl_output_t out;
         const ufm_ctl_status_t s = ufm_ctl_step(&p, &x, &in, &out);
         if (s != UFM_CTL_OK) {
             r.status = (int)s;
             return r;
         }
+        if (o->skip_every > 0 && k > 0 && (k % o->skip_every) == o->skip_len)
+            for (int i = 0; i < 2; ++i)
+                r.innov_after_skip = fmax(r.innov_after_skip, fabs(out.x1_hat[i] - y[i]));
+        pending = 0;
         x2n[0] = out.x2_hat_next[0];
         x2n[1] = out.x2_hat_next[1];
         ufm_ctl_ref_t rt;
@@ -213,6 +223,7 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
             r.sat_steps_late += t >= 0.3;
             r.t_last_sat = t;
         }
+    plant_step:
         /* plant over one period */
         for (int j = 0; j < sub; ++j) {
             const double tt = t + j * h;

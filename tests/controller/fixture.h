@@ -51,6 +51,7 @@ typedef struct {
     double final_abs_e[2];
     double x2_err_rms;  /**< RMS of x2_hat - true joint rate over [0.3, T], both joints [rad/s] */
     int lost;           /**< encoder samples lost */
+    double innov_after_skip; /**< max |x1_hat - theta| (true) over the steps right after a skip [rad] */
 } fx_run_t;
 
 /** Options of a run. */
@@ -65,6 +66,10 @@ typedef struct {
     double late_from;       /**< max_late is taken over [late_from, T] (0: 1 s) */
     double loss;            /**< probability that a period's encoder sample is lost */
     int loss_burst;         /**< a loss lasts this many periods (0: 1) */
+    int skip_every, skip_len; /**< every skip_every periods the law does not run for skip_len
+                                   periods (the process skipped releases; the plant holds the
+                                   torque) */
+    int skip_tell;          /**< 1: the next step is told (ufm_ctl_input_t.skipped) */
     int loss_hold;          /**< 1: a lost sample is handed over as the last one marked fresh
                                  (no prediction), for comparison */
 } fx_opts_t;

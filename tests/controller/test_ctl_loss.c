@@ -59,6 +59,29 @@ START_TEST(test_bursts)
 }
 END_TEST
 
+/* Skipped periods (the process missed releases: the plant held the torque). Told how many, the
+ * observer predicts through them and its prior is for now; untold, it is a period per step
+ * behind the arm. 20 periods every 500, as a 20 ms host stall would do. */
+START_TEST(test_skipped_periods)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    fx_opts_t o = {.T = TWO_PI, .noise = 0.006, .seed = 12345, .dist_amp = 5.0, .mass_err = 0.05,
+                   .skip_every = 500, .skip_len = 20, .skip_tell = 1};
+    const fx_run_t told = fx_run(&p, &o);
+    o.skip_tell = 0;
+    const fx_run_t untold = fx_run(&p, &o);
+    printf("20 of every 500 periods skipped: max |x1_hat - theta| right after a skip %.4f rad told, %.4f rad "
+           "untold; max|e|[1,2pi] %.4f / %.4f rad\n", told.innov_after_skip, untold.innov_after_skip,
+           fmax(told.max_late[0], told.max_late[1]), fmax(untold.max_late[0], untold.max_late[1]));
+    fflush(stdout);
+    ck_assert_int_eq(told.status, 0);
+    ck_assert_int_eq(untold.status, 0);
+    ck_assert_double_lt(told.innov_after_skip, 0.5 * untold.innov_after_skip);
+    ck_assert_double_lt(told.innov_after_skip, 0.05);
+}
+END_TEST
+
 START_TEST(test_random_losses)
 {
     const fx_run_t clean = run(0.0, 0);
@@ -90,6 +113,7 @@ int main(void)
     tcase_add_test(tc, test_random_losses);
     tcase_add_test(tc, test_every_other_sample);
     tcase_add_test(tc, test_bursts);
+    tcase_add_test(tc, test_skipped_periods);
     suite_add_tcase(s, tc);
     SRunner *sr = srunner_create(s);
     srunner_run_all(sr, CK_NORMAL);

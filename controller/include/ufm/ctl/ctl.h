@@ -51,7 +51,13 @@ typedef struct {
                             the last one. The slow observer then predicts instead of correcting
                             and e is taken from x1_hat: rides through isolated losses */
     int q_stale;       /**< 1: no new gauge sample this period; the fast observer predicts */
+    int skipped;       /**< periods since the last step beyond the one of dt (releases the
+                            process skipped): the slow observer first predicts through them with
+                            the torque the plant held (at most UFM_CTL_MAX_SKIP are made up) */
 } ufm_ctl_input_t;
+
+/** Skipped periods a step makes up for at most (bounds its execution time). */
+#define UFM_CTL_MAX_SKIP 64
 
 /** Outputs of one step: the torque and everything telemetry wants. */
 typedef struct {
