@@ -13,6 +13,8 @@
 // or HOLD.
 #include <getopt.h>
 
+#include <algorithm>
+
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -372,6 +374,18 @@ int run_realtime(Plant *p, double dt, long long n_steps)
     for (p->step = 0; p->step < n_steps && !g_stop; ++p->step) {
         ufm_cycle_info_t ci;
         ufm_period_wait(&per, &ci);
+        // Releases this loop skipped (a stall of this process or of the machine) passed for the
+        // arm too: a real plant does not stop. They are made up first, under the torque and
+        // brakes held, so that the physics and the mission clock stay with the wall clock (the
+        // controller, told of its own skips, predicts through them on that basis); their sensor
+        // frames were never sent, which the controller counts as lost. Bounded: kMaxCatchUp.
+        constexpr int kMaxCatchUp = 64;
+        for (int k = 0; k < std::min(ci.skipped, kMaxCatchUp) && p->step + 1 < n_steps; ++k) {
+            if (advance(p, dt) != 0)
+                return 1;
+            publish_truth(p, ci.deadline_ns - (ci.skipped - k) * period);
+            ++p->step;
+        }
         send_sensors(p);
         drain(p, 0);
         const int64_t age = p->seen_ns[UFM_MSG_TORQUE] ? ufm_mono_ns() - p->seen_ns[UFM_MSG_TORQUE] : INT64_MAX;
