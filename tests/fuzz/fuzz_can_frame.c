@@ -203,7 +203,8 @@ static void values_of(const ufm_can_mailbox_t *mb, values_t *v)
 
 static uint64_t refusals(const ufm_can_mailbox_t *mb)
 {
-    return mb->unknown_id + mb->bad_dlc + mb->bad_crc + mb->bad_range + ufm_can_mailbox_repeated(mb);
+    return mb->unknown_id + mb->bad_dlc + mb->bad_crc + mb->bad_range + ufm_can_mailbox_repeated(mb) +
+           ufm_can_mailbox_late(mb);
 }
 
 /* Whether slot @p s of the mailbox holds exactly the message @p m (field by field). */
@@ -298,7 +299,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             else if (st == UFM_CAN_E_RANGE)
                 REQUIRE(mb.bad_range == mb0.bad_range + 1);
             else
-                REQUIRE(st == UFM_CAN_OK && ufm_can_mailbox_repeated(&mb) == ufm_can_mailbox_repeated(&mb0) + 1);
+                /* a valid frame with the newest counter again, or with an older one (late) */
+                REQUIRE(st == UFM_CAN_OK &&
+                        ufm_can_mailbox_repeated(&mb) + ufm_can_mailbox_late(&mb) ==
+                            ufm_can_mailbox_repeated(&mb0) + ufm_can_mailbox_late(&mb0) + 1);
         } else {
             REQUIRE(s < UFM_MSG_COUNT && f.id == k_ids[s] && (mb.accept & UFM_MSG_BIT(s)));
             REQUIRE(st == UFM_CAN_OK);

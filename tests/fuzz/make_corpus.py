@@ -68,6 +68,9 @@ for name, data in frames.items():
 stream = b"".join(rec(1, frame("JointAngles", c, theta1=0.01 * c, theta2=0.0)) for c in [0, 1, 2, 2, 5, 6, 15, 0])
 can["stream_joints_repeat_gap"] = bytes([ALL]) + stream
 can["stream_not_accepted"] = bytes([0x01]) + stream
+# Late frames: a swapped pair (2 after 3), and one 3 behind after a gap (5 after 8).
+late = b"".join(rec(1, frame("JointAngles", c, theta1=0.01 * c, theta2=0.0)) for c in [0, 1, 3, 2, 4, 8, 5, 9])
+can["stream_joints_late"] = bytes([ALL]) + late
 mixed = b"".join(rec(slot[n], d) for n, d in frames.items())
 can["mixed_all"] = bytes([ALL]) + mixed
 bad_crc = bytearray(frames["torque"]); bad_crc[7] ^= 0x01
