@@ -300,7 +300,9 @@ ufm_can_status_t ufm_can_decode_plant_status(const ufm_can_frame_t *f, ufm_msg_p
     struct ufm_can_plant_status_t raw;
     if (!m || !counter || ufm_can_plant_status_unpack(&raw, f->data, f->dlc) != 0)
         return UFM_CAN_E_ARG;
-    if (!IN_RANGE(plant_status, state) || !IN_RANGE(plant_status, mode))
+    /* bits 48..51 are reserved: inside the CRC, so a frame with them set would not come back
+     * from encode(decode(f)); no encoder sets them */
+    if (!IN_RANGE(plant_status, state) || !IN_RANGE(plant_status, mode) || (f->data[6] & 0x0F))
         return UFM_CAN_E_RANGE;
     m->state = raw.state;
     m->mode = raw.mode;

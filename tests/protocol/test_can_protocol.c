@@ -66,6 +66,13 @@ START_TEST(test_sensor_round_trips)
     ufm_msg_plant_status_t ps = {UFM_NODE_RUN, 1, 0, 6.283}, pso;
     ck_assert_int_eq(ufm_can_encode_plant_status(&ps, 3, &f), UFM_CAN_OK);
     ck_assert_int_eq(ufm_can_decode_plant_status(&f, &pso, &c), UFM_CAN_OK);
+    {
+        /* reserved bits 48..51 set (CRC resealed): refused, no encoder writes them (fuzz finding) */
+        ufm_can_frame_t rs = f;
+        rs.data[6] |= 0x01;
+        rs.data[7] = ufm_can_crc8(rs.data, 7);
+        ck_assert_int_eq(ufm_can_decode_plant_status(&rs, &pso, &c), UFM_CAN_E_RANGE);
+    }
     ck_assert_double_eq_tol(pso.sim_time, 6.283, 5e-4);
 
     ufm_msg_ctrl_status_t cs = {UFM_NODE_SAFE, 2, 17, 70000, 0x1234567}, cso;
