@@ -162,6 +162,10 @@ struct Plant {
     int64_t seen_ns[UFM_MSG_COUNT] = {0};
     ufm_can_frame_t set[6];  // the sensor frames of the current period, for lockstep re-sends
     int n_set = 0;
+    long long sets = 0;          // sensor sets sent
+    uint8_t set_counter = 0;     // the rolling counter of the current set
+    long long next_status = 0;   // first step of the next status frame (every 100 periods) ...
+    long long next_nav = 0;      // ... and of the next navigation frames (every 10)
 };
 
 // Header time of telemetry: the clock in real time; in lockstep the simulated time, so that a
@@ -213,9 +217,14 @@ void send_sensors(Plant *p)
     p->n_set = 0;
     ufm_plant_sensed_t s;
     ufm_plant_sense(p->plant, &s);
-    const uint8_t c = static_cast<uint8_t>(p->step & 0x0F);
+    // One counter value per set sent, not per period: periods made up after a stall send no set,
+    // and must not look like lost (or, 13-15 of them, late) frames. In lockstep every period
+    // sends one set, so the counter is the step's.
+    const uint8_t c = static_cast<uint8_t>(p->sets++ & 0x0F);
+    p->set_counter = c;
     ufm_can_frame_t f;
-    if (p->step % 100 == 0) {
+    if (p->step >= p->next_status) {
+        p->next_status = (p->step / 100 + 1) * 100;
         ufm_plant_truth_state_t tr;
         ufm_plant_truth(p->plant, &tr);
         ufm_msg_plant_status_t ps = {static_cast<uint8_t>(p->brakes ? UFM_NODE_SAFE : UFM_NODE_RUN),
@@ -229,7 +238,8 @@ void send_sensors(Plant *p)
     ufm_msg_strain_t st = {{s.strain[0], s.strain[1]}, 3};
     ufm_can_encode_strain(&st, c, &f);
     p->set[p->n_set++] = f;
-    if (p->step % 10 == 0) {
+    if (p->step >= p->next_nav) {
+        p->next_nav = (p->step / 10 + 1) * 10;
         ufm_msg_carrier_pose_t pose = {s.pose[0], s.pose[1], s.pose[2], 1};
         ufm_can_encode_carrier_pose(&pose, p->nav_counter, &f);
         p->set[p->n_set++] = f;
@@ -328,7 +338,7 @@ int run_lockstep(Plant *p, double dt, long long n_steps)
             }
         }
         send_sensors(p);
-        const uint8_t want = static_cast<uint8_t>(p->step & 0x0F);
+        const uint8_t want = p->set_counter;
         const int64_t deadline = ufm_mono_ns() + 2000000000LL;
         int64_t resend = ufm_mono_ns() + 100000000LL;
         int got = 0;
@@ -377,8 +387,8 @@ int run_realtime(Plant *p, double dt, long long n_steps)
         // Releases this loop skipped (a stall of this process or of the machine) passed for the
         // arm too: a real plant does not stop. They are made up first, under the torque and
         // brakes held, so that the physics and the mission clock stay with the wall clock (the
-        // controller, told of its own skips, predicts through them on that basis); their sensor
-        // frames were never sent, which the controller counts as lost. Bounded: kMaxCatchUp.
+        // controller, told of its own skips, predicts through them on that basis); they send no
+        // sensor frames. Bounded: kMaxCatchUp.
         constexpr int kMaxCatchUp = 64;
         for (int k = 0; k < std::min(ci.skipped, kMaxCatchUp) && p->step + 1 < n_steps; ++k) {
             if (advance(p, dt) != 0)
