@@ -2,8 +2,9 @@
 Samples the resident memory of both processes every second and the machine's steal time (the
 hypervisor running something else on our virtual CPUs, /proc/stat) every 20 ms, and reports, at
 the end: resident memory at start, end and peak per process, telemetry sequence gaps, deadline
-misses by cause and loop, how many of them fall where steal time was booked (explained: the host
-took the CPU away, which no guest-side fix can prevent) and how many do not (unexplained),
+misses by cause and loop, how many of them are explained by the machine - steal time booked
+around the cycle (the host took the vCPU away), or the other loop late at the same moment (the
+two are independent threads: a stall of both at once is the machine's) - and how many are not,
 safe-state entries, frame-fault events and the controller's worst wake-up latency. Not a CI
 test; run it by hand:
 
@@ -43,19 +44,25 @@ def steal_ticks():
         return int(f.readline().split()[8])
 
 
-def attribute(misses, steal, window_ns=30_000_000):
-    """Split deadline misses into those with steal time booked between window_ns before the
-    release and window_ns after the cycle's end, and the rest. steal: [(t_mono_ns, ticks)]."""
+def attribute(misses, steal, other, window_ns=30_000_000, late_ns=300_000, near_ns=3_000_000):
+    """Split deadline misses into explained and unexplained ones. Explained: steal time was booked
+    between window_ns before the release and window_ns after the cycle's end (steal:
+    [(t_mono_ns, ticks)], 10 ms ticks), or the other loop - an independent thread - woke more
+    than late_ns late within near_ns of this cycle (other: [(release_ns, latency_ns)]): a stall
+    of the whole machine, not of either process."""
     import bisect
 
     ts = [t for t, _ in steal]
-    explained = []
-    unexplained = []
+    to = [t for t, _ in other]
+    explained, unexplained = [], []
     for m in misses:
-        t0 = m.header.t_mono_ns - window_ns
-        t1 = m.header.t_mono_ns + m.wakeup_latency_ns + m.exec_ns + window_ns
-        i, j = max(bisect.bisect_left(ts, t0) - 1, 0), min(bisect.bisect_right(ts, t1), len(ts) - 1)
-        (explained if ts and steal[j][1] > steal[i][1] else unexplained).append(m)
+        end = m.header.t_mono_ns + m.wakeup_latency_ns + m.exec_ns
+        i, j = max(bisect.bisect_left(ts, m.header.t_mono_ns - window_ns) - 1, 0), \
+            min(bisect.bisect_right(ts, end + window_ns), len(ts) - 1)
+        stolen = bool(ts) and steal[j][1] > steal[i][1]
+        a, b = bisect.bisect_left(to, m.header.t_mono_ns - near_ns), bisect.bisect_right(to, end + near_ns)
+        both = any(other[k][1] > late_ns for k in range(a, b))
+        (explained if stolen or both else unexplained).append(m)
     return explained, unexplained
 
 
@@ -110,11 +117,15 @@ def main() -> int:
            "safe_entered": sum(1 for e in log["UFM_EVENTS"] if e.code == 3 and e.node == "controller"),
            "steal_s": (steal[-1][1] - steal[0][1]) / os.sysconf("SC_CLK_TCK") if steal else None,
            "frame_fault_events": sum(1 for e in log["UFM_EVENTS"] if e.code in (8, 15, 16, 17, 18))}
-    for ch, loop in (("UFM_TIMING_CTRL", "controller"), ("UFM_TIMING_PLANT", "plant")):
+    (out / "steal.json").write_text(json.dumps(steal))
+    chans = {"controller": "UFM_TIMING_CTRL", "plant": "UFM_TIMING_PLANT"}
+    for loop, ch in chans.items():
+        peer = chans["plant" if loop == "controller" else "controller"]
+        other = [(m.header.t_mono_ns, m.wakeup_latency_ns) for m in log[peer]]
         for cause, name in ((1, "wakeup"), (2, "exec")):
             ms = [m for m in log[ch] if m.miss_cause == cause]
-            ex, un = attribute(ms, steal)
-            res[f"{loop}_misses_{name}"] = {"total": len(ms), "with_steal": len(ex), "unexplained": len(un),
+            ex, un = attribute(ms, steal, other)
+            res[f"{loop}_misses_{name}"] = {"total": len(ms), "explained": len(ex), "unexplained": len(un),
                                             "unexplained_worst_us": max((m.wakeup_latency_ns + m.exec_ns
                                                                          for m in un), default=0) / 1e3}
     for n, s in samples.items():
