@@ -67,9 +67,7 @@ typedef struct {
     ufm_tel_t *tel;
     mode_t_ mode;
     int good_frames;          /* consecutive fresh sensor sets while SAFE */
-    int64_t seen_ns[UFM_MSG_COUNT]; /* CLOCK_MONOTONIC when each slot last took a frame: the
-                                       watchdog's clock (the frames' stamps are CLOCK_REALTIME,
-                                       which a clock step would move) */
+    int64_t seen_ns[UFM_MSG_COUNT]; /* the watchdog's clock: ufm_can_mailbox_drain */
     int consecutive_misses;
     int have_clock;           /* a PlantStatus has given the mission clock */
     double clock_t0;          /* its sim_time [s] ... */
@@ -353,19 +351,6 @@ static void supervise(proc_t *p, int fresh_set, int64_t now)
     }
 }
 
-static int drain(proc_t *p, int64_t timeout_ns)
-{
-    int n = 0;
-    ufm_can_frame_t f;
-    while (ufm_can_bus_recv(p->bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
-        const int slot = ufm_can_mailbox_put(&p->mb, &f);
-        if (slot >= 0)
-            p->seen_ns[slot] = ufm_mono_ns();
-        ++n;
-    }
-    return n;
-}
-
 /* Every faulty frame the node saw since the last report of its kind, as events with counts. */
 static void report_faults(proc_t *p)
 {
@@ -431,7 +416,7 @@ static int run(proc_t *p)
             int64_t deadline = ufm_mono_ns() + 2000000000LL;
             uint64_t repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
             while (!g_stop && ufm_mono_ns() < deadline) {
-                drain(p, 50000000);
+                ufm_can_mailbox_drain(&p->mb, p->bus, 50000000, p->seen_ns);
                 if (p->mb.seq[UFM_MSG_JOINTS].repeated != repeats && p->have_last_torque) {
                     /* The plant says the last set again: our answer was lost. Answer again. */
                     repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
@@ -457,7 +442,7 @@ static int run(proc_t *p)
             ufm_period_wait(&per, &ci);
             cycle = ci.cycle;
             p->mb.fresh = 0;
-            drain(p, 0);
+            ufm_can_mailbox_drain(&p->mb, p->bus, 0, p->seen_ns);
             fresh_set = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) != 0;
             counter = p->tx_counter++;
         }

@@ -157,9 +157,7 @@ struct Plant {
     int brakes = 0;
     int64_t events[32] = {0};
     ufm_can_watch_t watch;  // frame and bus faults -> events with counts
-    // CLOCK_MONOTONIC when each slot last took a frame: the watchdog's clock (the frames' stamps
-    // are CLOCK_REALTIME, which a clock step would move)
-    int64_t seen_ns[UFM_MSG_COUNT] = {0};
+    int64_t seen_ns[UFM_MSG_COUNT] = {0};  // the watchdog's clock: ufm_can_mailbox_drain
     ufm_can_frame_t set[6];  // the sensor frames of the current period, for lockstep re-sends
     int n_set = 0;
     long long sets = 0;          // sensor sets sent
@@ -288,18 +286,6 @@ void publish_bus(Plant *p, int64_t t_mono)
     ufm_tel_can_stats(p->tel, t_mono, tr.t, ufm_can_bus_name(p->bus), &bs, &p->mb);
 }
 
-void drain(Plant *p, int64_t timeout_ns)
-{
-    ufm_can_frame_t f;
-    int n = 0;
-    while (ufm_can_bus_recv(p->bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
-        const int slot = ufm_can_mailbox_put(&p->mb, &f);
-        if (slot >= 0)
-            p->seen_ns[slot] = ufm_mono_ns();
-        ++n;
-    }
-}
-
 // Brakes follow the command's mode; a missing command is handled by the callers' watchdogs.
 void apply_mode(Plant *p)
 {
@@ -397,7 +383,7 @@ int run_realtime(Plant *p, double dt, long long n_steps)
             ++p->step;
         }
         send_sensors(p);
-        drain(p, 0);
+        ufm_can_mailbox_drain(&p->mb, p->bus, 0, p->seen_ns);
         const int64_t age = p->seen_ns[UFM_MSG_TORQUE] ? ufm_mono_ns() - p->seen_ns[UFM_MSG_TORQUE] : INT64_MAX;
         if (age > timeout) {
             if (!watchdog) {

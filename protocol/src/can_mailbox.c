@@ -1,6 +1,8 @@
+#define _POSIX_C_SOURCE 200809L
 #include "ufm/can_mailbox.h"
 
 #include <string.h>
+#include <time.h>
 
 void ufm_can_mailbox_init(ufm_can_mailbox_t *mb, uint32_t accept)
 {
@@ -95,5 +97,22 @@ uint64_t ufm_can_mailbox_repeated(const ufm_can_mailbox_t *mb)
     uint64_t n = 0;
     for (int s = 0; s < UFM_MSG_COUNT; ++s)
         n += mb->seq[s].repeated;
+    return n;
+}
+
+int ufm_can_mailbox_drain(ufm_can_mailbox_t *mb, ufm_can_bus_t *bus, int64_t timeout_ns,
+                          int64_t seen_ns[UFM_MSG_COUNT])
+{
+    int n = 0;
+    ufm_can_frame_t f;
+    while (ufm_can_bus_recv(bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
+        const int slot = ufm_can_mailbox_put(mb, &f);
+        if (slot >= 0) {
+            struct timespec ts;
+            clock_gettime(CLOCK_MONOTONIC, &ts);
+            seen_ns[slot] = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+        }
+        ++n;
+    }
     return n;
 }

@@ -8,6 +8,7 @@
 
 #include <stdint.h>
 
+#include "ufm/can_bus.h"
 #include "ufm/can_protocol.h"
 
 #ifdef __cplusplus
@@ -59,6 +60,15 @@ int ufm_can_mailbox_put(ufm_can_mailbox_t *mb, const ufm_can_frame_t *f);
 uint64_t ufm_can_mailbox_lost(const ufm_can_mailbox_t *mb);
 uint64_t ufm_can_mailbox_repeated(const ufm_can_mailbox_t *mb);
 uint64_t ufm_can_mailbox_late(const ufm_can_mailbox_t *mb);
+
+/**
+ * Everything @p bus has now into @p mb, waiting at most @p timeout_ns for the first frame.
+ * @p seen_ns[s] gets the CLOCK_MONOTONIC time slot s last took a frame: the watchdogs' clock
+ * (the frames' own stamps are CLOCK_REALTIME, which a clock step would move). Returns the
+ * frames read.
+ */
+int ufm_can_mailbox_drain(ufm_can_mailbox_t *mb, ufm_can_bus_t *bus, int64_t timeout_ns,
+                          int64_t seen_ns[UFM_MSG_COUNT]);
 
 #ifdef __cplusplus
 }
