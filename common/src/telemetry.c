@@ -268,8 +268,11 @@ static int32_t report_code(ufm_can_watch_kind_t k)
     }
 }
 
-int ufm_tel_can_reports(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const ufm_can_report_t *r, int n)
+int ufm_tel_report_faults(ufm_tel_t *t, ufm_can_watch_t *w, const ufm_can_mailbox_t *mb,
+                          const ufm_can_bus_stats_t *bus, int64_t t_mono_ns, double t_sim)
 {
+    ufm_can_report_t r[UFM_WATCH_COUNT];
+    const int n = ufm_can_watch_poll(w, mb, bus, t_mono_ns, r);
     int pushed = 0;
     for (int i = 0; i < n; ++i) {
         char text[128];

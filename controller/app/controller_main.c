@@ -354,11 +354,8 @@ static void supervise(proc_t *p, int fresh_set, int64_t now)
 /* Every faulty frame the node saw since the last report of its kind, as events with counts. */
 static void report_faults(proc_t *p)
 {
-    ufm_can_bus_stats_t bs = ufm_can_bus_stats(p->bus);
-    ufm_can_report_t r[UFM_WATCH_COUNT];
-    int n = ufm_can_watch_poll(&p->watch, &p->mb, &bs, stamp(p), r);
-    if (n > 0)
-        ufm_tel_can_reports(p->tel, stamp(p), p->t_run, r, n);
+    const ufm_can_bus_stats_t bs = ufm_can_bus_stats(p->bus);
+    ufm_tel_report_faults(p->tel, &p->watch, &p->mb, &bs, stamp(p), p->t_run);
 }
 
 static void heartbeat(proc_t *p, long long cycle)

@@ -190,13 +190,9 @@ void send(Plant *p, const ufm_can_frame_t *f) { ufm_can_bus_send(p->bus, f); }
 void report_faults(Plant *p)
 {
     const ufm_can_bus_stats_t bs = ufm_can_bus_stats(p->bus);
-    ufm_can_report_t r[UFM_WATCH_COUNT];
-    const int n = ufm_can_watch_poll(&p->watch, &p->mb, &bs, stamp(p), r);
-    if (n > 0) {
-        ufm_plant_truth_state_t tr;
-        ufm_plant_truth(p->plant, &tr);
-        ufm_tel_can_reports(p->tel, stamp(p), tr.t, r, n);
-    }
+    ufm_plant_truth_state_t tr;
+    ufm_plant_truth(p->plant, &tr);
+    ufm_tel_report_faults(p->tel, &p->watch, &p->mb, &bs, stamp(p), tr.t);
 }
 
 // The sensor frames of step k: joints and strain every period, navigation every 10, status every

@@ -58,10 +58,12 @@ int ufm_tel_event(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, int8_t severity
 int ufm_tel_can_stats(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const char *iface,
                       const ufm_can_bus_stats_t *bus, const ufm_can_mailbox_t *mb);
 
-/** Push one event per fault report of ufm_can_watch_poll (EV_FRAME_LOST, EV_FRAME_LATE,
- *  EV_FRAME_REPEATED, EV_BAD_FRAME or EV_BUS_ERROR; count = the kind's total, value = since its
- *  last report). Returns the number pushed. */
-int ufm_tel_can_reports(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const ufm_can_report_t *r, int n);
+/** Poll @p w (ufm_can_watch_poll) with the node's mailbox and bus counters at @p t_mono_ns and
+ *  push one event per report: EV_FRAME_LOST, EV_FRAME_LATE, EV_FRAME_REPEATED, EV_BAD_FRAME or
+ *  EV_BUS_ERROR, count = the kind's total, value = since its last report. Returns the number
+ *  pushed. */
+int ufm_tel_report_faults(ufm_tel_t *t, ufm_can_watch_t *w, const ufm_can_mailbox_t *mb,
+                          const ufm_can_bus_stats_t *bus, int64_t t_mono_ns, double t_sim);
 
 /** Records refused so far because the ring was full. */
 uint64_t ufm_tel_dropped(const ufm_tel_t *t);
