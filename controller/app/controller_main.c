@@ -321,8 +321,9 @@ static void mission_clock(proc_t *p, long long cycle)
     p->t_run = p->have_clock ? p->clock_t0 + (double)(cycle - p->clock_cycle0) * dt : 0.0;
 }
 
-/* Supervision after the frames of a cycle are in: the watchdog and the mode machine. */
-static void supervise(proc_t *p, int fresh_set, int64_t now)
+/* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:
+ * releases this loop missed before this cycle (real time). */
+static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
 {
     int64_t age = p->seen_ns[UFM_MSG_JOINTS] ? now - p->seen_ns[UFM_MSG_JOINTS] : INT64_MAX;
     int stale = p->cli.lockstep ? !fresh_set : age > (int64_t)(p->cfg.proc.sensor_timeout * 1e9);
@@ -334,7 +335,16 @@ static void supervise(proc_t *p, int fresh_set, int64_t now)
         }
         break;
     case MODE_RUN:
-        if (stale) {
+        /* Away longer than the sensor watchdog allows - the machine stalled this process: the
+         * plant's command watchdog (same span) has put the brakes on meanwhile, so predicting
+         * the arm through the gap under the held torque would follow an arm that did not move
+         * (innovation 0.11-0.16 rad after 30 ms). Safe state; the usual recovery re-primes. */
+        if ((double)(skipped + 1) * p->cfg.ctl.dt > p->cfg.proc.sensor_timeout) {
+            char why[128];
+            snprintf(why, sizeof why, "control loop stalled: %d releases skipped (%.1f ms), beyond sensor_timeout",
+                     skipped, (double)(skipped + 1) * p->cfg.ctl.dt * 1e3);
+            enter_safe(p, UFM_EVENT_T_EV_DEADLINE_MISS, why);
+        } else if (stale) {
             char why[96];
             snprintf(why, sizeof why, "no joint frame for %.1f ms: sensor timeout", (double)age * 1e-6);
             enter_safe(p, UFM_EVENT_T_EV_SENSOR_TIMEOUT, why);
@@ -444,7 +454,7 @@ static int run(proc_t *p)
             counter = p->tx_counter++;
         }
         mission_clock(p, cycle);
-        supervise(p, fresh_set, ufm_mono_ns());
+        supervise(p, fresh_set, p->cli.lockstep ? 0 : ci.skipped, ufm_mono_ns());
         report_faults(p);
         /* Counted in stalls, not cycle numbers: the skip policy jumps over cycle indices. */
         int32_t injected_ns = 0;

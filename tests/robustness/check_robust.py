@@ -3,8 +3,9 @@ the fault-injecting transport (ufm/can_fault.h), each fault injected on what bot
 in a private network namespace.
 
 For every fault the stated behaviour is checked:
-  - the loop stays stable: finite, never in the safe state, both exit 0, joint error after 1 s
-    below 0.1 rad (the paper's scenario; loss5 and jitter2 run it whole and print the tracking
+  - the loop stays stable: finite, both exit 0, joint error after 1 s below 0.1 rad, and never
+    in the safe state - unless the machine stalled one of the processes for longer than a
+    watchdog (each such entry is printed with its cause and the stall, and must be left again) (the paper's scenario; loss5 and jitter2 run it whole and print the tracking
     errors beside the clean run's, the others run 3 s);
   - both nodes report the fault as LCM events with counts: for each kind of faulty frame the
     fault produces (lost, late, repeated, bad CRC, unexpected id) there is an event of the
@@ -22,9 +23,9 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
-from analyze import metrics, read_log, series  # noqa: E402
+from analyze import metrics, read_log, safe_entries, series  # noqa: E402
 
-EV_SAFE_ENTERED, EV_BAD_FRAME = 3, 8
+EV_SAFE_LEFT, EV_BAD_FRAME = 4, 8
 EV_FRAME_LOST, EV_FRAME_LATE, EV_FRAME_REPEATED = 15, 16, 17
 # kind -> (event code, words of its text, bus_stats_t field)
 KINDS = {
@@ -87,12 +88,18 @@ def main() -> int:
         m = metrics(s, 0.3, duration or 2 * np.pi)
         late = s["t"] >= 1.0
         e = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max()))
-        safe = sum(1 for ev in lg["UFM_EVENTS"] if ev.code == EV_SAFE_ENTERED and ev.node == "controller")
+        entries = safe_entries(lg)
+        safe = len(entries)
+        left = sum(1 for ev in lg["UFM_EVENTS"] if ev.code == EV_SAFE_LEFT and ev.node == "controller")
         gaps = sum(lg["gaps"].values())
         rep = {node: reported(lg["UFM_EVENTS"], node) for node in ("controller", "plant")}
         last_bus = {b.node: b for b in lg["UFM_BUS_STATS"]}
         print(f"{name:8s} ({spec}): E_theta {m['E_theta1']:.4f}/{m['E_theta2']:.4f} rad, E_XY {m['E_XY']:.4f} m, "
               f"max |e| after 1 s {e:.4f} rad, safe {safe}, gaps {gaps}, exit {r.returncode}")
+        for x in entries:
+            print(f"         safe state at t = {x['t']:.3f} s: {x['cause'][1]} (event {x['cause'][0]}); longest "
+                  f"stall of a loop in the 0.2 s before: {x['stall_ms']:.1f} ms, "
+                  f"{'explained' if x['explained'] else 'NOT explained'} by it")
         for node in ("controller", "plant"):
             b = last_bus.get(node)
             counters = {k: getattr(b, f) for k, (_, _, f) in KINDS.items()} if b else {}
@@ -116,7 +123,10 @@ def main() -> int:
                 checks.append((f"{name}: {node}'s last {k} event counts all {counters[k]} (says {last})", ok))
         checks.append((f"{name}: run exits 0", r.returncode == 0))
         checks.append((f"{name}: finite", m["finite"]))
-        checks.append((f"{name}: never in the safe state", safe == 0))
+        unexplained = sum(1 for x in entries if not x["explained"])
+        checks.append((f"{name}: never in the safe state but after a stall of the machine ({safe} entries, "
+                       f"{unexplained} unexplained)", unexplained == 0))
+        checks.append((f"{name}: every safe state left again ({left} of {safe})", left >= safe))
         checks.append((f"{name}: no telemetry gaps", gaps == 0))
         checks.append((f"{name}: joint error after 1 s below 0.1 rad ({e:.4f})", e < 0.1))
     failed = [c for c, ok in checks if not ok]

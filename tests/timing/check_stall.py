@@ -4,7 +4,11 @@ network namespace). Asserts behaviour, never an absolute latency:
      next cycle reports 2 skipped releases, the miss is an LCM event, no safe state, no torque
      watchdog at the plant, and the closed loop stays stable;
   2. 12 consecutive stalls of 1.5 periods with --max-misses 10: exactly 12 execution misses, the
-     safe state entered once and left once, and tracking recovers.
+     safe state entered once and left once, and tracking recovers;
+  3. one stall of 30 periods, beyond both watchdogs (20 ms): the plant's command watchdog puts the
+     brakes on, the controller enters its safe state for the stall (not for a diverged estimate:
+     predicting through the gap would follow an arm that did not move), both leave their safe
+     states once and tracking recovers.
 Late wake-ups caused by the operating system may add wake-up misses, and on this virtual machine
 the host can also take the CPU away in the middle of a cycle (cyclictest sees stalls of up to
 8 ms), which the guest cannot tell from our own execution; such misses in cycles without an
@@ -87,6 +91,23 @@ def main() -> int:
     e2 = late_error(lg, 2.0)
     print(f"repeated: max joint error after 2 s {e2:.4f} rad")
     checks.append((f"repeated: tracking recovers ({e2:.4f} rad)", e2 < 0.05))
+    # 3. one stall longer than the watchdogs
+    rc, lg = run(build, out / "beyond", "1000:30")
+    ev = lg["UFM_EVENTS"]
+    ctl_ev = [e for e in ev if e.node == "controller"]
+    entered = [i for i, e in enumerate(ctl_ev) if e.code == EV_SAFE_ENTERED]
+    causes = [ctl_ev[i - 1].text for i in entered]
+    left = [e for e in ctl_ev if e.code == EV_SAFE_LEFT]
+    braked = [e for e in ev if e.node == "plant" and e.code == EV_COMMAND_TIMEOUT and e.header.t_sim < 2.9]
+    e3 = late_error(lg, 1.5)
+    print(f"beyond: exit {rc}, safe entered {len(entered)} ({causes}), left {len(left)}, plant command timeouts "
+          f"{len(braked)}, max joint error after 1.5 s {e3:.4f} rad, telemetry gaps {lg['gaps']}")
+    checks.append(("beyond: run exits 0", rc == 0))
+    checks.append(("beyond: the plant's command watchdog tripped once", len(braked) == 1))
+    checks.append(("beyond: safe state entered once, for the stall",
+                   len(entered) == 1 and causes[0].startswith("control loop stalled")))
+    checks.append(("beyond: safe state left once", len(left) == 1))
+    checks.append((f"beyond: tracking recovers ({e3:.4f} rad)", e3 < 0.05))
     failed = [c for c, ok in checks if not ok]
     for c, ok in checks:
         print(("ok   " if ok else "FAIL ") + c)
