@@ -27,6 +27,7 @@ function(ufm_check_test)
   add_executable(${T_NAME} ${T_SOURCES})
   ufm_target_defaults(${T_NAME})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} PkgConfig::CHECK)
+  target_include_directories(${T_NAME} PRIVATE ${PROJECT_SOURCE_DIR}/tests/fixtures) # ufm_check.h
   if(T_NETNS)
     add_test(NAME ${T_NAME} COMMAND ${UFM_NETNS_RUN} $<TARGET_FILE:${T_NAME}>)
   else()

@@ -9,6 +9,7 @@
 
 #include "ctl_core.h"
 #include "ufm/plant/plant.h"
+#include "ufm_check.h"
 
 static void round_trip(int model, double tol_q1, double tol_q2)
 {
@@ -52,9 +53,5 @@ int main(void)
     tcase_add_test(tc, test_amm_exact);
     tcase_add_test(tc, test_bullet_close);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

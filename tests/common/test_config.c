@@ -10,6 +10,7 @@
 
 #include "spec_params.h"
 #include "ufm/arm_config.h"
+#include "ufm_check.h"
 
 static char path[64];
 
@@ -131,9 +132,5 @@ int main(void)
     tcase_add_test(tc, test_missing_file);
     tcase_add_test(tc, test_shipped_config_is_spec);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

@@ -12,6 +12,7 @@
 
 #include "ufm/ring.h"
 #include "ufm/rt.h"
+#include "ufm_check.h"
 
 /* Burn CPU until t: a stall of our own execution (a sleep would be the OS's, not ours). */
 static void busy_until(int64_t t)
@@ -168,9 +169,5 @@ int main(void)
     tcase_add_test(tc, test_ring_threads_in_order);
     tcase_add_test(tc, test_ring_full_counts_drops);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

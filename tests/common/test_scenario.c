@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "ufm/scenario.h"
+#include "ufm_check.h"
 
 START_TEST(test_paper_scenario)
 {
@@ -83,9 +84,5 @@ int main(void)
     tcase_add_test(tc, test_derivatives_exact);
     tcase_add_test(tc, test_window_after_end_refused);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

@@ -11,6 +11,7 @@
 
 #include "ufm/rt.h"
 #include "ufm/telemetry.h"
+#include "ufm_check.h"
 
 #define URL "udpm://239.255.76.91:7691?ttl=0"
 
@@ -127,9 +128,5 @@ int main(void)
     tcase_add_test(tc, test_burst_arrives_without_gaps);
     tcase_add_test(tc, test_bad_url_is_refused);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

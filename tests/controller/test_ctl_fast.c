@@ -20,6 +20,7 @@
 
 #include "fixture.h"
 #include "ufm/ctl/numeric.h"
+#include "ufm_check.h"
 
 static double M4[4][4], N4[4][4];
 static const double KQ[2] = {1.6e5, 6.0e6};
@@ -273,9 +274,5 @@ static Suite *suite(void)
 
 int main(void)
 {
-    SRunner *sr = srunner_create(suite());
-    srunner_run_all(sr, CK_NORMAL);
-    const int nf = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return nf ? 1 : 0;
+    return ufm_check_run(suite(), CK_NORMAL, CK_FORK_GETENV);
 }

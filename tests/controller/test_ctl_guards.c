@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "fixture.h"
+#include "ufm_check.h"
 
 /* ---- heap-call counting via -Wl,--wrap=... (see CMakeLists.txt) ---- */
 void *__real_malloc(size_t n);
@@ -233,10 +234,5 @@ static Suite *suite(void)
 
 int main(void)
 {
-    SRunner *sr = srunner_create(suite());
-    srunner_set_fork_status(sr, CK_NOFORK); /* the heap counters live in this process */
-    srunner_run_all(sr, CK_NORMAL);
-    const int nf = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return nf ? 1 : 0;
+    return ufm_check_run(suite(), CK_NORMAL, CK_NOFORK); /* the heap counters live in this process */
 }

@@ -9,6 +9,7 @@
 #include <stdio.h>
 
 #include "fixture.h"
+#include "ufm_check.h"
 
 static const double TWO_PI = 6.283185307179586;
 
@@ -110,9 +111,5 @@ static Suite *suite(void)
 
 int main(void)
 {
-    SRunner *sr = srunner_create(suite());
-    srunner_run_all(sr, CK_NORMAL);
-    const int nf = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return nf ? 1 : 0;
+    return ufm_check_run(suite(), CK_NORMAL, CK_FORK_GETENV);
 }

@@ -15,6 +15,7 @@
 #include <stdio.h>
 
 #include "fixture.h"
+#include "ufm_check.h"
 
 static const double TWO_PI = 6.283185307179586;
 
@@ -115,9 +116,5 @@ int main(void)
     tcase_add_test(tc, test_bursts);
     tcase_add_test(tc, test_skipped_periods);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int nf = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return nf ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

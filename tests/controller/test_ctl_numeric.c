@@ -8,6 +8,7 @@
 #include "fixture.h"
 #include "ufm/ctl/numeric.h"
 #include "ufm/ctl/surface.h"
+#include "ufm_check.h"
 
 START_TEST(test_sig)
 {
@@ -236,9 +237,5 @@ static Suite *suite(void)
 
 int main(void)
 {
-    SRunner *sr = srunner_create(suite());
-    srunner_run_all(sr, CK_NORMAL);
-    const int nf = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return nf ? 1 : 0;
+    return ufm_check_run(suite(), CK_NORMAL, CK_FORK_GETENV);
 }

@@ -11,6 +11,7 @@
 
 #include "ufm/ctl/hosm.h"
 #include "ufm/ctl/numeric.h"
+#include "ufm_check.h"
 
 static double sx(double t) { return 0.8 * sin(1.3 * t) + 0.3 * cos(2.1 * t); }
 static double sv(double t) { return 0.8 * 1.3 * cos(1.3 * t) - 0.3 * 2.1 * sin(2.1 * t); }
@@ -126,9 +127,5 @@ static Suite *suite(void)
 
 int main(void)
 {
-    SRunner *sr = srunner_create(suite());
-    srunner_run_all(sr, CK_NORMAL);
-    const int nf = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return nf ? 1 : 0;
+    return ufm_check_run(suite(), CK_NORMAL, CK_FORK_GETENV);
 }

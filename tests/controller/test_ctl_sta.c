@@ -12,6 +12,7 @@
 
 #include "fixture.h"
 #include "ufm/ctl/sta.h"
+#include "ufm_check.h"
 
 typedef struct {
     double s_max_late, s_mean_late, K1_max, K1_end, K1_min_late, w_max;
@@ -128,9 +129,5 @@ static Suite *suite(void)
 
 int main(void)
 {
-    SRunner *sr = srunner_create(suite());
-    srunner_run_all(sr, CK_NORMAL);
-    const int nf = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return nf ? 1 : 0;
+    return ufm_check_run(suite(), CK_NORMAL, CK_FORK_GETENV);
 }

@@ -28,6 +28,7 @@
 #include "ufm/can_bus.h"
 #include "ufm/can_fault.h"
 #include "ufm/can_mailbox.h"
+#include "ufm_check.h"
 
 static char inner[64];
 
@@ -365,9 +366,5 @@ int main(void)
     tcase_add_test(tc, test_send_passes_through);
     tcase_add_test(tc, test_bad_specs);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }

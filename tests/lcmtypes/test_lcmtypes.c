@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "sample.h"
+#include "ufm_check.h"
 
 START_TEST(test_timing_round_trip)
 {
@@ -70,9 +71,5 @@ int main(void)
     tcase_add_test(tc, test_timing_truncated_is_refused);
     tcase_add_test(tc, test_timing_wrong_type_is_refused);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }

@@ -25,6 +25,7 @@
  *   sum(...) qdot_i may sit in the garbled part); the derivation's is the one that conserves
  *   energy (test_model_energy). */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 typedef struct {
     double th1, th2, q[2], dth1, dth2, dq[2];
@@ -275,16 +276,11 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_appendix");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, test_mass_matrix_A1_A10);
     tcase_add_test(tc, test_bias_A13_A16);
     tcase_add_test(tc, test_A13_extra_term);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

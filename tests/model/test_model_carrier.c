@@ -9,6 +9,7 @@
  *   carrier rate adot:           a = -adot^2 (p - r0), (p - J) x a = -adot^2 (p - J) x (J - r0).
  * For uniform rods these sums are integrals of polynomials, written out below. */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 typedef struct { double x, y; } v2;
 static v2 add(v2 a, v2 b) { return (v2){a.x + b.x, a.y + b.y}; }
@@ -188,7 +189,6 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_carrier");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, test_carrier_acceleration_dry);
@@ -196,9 +196,5 @@ int main(void)
     tcase_add_test(tc, test_locked_reaction);
     tcase_add_test(tc, test_constant_velocity_carrier_is_invisible);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

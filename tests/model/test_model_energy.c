@@ -1,6 +1,7 @@
 /* Energy conservation of the AMM model and its integrator (water and damping off, no torque,
  * carrier fixed), from a state with a real joint swing and flexible vibration of both modes. */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 static int still(const void *ctx, double t, ufm_carrier_t *out)
 {
@@ -245,7 +246,6 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_energy");
     TCase *tc = tcase_create("core");
     tcase_set_timeout(tc, 60);
@@ -256,9 +256,5 @@ int main(void)
     tcase_add_test(tc, test_step_ignores_garbage_memory);
     tcase_add_test(tc, test_modal_damping);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

@@ -1,5 +1,6 @@
 /* Morison drag, buoyancy and still water (SPEC sections 2-4). */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 /* Link 1 spinning at constant rate omega, carrier fixed: the drag torque on joint 1 from link 1's
  * units equals the midpoint sum to 1e-12 relative, and the closed form
@@ -100,16 +101,11 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_hydro");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, test_drag_torque_link1);
     tcase_add_test(tc, test_buoyancy);
     tcase_add_test(tc, test_still_water);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

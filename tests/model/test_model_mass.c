@@ -2,6 +2,7 @@
  * added mass), independent of theta1 and of the carrier, and the Hessian of the generated kinetic
  * energy (T = 1/2 v^T M v with the carrier at rest). */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 START_TEST(test_spd_over_workspace)
 {
@@ -186,16 +187,11 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_mass");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, test_spd_over_workspace);
     tcase_add_test(tc, test_mass_is_hessian_of_T);
     tcase_add_test(tc, test_energy_brute_force);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

@@ -1,6 +1,7 @@
 /* Mode shapes of link 2 (SPEC section 3) and the frequencies of link 2 with the joints held,
  * against SPEC section 2's check figures. */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 static double hz(double omega) { return omega / (2.0 * UT_PI); }
 
@@ -175,7 +176,6 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_modes");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, test_roots_without_tip_mass);
@@ -184,9 +184,5 @@ int main(void)
     tcase_add_test(tc, test_frequencies);
     tcase_add_test(tc, test_bad_params);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

@@ -1,6 +1,7 @@
 /* The controller's slow terms (slow_terms.h) are the AMM model's terms at q = 0, qd = 0:
  * the same numbers, bit for bit, and their inverse N is the inverse of the 4x4 mass matrix. */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 START_TEST(test_slow_equals_amm_at_q0)
 {
@@ -96,15 +97,10 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_slow");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, test_slow_equals_amm_at_q0);
     tcase_add_test(tc, test_slow_bad_args);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

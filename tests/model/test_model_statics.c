@@ -2,6 +2,7 @@
  * Euler-Bernoulli cantilever: distributed load (rho2 - rho_f A_d) g gives q L^4 / (8 EI), the tip
  * load m g gives m g L^3 / (3 EI) (the tip mass is not wetted). */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 static int still(const void *ctx, double t, ufm_carrier_t *out)
 {
@@ -72,15 +73,10 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_statics");
     TCase *tc = tcase_create("core");
     tcase_set_timeout(tc, 60);
     tcase_add_test(tc, test_wet_sag);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

@@ -1,5 +1,6 @@
 /* End effector (tip of link 2 with w(l2)) in the inertial and the carrier-fixed task frame. */
 #include "model_test_util.h"
+#include "ufm_check.h"
 
 START_TEST(test_task_frame)
 {
@@ -51,14 +52,9 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0);
     Suite *s = suite_create("model_tip");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, test_task_frame);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_NORMAL);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? 1 : 0;
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

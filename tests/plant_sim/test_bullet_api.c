@@ -6,6 +6,7 @@
 #include <stdlib.h>
 
 #include "plant_test_util.h"
+#include "ufm_check.h"
 
 #ifndef UFM_SANITIZED /* the sanitizers own malloc; the allocation test is left out there */
 /* Allocation counter: this executable's malloc/calloc/realloc interpose glibc's for every library
@@ -190,7 +191,6 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0); /* figures survive a failing check in the forked case */
     Suite *s = suite_create("bullet_api");
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, rejects_invalid_inputs);
@@ -202,9 +202,5 @@ int main(void)
     printf("no_allocation_in_step: not built under the sanitizers (they replace malloc)\n");
 #endif
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_VERBOSE);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(s, CK_VERBOSE, CK_FORK_GETENV);
 }

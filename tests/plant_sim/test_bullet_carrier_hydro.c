@@ -10,6 +10,7 @@
 #include <stdlib.h>
 
 #include "plant_test_util.h"
+#include "ufm_check.h"
 
 /* A straight uniform rod from p along u, length l, density rho; tip point mass m at its end. */
 typedef struct {
@@ -355,7 +356,6 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0); /* figures survive a failing check in the forked case */
     Suite *s = suite_create("bullet_carrier_hydro");
     TCase *tc = tcase_create("core");
     tcase_set_timeout(tc, 200);
@@ -366,9 +366,5 @@ int main(void)
     tcase_add_test(tc, added_mass_accelerating_link1_lagged);
     tcase_add_test(tc, energy_balance_moving_carrier);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_VERBOSE);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(s, CK_VERBOSE, CK_FORK_GETENV);
 }

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 
 #include "plant_test_util.h"
+#include "ufm_check.h"
 
 static void swing(int spring_mode, double dt, double T, double *E_drift, double *KE_max,
                   double th_end[2], double *w_rms)
@@ -112,7 +113,6 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0); /* figures survive a failing check in the forked case */
     Suite *s = suite_create("bullet_energy_sag");
     TCase *tc = tcase_create("core");
     tcase_set_timeout(tc, 200);
@@ -121,9 +121,5 @@ int main(void)
     tcase_add_test(tc, static_wet_sag_tip_2kg);
     tcase_add_test(tc, static_wet_sag_no_tip);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_VERBOSE);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(s, CK_VERBOSE, CK_FORK_GETENV);
 }

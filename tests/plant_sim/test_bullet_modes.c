@@ -6,6 +6,7 @@
 #include <stdlib.h>
 
 #include "plant_test_util.h"
+#include "ufm_check.h"
 
 enum { kSamples = 10000 };
 
@@ -199,7 +200,6 @@ END_TEST
 
 int main(void)
 {
-    setvbuf(stdout, NULL, _IONBF, 0); /* figures survive a failing check in the forked case */
     Suite *s = suite_create("bullet_modes");
     TCase *tc = tcase_create("core");
     tcase_set_timeout(tc, 120);
@@ -208,9 +208,5 @@ int main(void)
     tcase_add_test(tc, freq_in_water_tip_2kg);
     tcase_add_test(tc, structural_damping);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_VERBOSE);
-    const int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(s, CK_VERBOSE, CK_FORK_GETENV);
 }

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 
 #include "ufm/plant/sensors.h"
+#include "ufm_check.h"
 
 static ufm_sensor_params_t params(void)
 {
@@ -99,9 +100,5 @@ int main(void)
     tcase_add_test(tc, test_seeded_and_reproducible);
     tcase_add_test(tc, test_strain_bound);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include "ufm/can_bus.h"
+#include "ufm_check.h"
 
 static char spec[64];
 static unsigned port;
@@ -341,10 +342,5 @@ int main(void)
     tcase_add_test(down, test_interface_down);
     tcase_add_test(down, test_interface_deleted);
     suite_add_tcase(su, down);
-    SRunner *sr = srunner_create(su);
-    srunner_set_fork_status(sr, CK_NOFORK); /* one process: the port is ours for the whole suite */
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(su, CK_ENV, CK_NOFORK); /* one process: the port is ours for the whole suite */
 }

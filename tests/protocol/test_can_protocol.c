@@ -8,6 +8,7 @@
 
 #include "ufm/can_mailbox.h"
 #include "ufm/can_protocol.h"
+#include "ufm_check.h"
 
 START_TEST(test_crc8_check_value)
 {
@@ -258,9 +259,5 @@ int main(void)
     tcase_add_test(tc, test_rolling_counter);
     tcase_add_test(tc, test_mailbox_classifies);
     suite_add_tcase(su, tc);
-    SRunner *sr = srunner_create(su);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+    return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 
 #include "ufm/can_watch.h"
+#include "ufm_check.h"
 
 static void joints(ufm_can_mailbox_t *mb, uint8_t counter)
 {
@@ -104,9 +105,5 @@ int main(void)
     tcase_add_test(tc, test_batched_not_lost);
     tcase_add_test(tc, test_lost_found_late);
     suite_add_tcase(s, tc);
-    SRunner *sr = srunner_create(s);
-    srunner_run_all(sr, CK_ENV);
-    int failed = srunner_ntests_failed(sr);
-    srunner_free(sr);
-    return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+    return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }
