@@ -304,21 +304,23 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
 static void mission_clock(proc_t *p, long long cycle)
 {
     const double dt = p->cfg.ctl.dt;
+    double was = 0.0;
+    int jumped = 0;
     if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_PLANT_STATUS)) {
         const double t = p->mb.plant_status.sim_time;
-        const double ahead = (double)(cycle - p->clock_cycle0) * dt + p->clock_t0;
-        if (p->have_clock && fabs(t - ahead) > 100.0 * dt) {
-            char why[128];
-            snprintf(why, sizeof why, "plant time jumped from %.3f to %.3f s%s", ahead, t,
-                     t < ahead ? ": plant restarted" : "");
-            p->t_run = t;
-            event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_PEER_BACK, t - ahead, why);
-        }
+        was = (double)(cycle - p->clock_cycle0) * dt + p->clock_t0;
+        jumped = p->have_clock && fabs(t - was) > 100.0 * dt;
         p->have_clock = 1;
         p->clock_t0 = t;
         p->clock_cycle0 = cycle;
     }
     p->t_run = p->have_clock ? p->clock_t0 + (double)(cycle - p->clock_cycle0) * dt : 0.0;
+    if (jumped) {
+        char why[128];
+        snprintf(why, sizeof why, "plant time jumped from %.3f to %.3f s%s", was, p->t_run,
+                 p->t_run < was ? ": plant restarted" : "");
+        event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_PEER_BACK, p->t_run - was, why);
+    }
 }
 
 /* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:

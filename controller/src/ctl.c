@@ -66,6 +66,17 @@ static int state_ok(const ufm_ctl_state_t *x)
     return ok;
 }
 
+/* The slow observer's input, eq. (46): the joint acceleration the model gives under torque tau,
+ * M^-1 (-C_r + tau + F_theta). */
+static void model_accel(const double Minv[2][2], const ufm_slow_terms_t *st, const double tau[2],
+                        double u[2])
+{
+    double rhs[2];
+    for (int i = 0; i < 2; ++i)
+        rhs[i] = -st->C_r[i] + tau[i] + st->F_theta[i];
+    ufm_mul2(Minv, rhs, u);
+}
+
 static ufm_ctl_status_t fail(ufm_ctl_output_t *out, ufm_ctl_status_t st)
 {
     out->tau[0] = out->tau[1] = 0.0;
@@ -99,6 +110,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
 
     ufm_ctl_state_t n = *x; /* worked on, committed at the end */
     const double dt = p->dt;
+    const ufm_hosm_limits_t lim = {p->obs.x2_max, p->obs.x3_max};
 
     /* ---- stage 2: reference ---- */
     ufm_ctl_ref_t ref;
@@ -113,15 +125,12 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
          * observer makes them up by prediction, one step per period, so that its prior is for
          * now and not for the last computed cycle (measured: 0.11 rad of innovation after 20 ms
          * host stalls, which the innovation watch took for divergence). */
-        const ufm_hosm_limits_t lim0 = {p->obs.x2_max, p->obs.x3_max};
-        double rhs0[2], u0[2];
-        for (int i = 0; i < 2; ++i)
-            rhs0[i] = -st->C_r[i] + n.tau_prev[i] + st->F_theta[i];
-        ufm_mul2(Minv, rhs0, u0);
+        double u0[2];
+        model_accel(Minv, st, n.tau_prev, u0);
         const int k = in->skipped < UFM_CTL_MAX_SKIP ? in->skipped : UFM_CTL_MAX_SKIP;
         for (int j = 0; j < k; ++j)
             for (int i = 0; i < 2; ++i)
-                ufm_hosm_predict(&lim0, &n.obs[i], dt, u0[i]);
+                ufm_hosm_predict(&lim, &n.obs[i], dt, u0[i]);
     }
     if (!n.primed)
         for (int i = 0; i < 2; ++i) {
@@ -304,11 +313,8 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
      * the flexible test arm: feeding tau - tau_fast instead let the joints run away. */
     ufm_hosm_gains_t g;
     ufm_hosm_gains(p->obs.L, &g);
-    const ufm_hosm_limits_t lim = {p->obs.x2_max, p->obs.x3_max};
-    double rhs[2], u[2];
-    for (int i = 0; i < 2; ++i)
-        rhs[i] = -st->C_r[i] + tau[i] + st->F_theta[i];
-    ufm_mul2(Minv, rhs, u); /* eq. (46): M^-1 (-C_r + tau + F_theta) */
+    double u[2];
+    model_accel(Minv, st, tau, u);
     for (int i = 0; i < 2; ++i) {
         if (in->theta_stale && n.primed)
             ufm_hosm_predict(&lim, &n.obs[i], dt, u[i]);
