@@ -1,5 +1,7 @@
 #include "ufm/scenario.h"
 
+#include "ufm/carrier.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -42,19 +44,6 @@ ufm_cfg_status_t ufm_scenario_load(const char *path, ufm_scenario_t *s, char *er
     return st;
 }
 
-static void put(ufm_carrier_t *out, const double p[3], const double v[3], const double a[3])
-{
-    out->x0 = p[0];
-    out->y0 = p[1];
-    out->alpha = p[2];
-    out->dx0 = v[0];
-    out->dy0 = v[1];
-    out->dalpha = v[2];
-    out->ddx0 = a[0];
-    out->ddy0 = a[1];
-    out->ddalpha = a[2];
-}
-
 void ufm_carrier_nominal(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *out)
 {
     double p[3], v[3], a[3] = {0.0, 0.0, 0.0};
@@ -62,7 +51,7 @@ void ufm_carrier_nominal(const ufm_carrier_motion_t *m, double t, ufm_carrier_t 
         p[i] = m->pose0[i] + m->rate[i] * t;
         v[i] = m->rate[i];
     }
-    put(out, p, v, a);
+    ufm_carrier_set(out, p, v, a);
 }
 
 void ufm_carrier_actual(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *out)
@@ -74,5 +63,5 @@ void ufm_carrier_actual(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *
         v[i] = m->rate[i] + A * w * cos(w * t);
         a[i] = -A * w * w * sin(w * t);
     }
-    put(out, p, v, a);
+    ufm_carrier_set(out, p, v, a);
 }

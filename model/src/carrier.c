@@ -11,14 +11,6 @@ int ufm_carrier_quad_eval(const void *ctx, double t, ufm_carrier_t *out)
         pose[i] = q->p0[i] + t * (q->v0[i] + 0.5 * t * q->a0[i]);
         rate[i] = q->v0[i] + t * q->a0[i];
     }
-    out->x0 = pose[0];
-    out->y0 = pose[1];
-    out->alpha = pose[2];
-    out->dx0 = rate[0];
-    out->dy0 = rate[1];
-    out->dalpha = rate[2];
-    out->ddx0 = q->a0[0];
-    out->ddy0 = q->a0[1];
-    out->ddalpha = q->a0[2];
+    ufm_carrier_set(out, pose, rate, q->a0);
     return 0;
 }

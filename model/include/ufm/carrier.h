@@ -25,6 +25,20 @@ typedef struct {
     double a0[3];   /**< accelerations [m/s^2, m/s^2, rad/s^2] */
 } ufm_carrier_quad_t;
 
+/** The carrier state from pose p, rates v and accelerations a, each (x0, y0, alpha). */
+static inline void ufm_carrier_set(ufm_carrier_t *out, const double p[3], const double v[3], const double a[3])
+{
+    out->x0 = p[0];
+    out->y0 = p[1];
+    out->alpha = p[2];
+    out->dx0 = v[0];
+    out->dy0 = v[1];
+    out->dalpha = v[2];
+    out->ddx0 = a[0];
+    out->ddy0 = a[1];
+    out->ddalpha = a[2];
+}
+
 /** ufm_carrier_fn for ctx = const ufm_carrier_quad_t *. Returns 0, or 1 for a NULL argument. */
 int ufm_carrier_quad_eval(const void *ctx, double t, ufm_carrier_t *out);
 
