@@ -13,6 +13,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
 from analyze import metrics, series_csv  # noqa: E402
+from checks import report  # noqa: E402
 
 
 def main() -> int:
@@ -38,11 +39,7 @@ def main() -> int:
         checks.append((f"{law}: joint error after 1 s below 0.1 rad ({e_late:.4f})", e_late < 0.1))
         if law == "ANFSMC":
             checks.append((f"ANFSMC: E_XY {m['E_XY']:.4f} m below 0.01 m", m["E_XY"] < 0.01))
-    failed = [c for c, ok in checks if not ok]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return report(checks)
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
 from analyze import metrics, series_csv  # noqa: E402
+from checks import print_checks  # noqa: E402
 
 
 def run(exe, config, out, name, args):
@@ -52,9 +53,7 @@ def main() -> int:
         checks.append((f"bursts of {b}: predicted E_XY {m['E_XY']:.5f} below held {h['E_XY']:.5f}",
                        m["E_XY"] < h["E_XY"]))
         checks.append((f"bursts of {b}: finite", m["finite"]))
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    return 0 if all(ok for _, ok in checks) else 1
+    return 1 if print_checks(checks) else 0
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from analyze import read_log  # noqa: E402
+from checks import print_checks  # noqa: E402
 from run_stack import LCM_URL, logger_command, logger_env  # noqa: E402
 
 
@@ -55,9 +56,7 @@ def main() -> int:
               ("the run was logged (> 3500 controller states, > 3500 truth messages)",
                deep["ctrl_states"] > 3500 and deep["truth"] > 3500),
               ("no message lost across three 0.3 s logger stalls", sum(deep["gaps"].values()) == 0)]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    return 0 if all(ok for _, ok in checks) else 1
+    return 1 if print_checks(checks) else 0
 
 
 if __name__ == "__main__":

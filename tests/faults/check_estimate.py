@@ -23,6 +23,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from analyze import read_log, series  # noqa: E402
+from checks import print_checks  # noqa: E402
 from run_stack import LCM_URL, logger_command, logger_env  # noqa: E402
 
 EV_SAFE_ENTERED, EV_SAFE_LEFT, EV_ESTIMATE = 3, 4, 19
@@ -86,9 +87,7 @@ def main() -> int:
         (f"unwatched: larger true error ({off['e_late']:.3f} rad) than watched ({mis['e_late']:.3f})",
          off["e_late"] > mis["e_late"]),
     ]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    return 0 if all(ok for _, ok in checks) else 1
+    return 1 if print_checks(checks) else 0
 
 
 if __name__ == "__main__":

@@ -63,6 +63,7 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
+from checks import print_checks  # noqa: E402
 
 LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 PROBE = "UFM_TEST_PROBE"  # this script's own channel; read_log ignores it
@@ -664,9 +665,7 @@ def main() -> int:
         print(f"attempt {attempt}: {time.monotonic() - t1:.1f} s wall "
               f"({'--no-rt' if a.no_rt else 'SCHED_FIFO as configured'}), logs in {out}")
         checks, trips = analyse(a, marks, out / "telemetry.lcmlog", cfgp)
-        failed = [c for c, ok in checks if not ok]
-        for c, ok in checks:
-            print(("ok   " if ok else "FAIL ") + c)
+        failed = print_checks(checks)
         disturbed = trips and all(why for _, why in trips)
         if disturbed and attempt < a.attempts:
             print(f"attempt {attempt} was disturbed by the machine ({'; '.join(w for _, w in trips)}): "

@@ -14,6 +14,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
+from checks import report  # noqa: E402
 
 
 # Channels whose content is a function of the configuration and the seed alone. Bus statistics
@@ -82,11 +83,7 @@ def main() -> int:
         for ch in sorted(set(p1) | set(p2)):
             same = p1.get(ch) == p2.get(ch)
             checks.append((f"channel {ch}: {len(p1.get(ch, []))} messages identical in both runs", same))
-    failed = [c for c, ok in checks if not ok]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return report(checks)
 
 
 if __name__ == "__main__":

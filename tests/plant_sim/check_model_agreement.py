@@ -19,6 +19,9 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
+from checks import report  # noqa: E402
+
 
 def main() -> int:
     closedloop, openloop, config, out = sys.argv[1], sys.argv[2], sys.argv[3], pathlib.Path(sys.argv[4])
@@ -44,11 +47,7 @@ def main() -> int:
     checks = [(f"joint angles within 3e-3 rad ({dth:.2e})", dth < 3e-3),
               (f"q1 difference below 15 % of q1 RMS ({100 * dq / rq:.1f} %)", dq < 0.15 * rq),
               ("all finite", bool(np.all(np.isfinite(A["theta1"])) and np.all(np.isfinite(B["theta1"]))))]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    failed = sum(1 for _, ok in checks if not ok)
-    print(f"{len(checks) - failed} passed, {failed} failed")
-    return 1 if failed else 0
+    return report(checks)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from analyze import metrics, read_log, safe_entries, series  # noqa: E402
+from checks import report  # noqa: E402
 
 EV_SAFE_LEFT, EV_BAD_FRAME = 4, 8
 EV_FRAME_LOST, EV_FRAME_LATE, EV_FRAME_REPEATED = 15, 16, 17
@@ -129,11 +130,7 @@ def main() -> int:
         checks.append((f"{name}: every safe state left again ({left} of {safe})", left >= safe))
         checks.append((f"{name}: no telemetry gaps", gaps == 0))
         checks.append((f"{name}: joint error after 1 s below 0.1 rad ({e:.4f})", e < 0.1))
-    failed = [c for c, ok in checks if not ok]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return report(checks)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from analyze import read_log, series  # noqa: E402
+from checks import report  # noqa: E402
 
 EV_SAFE_ENTERED, EV_SAFE_LEFT, EV_DEADLINE_MISS, EV_COMMAND_TIMEOUT = 3, 4, 5, 7
 
@@ -108,11 +109,7 @@ def main() -> int:
                    len(entered) == 1 and causes[0].startswith("control loop stalled")))
     checks.append(("beyond: safe state left once", len(left) == 1))
     checks.append((f"beyond: tracking recovers ({e3:.4f} rad)", e3 < 0.05))
-    failed = [c for c, ok in checks if not ok]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return report(checks)
 
 
 if __name__ == "__main__":

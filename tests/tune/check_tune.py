@@ -13,6 +13,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
+from checks import report  # noqa: E402
 import tune  # noqa: E402
 
 INI = """; header comment
@@ -95,11 +96,7 @@ def main() -> int:
             rr = subprocess.run([exe, "--config", str(cfg), "--model", "amm", "--law", law, "--duration", "0.05",
                                  "--out", str(out / f"{law}.csv")], capture_output=True, text=True)
             checks.append((f"tuned copy loads and runs {law} {rr.stderr.strip()[-200:]}", rr.returncode == 0))
-    failed = [c for c, ok in checks if not ok]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return report(checks)
 
 
 if __name__ == "__main__":

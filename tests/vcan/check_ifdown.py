@@ -32,6 +32,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from analyze import read_log  # noqa: E402
+from checks import report  # noqa: E402
 
 TRACK_BOUND = 0.05   # [rad] true joint error after recovery (the robustness test allows 0.1)
 SETTLE = 0.5         # [s] after EV_SAFE_LEFT before the bound applies
@@ -341,11 +342,7 @@ def main() -> int:
                    "can_ifdown_probe: all as assumed" in probe))
     check_lockstep(work, checks)
     check_realtime(dbc, work, checks)
-    failed = [c for c, ok in checks if not ok]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return report(checks)
 
 
 if __name__ == "__main__":

@@ -6,6 +6,9 @@ import pathlib
 import subprocess
 import sys
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
+from checks import report  # noqa: E402
+
 
 def main() -> int:
     dbc, work = sys.argv[1], pathlib.Path(sys.argv[2])
@@ -36,11 +39,7 @@ def main() -> int:
     checks.append((f"cantools decodes every frame ({undecoded} not)", undecoded == 0 and len(out) == len(lines)))
     checks.append(("all four 1 kHz/100 Hz streams present",
                    all(names[n] > 0 for n in ("TorqueCmd", "JointAngles", "Strain", "CarrierPose", "CarrierRate"))))
-    failed = [c for c, ok in checks if not ok]
-    for c, ok in checks:
-        print(("ok   " if ok else "FAIL ") + c)
-    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed")
-    return 1 if failed else 0
+    return report(checks)
 
 
 if __name__ == "__main__":
