@@ -120,7 +120,8 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         ufm_ctl_reference(&p->ref, in->t, &ref);
 
     /* ---- stage 3: estimates (prior of the slow observer, eq. 46) ---- */
-    if (n.primed && in->skipped > 0) {
+    const int predicts = ufm_ctl_predicts(&n);
+    if (predicts && in->skipped > 0) {
         /* Periods the process skipped passed for the arm too, under the torque it held: the
          * observer makes them up by prediction, one step per period, so that its prior is for
          * now and not for the last computed cycle (measured: 0.11 rad of innovation after 20 ms
@@ -144,7 +145,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         x2h[i] = n.obs[i].z1; /* joint rates are not measured: the observer's estimate */
         x3h[i] = n.obs[i].z2; /* lumped disturbance M^-1 F_L + F_o */
         /* A stale sample is older than the observer's prediction of now. */
-        e[i] = (p->obs.e_from_x1_hat || in->theta_stale ? x1h[i] : in->theta[i]) - ref.theta[i];
+        e[i] = (p->obs.e_from_x1_hat || (in->theta_stale && predicts) ? x1h[i] : in->theta[i]) - ref.theta[i];
         ed[i] = x2h[i] - ref.dtheta[i];
     }
 
@@ -316,7 +317,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
     double u[2];
     model_accel(Minv, st, tau, u);
     for (int i = 0; i < 2; ++i) {
-        if (in->theta_stale && n.primed)
+        if (in->theta_stale && predicts)
             ufm_hosm_predict(&lim, &n.obs[i], dt, u[i]);
         else
             ufm_hosm_step(&g, &lim, &n.obs[i], dt, in->theta[i], u[i]);
@@ -346,6 +347,8 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         }
     }
     n.primed = 1;
+    if (!in->theta_stale && n.corrected < UFM_CTL_WARMUP)
+        n.corrected++;
 
     /* ---- stage 8: finite check, outputs, commit ---- */
     if (!finite2(tau) || !finite2(tau_cmd) || !state_ok(&n))

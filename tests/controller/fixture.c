@@ -147,7 +147,7 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         const int early = o->tau_limit_early > 0.0 && t < o->t_switch;
         p.tau_max[0] = early ? o->tau_limit_early : p0->tau_max[0];
         p.tau_max[1] = early ? o->tau_limit_early : p0->tau_max[1];
-        const int skip_now = o->skip_every > 0 && k > 0 && (k % o->skip_every) < o->skip_len;
+        const int skip_now = o->skip_every > 0 && k >= o->skip_every && (k % o->skip_every) < o->skip_len;
         if (skip_now) {
             pending += o->skip_tell;
             goto plant_step;
@@ -178,7 +178,7 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
             r.status = (int)s;
             return r;
         }
-        if (o->skip_every > 0 && k > 0 && (k % o->skip_every) == o->skip_len)
+        if (o->skip_every > 0 && k >= o->skip_every && (k % o->skip_every) == o->skip_len)
             for (int i = 0; i < 2; ++i)
                 r.innov_after_skip = fmax(r.innov_after_skip, fabs(out.x1_hat[i] - y[i]));
         pending = 0;

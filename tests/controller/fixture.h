@@ -66,9 +66,9 @@ typedef struct {
     double late_from;       /**< max_late is taken over [late_from, T] (0: 1 s) */
     double loss;            /**< probability that a period's encoder sample is lost */
     int loss_burst;         /**< a loss lasts this many periods (0: 1) */
-    int skip_every, skip_len; /**< every skip_every periods the law does not run for skip_len
-                                   periods (the process skipped releases; the plant holds the
-                                   torque) */
+    int skip_every, skip_len; /**< every skip_every periods, from period skip_every on, the law
+                                   does not run for skip_len periods (the process skipped
+                                   releases; the plant holds the torque) */
     int skip_tell;          /**< 1: the next step is told (ufm_ctl_input_t.skipped) */
     int loss_hold;          /**< 1: a lost sample is handed over as the last one marked fresh
                                  (no prediction), for comparison */

@@ -9,6 +9,8 @@
  *     smaller observer rate error. For single losses the two are within the noise of each other
  *     (measured: x2 error 0.0238 vs 0.0233 rad/s at 20 %): a 1 ms old sample is off by about
  *     1 mrad, well inside the encoder's 6 mrad, so only longer gaps tell them apart.
+ *   - just primed, the observer does not predict (UFM_CTL_WARMUP): a stale sample is used as it
+ *     is and skipped periods are not made up until it has had that many fresh samples.
  * The figures are printed; the bounds are the measured ones with margin. */
 #include <check.h>
 #include <math.h>
@@ -30,6 +32,44 @@ START_TEST(test_predict_is_the_model_step)
     const ufm_hosm_limits_t tight = {1.0, 100.0};
     ufm_hosm_predict(&tight, &x, 1e-3, 2.0);
     ck_assert_double_le(fabs(x.z1), 1.0);
+}
+END_TEST
+
+/* Just primed, the rate estimate is 0 and the real plant still holds its brakes until our first
+ * command reaches it: no prediction until UFM_CTL_WARMUP fresh samples have corrected it. */
+START_TEST(test_warmup)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    ufm_ctl_state_t x;
+    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+    const fx_arm_t arm = fx_arm_nominal();
+    const double th[2] = {0.4, 0.3}, zero[2] = {0.0, 0.0};
+    ufm_slow_terms_t st;
+    fx_slow_terms(&arm, th, zero, &st);
+    ufm_ctl_output_t out;
+    int fresh = 0;
+    for (int k = 0; k < 3 * UFM_CTL_WARMUP; ++k) {
+        /* every third sample stale, every fifth step after skipped releases */
+        ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .theta_stale = k % 3 == 1,
+                              .skipped = k % 5 == 4 ? 5 : 0};
+        const ufm_ctl_state_t before = x;
+        ck_assert_int_eq(ufm_ctl_predicts(&x), fresh >= UFM_CTL_WARMUP);
+        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+        if (!ufm_ctl_predicts(&before) && before.primed && in.skipped) {
+            /* a skip not made up: the observer took exactly one step, as without the skip */
+            ufm_ctl_state_t y = before;
+            ufm_ctl_output_t o2;
+            in.skipped = 0;
+            ck_assert_int_eq(ufm_ctl_step(&p, &y, &in, &o2), UFM_CTL_OK);
+            ck_assert_double_eq(y.obs[0].z0, x.obs[0].z0);
+            ck_assert_double_eq(y.obs[1].z1, x.obs[1].z1);
+        }
+        fresh += !in.theta_stale;
+    }
+    ck_assert(ufm_ctl_predicts(&x));
+    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+    ck_assert(!ufm_ctl_predicts(&x)); /* a restart warms up again */
 }
 END_TEST
 
@@ -115,6 +155,7 @@ int main(void)
     tcase_add_test(tc, test_every_other_sample);
     tcase_add_test(tc, test_bursts);
     tcase_add_test(tc, test_skipped_periods);
+    tcase_add_test(tc, test_warmup);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

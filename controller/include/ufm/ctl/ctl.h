@@ -31,6 +31,7 @@ extern "C" {
 typedef struct {
     int initialised;      /**< set by ufm_ctl_init */
     int primed;           /**< observers seeded from the first measurement */
+    int corrected;        /**< fresh encoder samples since priming (counts to UFM_CTL_WARMUP) */
     long long n_steps;    /**< successful steps since init */
     ufm_hosm_t obs[2];    /**< slow observer per joint: x1_hat, x2_hat, x3_hat (eq. 46) */
     ufm_hosm_t fobs[2];   /**< fast observer per mode: zeta1_hat, zeta2_hat, zeta3_hat (eq. 52) */
@@ -58,6 +59,20 @@ typedef struct {
 
 /** Skipped periods a step makes up for at most (bounds its execution time). */
 #define UFM_CTL_MAX_SKIP 64
+
+/** Fresh encoder samples after priming before the slow observer predicts through stale samples
+ *  and skipped periods. Just primed, its rate estimate is 0 and the plant may still hold its
+ *  brakes (it releases them on the first RUN command it receives): the prediction would
+ *  accelerate the arm under the saturated reaching torque where the arm stood still (measured
+ *  in the VM, 4 periods of 5 ms predicted at start-up: 7 rad/s of rate error, the observer 0.72
+ *  rad from the encoders 35 cycles later). Until then a stale sample is used as it is. */
+#define UFM_CTL_WARMUP 10
+
+/** 1 when the slow observer is primed and warm: it predicts through stale samples and skips. */
+static inline int ufm_ctl_predicts(const ufm_ctl_state_t *x)
+{
+    return x->primed && x->corrected >= UFM_CTL_WARMUP;
+}
 
 /** Outputs of one step: the torque and everything telemetry wants. */
 typedef struct {
