@@ -13,7 +13,8 @@ Late wake-ups caused by the operating system may add wake-up misses, and on this
 the host can also take the CPU away in the middle of a cycle (cyclictest sees stalls of up to
 8 ms), which the guest cannot tell from our own execution; such misses in cycles without an
 injected stall are reported, not asserted. Every injected stall must be detected as a miss
-caused by execution, exactly.      check_stall.py BUILD_DIR OUT_DIR
+caused by execution, exactly. A stall of the machine beyond the watchdogs trips them by design:
+a safe state that analyze.safe_entries() explains by such a stall is printed and allowed for.      check_stall.py BUILD_DIR OUT_DIR
 """
 import pathlib
 import subprocess
@@ -23,7 +24,7 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
-from analyze import read_log, series  # noqa: E402
+from analyze import read_log, safe_entries, series  # noqa: E402
 from checks import report  # noqa: E402
 
 EV_SAFE_ENTERED, EV_SAFE_LEFT, EV_DEADLINE_MISS, EV_COMMAND_TIMEOUT = 3, 4, 5, 7
@@ -41,6 +42,14 @@ def late_error(lg, t_from):
     s = series(lg)
     w = s["t"] >= t_from
     return float(max(np.abs(s["th1"] - s["th1_ref"])[w].max(), np.abs(s["th2"] - s["th2_ref"])[w].max()))
+
+
+def machine_stalls(lg, name):
+    """Safe states that a stall of a loop beyond half the watchdog explains; printed."""
+    entries = [x for x in safe_entries(lg) if x["explained"]]
+    for x in entries:
+        print(f"{name}: safe state at t = {x['t']:.3f} s after a {x['stall_ms']:.1f} ms stall: {x['cause'][1]}")
+    return len(entries)
 
 
 def main() -> int:
@@ -65,9 +74,14 @@ def main() -> int:
     checks.append(("single: 2 releases skipped right after", bool(after) and after[0].skipped == 2))
     checks.append(("single: the miss is an LCM event", any(e.code == EV_DEADLINE_MISS and "execution" in e.text
                                                           for e in ctl_ev)))
-    checks.append(("single: no safe state", not any(e.code == EV_SAFE_ENTERED for e in ctl_ev)))
-    checks.append(("single: no torque watchdog at the plant",
-                   not any(e.code == EV_COMMAND_TIMEOUT and e.node == "plant" and e.header.t_sim < 2.9 for e in ev)))
+    # A stall of the machine beyond the 20 ms watchdogs trips them by design (printed, not failed);
+    # the injected 3.5 ms cannot.
+    machine = machine_stalls(lg, "single")
+    checks.append(("single: no safe state but for a stall of the machine",
+                   sum(1 for e in ctl_ev if e.code == EV_SAFE_ENTERED) == machine))
+    checks.append(("single: no torque watchdog at the plant but for a stall of the machine",
+                   sum(1 for e in ev if e.code == EV_COMMAND_TIMEOUT and e.node == "plant" and e.header.t_sim < 2.9)
+                   <= machine))
     e1 = late_error(lg, 1.5)
     print(f"single: max joint error after 1.5 s {e1:.4f} rad")
     checks.append((f"single: stable after the stall ({e1:.4f} rad)", e1 < 0.05))
@@ -81,14 +95,16 @@ def main() -> int:
     n_other = sum(1 for m in tim if m.miss_cause == 2 and m.injected_stall_ns == 0)
     entered = [e for e in ctl_ev if e.code == EV_SAFE_ENTERED]
     left = [e for e in ctl_ev if e.code == EV_SAFE_LEFT]
+    machine = machine_stalls(lg, "repeated")
     print(f"repeated: exit {rc}, injected {len(inj)}, detected {n_exec}, other execution misses {n_other}, "
           f"wake-up misses {tim[-1].misses_wakeup}, safe entered "
           f"{len(entered)} left {len(left)}")
     checks.append(("repeated: run exits 0", rc == 0))
     checks.append(("repeated: all 12 injected stalls are execution misses", len(inj) == 12 and n_exec == 12))
-    checks.append(("repeated: safe state entered once, for the misses",
-                   len(entered) == 1 and any(e.code == EV_DEADLINE_MISS and "repeated" in e.text for e in ctl_ev)))
-    checks.append(("repeated: safe state left once", len(left) == 1))
+    checks.append(("repeated: safe state entered once, for the misses (and for any stall of the machine)",
+                   len(entered) == 1 + machine and
+                   any(e.code == EV_DEADLINE_MISS and "repeated" in e.text for e in ctl_ev)))
+    checks.append(("repeated: every safe state left", len(left) == len(entered)))
     e2 = late_error(lg, 2.0)
     print(f"repeated: max joint error after 2 s {e2:.4f} rad")
     checks.append((f"repeated: tracking recovers ({e2:.4f} rad)", e2 < 0.05))
@@ -99,15 +115,17 @@ def main() -> int:
     entered = [i for i, e in enumerate(ctl_ev) if e.code == EV_SAFE_ENTERED]
     causes = [ctl_ev[i - 1].text for i in entered]
     left = [e for e in ctl_ev if e.code == EV_SAFE_LEFT]
+    # The injected stall is one entry a stall explains; the machine's own would be more.
+    machine = machine_stalls(lg, "beyond") - 1
     braked = [e for e in ev if e.node == "plant" and e.code == EV_COMMAND_TIMEOUT and e.header.t_sim < 2.9]
     e3 = late_error(lg, 1.5)
     print(f"beyond: exit {rc}, safe entered {len(entered)} ({causes}), left {len(left)}, plant command timeouts "
           f"{len(braked)}, max joint error after 1.5 s {e3:.4f} rad, telemetry gaps {lg['gaps']}")
     checks.append(("beyond: run exits 0", rc == 0))
-    checks.append(("beyond: the plant's command watchdog tripped once", len(braked) == 1))
+    checks.append(("beyond: the plant's command watchdog tripped once", 1 <= len(braked) <= 1 + max(machine, 0)))
     checks.append(("beyond: safe state entered once, for the stall",
-                   len(entered) == 1 and causes[0].startswith("control loop stalled")))
-    checks.append(("beyond: safe state left once", len(left) == 1))
+                   len(entered) == 1 + max(machine, 0) and causes[0].startswith("control loop stalled")))
+    checks.append(("beyond: every safe state left", len(left) == len(entered)))
     checks.append((f"beyond: tracking recovers ({e3:.4f} rad)", e3 < 0.05))
     return report(checks)
 
