@@ -5,6 +5,11 @@ add_executable(can_record src/can_record.c)
 ufm_target_defaults(can_record)
 target_link_libraries(can_record PRIVATE ufm_protocol)
 
+# Per-CPU wake-up latency with times, for attributing deadline misses (tools/soak).
+add_executable(latency_probe src/latency_probe.c)
+ufm_target_defaults(latency_probe)
+target_link_libraries(latency_probe PRIVATE ufm_common) # pthreads come with it
+
 # In-process closed loop (no transport) for sweeps and tuning: the same core as the controller.
 add_executable(closedloop src/closedloop.cpp)
 ufm_target_defaults(closedloop)
