@@ -133,7 +133,7 @@ def safe_entries(log: dict, watchdog: float = 0.02) -> list:
     torque_timeout) trips it by design, whatever the bus did. An entry counts as explained by
     such a stall when either loop's timing shows one - skipped releases plus wake-up latency of at
     least half the watchdog (the rest can be frames lost around it) - in the 0.2 s before it.
-    Returns dicts: t [s], cause (the controller's event just before: code, text), stall_ms (the
+    Returns dicts: t [s] (the event's t_sim), t_mono_ns (its header's stamp), cause (the controller's event just before: code, text), stall_ms (the
     longest gap found, 0 if none) and explained."""
     ev = [e for e in log["UFM_EVENTS"] if e.node == "controller"]
     gaps = [(m.header.t_mono_ns, (m.skipped * m.period_ns + max(m.wakeup_latency_ns, 0)) * 1e-9)
@@ -145,7 +145,7 @@ def safe_entries(log: dict, watchdog: float = 0.02) -> list:
         cause = ev[i - 1] if i > 0 else None
         t = e.header.t_mono_ns
         stall = max((g for tm, g in gaps if t - 200_000_000 <= tm <= t + 1_000_000), default=0.0)
-        out.append({"t": e.header.t_sim, "cause": (cause.code, cause.text) if cause else (0, ""),
+        out.append({"t": e.header.t_sim, "t_mono_ns": t, "cause": (cause.code, cause.text) if cause else (0, ""),
                     "stall_ms": stall * 1e3, "explained": stall >= 0.5 * watchdog})
     return out
 
