@@ -86,6 +86,7 @@ typedef struct {
     unsigned stale;              /* UFM_CTL_CORE_*_STALE of the last computed cycle */
     int innovation_run;          /* consecutive fresh cycles with |theta - x1_hat| > innovation_max */
     int have_last_torque;
+    int plant_released;          /* a status of ours in RUN has said: brakes off */
 } proc_t;
 
 static void usage(FILE *to)
@@ -205,6 +206,7 @@ static void enter_safe(proc_t *p, int32_t code, const char *why)
     if (p->mode != MODE_SAFE) {
         p->mode = MODE_SAFE;
         p->good_frames = 0;
+        p->plant_released = 0; /* it brakes now; its next "brakes off" follows our recovery */
         event(p, UFM_EVENT_T_SEV_ERROR, code, 0.0, why);
         event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_SAFE_ENTERED, 0.0, "safe state: zero torque, plant brakes");
     }
@@ -269,7 +271,10 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     if (!p->cfg.proc.predict_stale)
         stale = 0;
     p->stale = stale;
-    ufm_ctl_status_t st = ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale, tau);
+    /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
+    const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
+    ufm_ctl_status_t st =
+        ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, tau);
     if (st != UFM_CTL_OK) {
         char why[128];
         snprintf(why, sizeof why, "control law: %s", ufm_ctl_strerror(st));
@@ -321,6 +326,22 @@ static void mission_clock(proc_t *p, long long cycle)
                  p->t_run < was ? ": plant restarted" : "");
         event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_PEER_BACK, p->t_run - was, why);
     }
+}
+
+/* The plant's brakes, from its status (sent when they change and every 100 periods). Having said
+ * "brakes off" while we run, a "brakes on" means its command watchdog held the arm - our torque
+ * frames stopped reaching it - while our observers predicted motion under that torque: the
+ * estimate no longer applies (measured without this: EV_ESTIMATE 0.1 s later, 0.119 rad). The
+ * statuses from before our first command reached it say "brakes on" too; they do not count. */
+static void watch_plant(proc_t *p)
+{
+    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_PLANT_STATUS)) || p->mode != MODE_RUN)
+        return;
+    const int braked = p->mb.plant_status.state != UFM_NODE_RUN;
+    if (braked && p->plant_released)
+        enter_safe(p, UFM_EVENT_T_EV_PLANT_BRAKED, "the plant put its brakes on by itself (command watchdog)");
+    else
+        p->plant_released = !braked;
 }
 
 /* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:
@@ -457,6 +478,7 @@ static int run(proc_t *p)
         }
         mission_clock(p, cycle);
         supervise(p, fresh_set, p->cli.lockstep ? 0 : ci.skipped, ufm_mono_ns());
+        watch_plant(p);
         report_faults(p);
         /* Counted in stalls, not cycle numbers: the skip policy jumps over cycle indices. */
         int32_t injected_ns = 0;

@@ -63,7 +63,7 @@ void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2]
 }
 
 ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double theta[2],
-                                   const double strain[2], unsigned stale, double tau[2])
+                                   const double strain[2], unsigned flags, double tau[2])
 {
     tau[0] = tau[1] = 0.0;
     ufm_ctl_input_t in;
@@ -74,11 +74,12 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     ufm_ctl_core_q(c, strain, in.q);
     in.skipped = c->skipped;
     c->skipped = 0;
-    in.theta_stale = (stale & UFM_CTL_CORE_THETA_STALE) != 0;
-    in.q_stale = (stale & UFM_CTL_CORE_Q_STALE) != 0;
+    in.theta_stale = (flags & UFM_CTL_CORE_THETA_STALE) != 0;
+    in.q_stale = (flags & UFM_CTL_CORE_Q_STALE) != 0;
+    in.held = (flags & UFM_CTL_CORE_HELD) != 0;
     /* The model at the observer's prediction of the pose when the sample is old. */
     const double predicted[2] = {c->x.obs[0].z0, c->x.obs[1].z0};
-    const double *pose = in.theta_stale && ufm_ctl_predicts(&c->x) ? predicted : in.theta;
+    const double *pose = in.theta_stale && !in.held && ufm_ctl_predicts(&c->x) ? predicted : in.theta;
     /* The carrier's nominal motion is known (paper section 5); its disturbance is not. */
     ufm_carrier_t car;
     ufm_carrier_nominal(&c->cfg.scenario.carrier, t, &car);

@@ -32,19 +32,22 @@ void ufm_ctl_core_restart(ufm_ctl_core_t *c);
 /** The modal coordinates the gauges' readings @p strain [m/m] imply [m]. */
 void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2]);
 
-/** Bits of ufm_ctl_core_step's @p stale: no new sample of that sensor this period. */
+/** Bits of ufm_ctl_core_step's @p flags: no new sample of that sensor this period; the plant's
+ *  brakes hold the joints (ufm_ctl_input_t.held). */
 #define UFM_CTL_CORE_THETA_STALE 1u
 #define UFM_CTL_CORE_Q_STALE 2u
+#define UFM_CTL_CORE_HELD 4u
 
 /**
  * One control step at run time @p t [s] from the encoder angles and gauge readings (the last
- * ones received; @p stale says which of them are not new this period: the observers then
- * predict, and the model terms are taken at the predicted pose).
+ * ones received; @p flags says which of them are not new this period - the observers then
+ * predict, and the model terms are taken at the predicted pose - and whether the plant's brakes
+ * hold the joints).
  * Returns UFM_CTL_OK with the torque in @p tau, or the law's status (then tau is zero and
  * c->out.status says why); UFM_CTL_E_SLOW_TERMS if the model could not be evaluated.
  */
 ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double theta[2],
-                                   const double strain[2], unsigned stale, double tau[2]);
+                                   const double strain[2], unsigned flags, double tau[2]);
 
 /** Periods skipped before the next step (ufm_ctl_input_t.skipped); reset by each step. */
 void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n);

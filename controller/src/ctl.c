@@ -120,7 +120,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         ufm_ctl_reference(&p->ref, in->t, &ref);
 
     /* ---- stage 3: estimates (prior of the slow observer, eq. 46) ---- */
-    const int predicts = ufm_ctl_predicts(&n);
+    const int predicts = ufm_ctl_predicts(&n) && !in->held;
     if (predicts && in->skipped > 0) {
         /* Periods the process skipped passed for the arm too, under the torque it held: the
          * observer makes them up by prediction, one step per period, so that its prior is for
@@ -285,7 +285,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
     }
 
     /* ---- stage 7: state updates ---- */
-    if (uses_sta)
+    if (uses_sta && !in->held)
         for (int i = 0; i < 2; ++i) {
             /* Conditional integration (the windup at 500 N m, SPEC section 5). w_i moves tau_j by
              * M_ji dw_i: an increment that pushes a saturated joint further out is blocked; and
@@ -302,7 +302,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         }
     if (p->law == UFM_CTL_IFTSMC)
         for (int i = 0; i < 2; ++i)
-            if (!any_sat) {
+            if (!any_sat && !in->held) {
                 n.I6[i] = ufm_clamp_sym(n.I6[i] + dt * ufm_sig(zi[i], p->iftsmc.Gamma6),
                                         p->iftsmc.I_max);
                 n.I7[i] = ufm_clamp_sym(n.I7[i] + dt * ufm_sig(zi[i], p->iftsmc.Gamma7),
@@ -347,7 +347,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         }
     }
     n.primed = 1;
-    if (!in->theta_stale && n.corrected < UFM_CTL_WARMUP)
+    if (!in->theta_stale && !in->held && n.corrected < UFM_CTL_WARMUP)
         n.corrected++;
 
     /* ---- stage 8: finite check, outputs, commit ---- */

@@ -163,6 +163,8 @@ struct Plant {
     long long sets = 0;          // sensor sets sent
     uint8_t set_counter = 0;     // the rolling counter of the current set
     long long next_status = 0;   // first step of the next status frame (every 100 periods) ...
+    int brakes_told = -1;        // ... or sooner: in the 3 periods after the brakes changed
+    int status_repeats = 0;      //     (3: one lost frame must not hide the change for 100 ms)
     long long next_nav = 0;      // ... and of the next navigation frames (every 10)
 };
 
@@ -196,7 +198,8 @@ void report_faults(Plant *p)
 }
 
 // The sensor frames of step k: joints and strain every period, navigation every 10, status every
-// 100. The status goes first: its sim_time is the mission clock the controller's reference and
+// 100 and in the 3 periods after the brakes changed (the controller must know when the arm is
+// held: its observers predict motion under the torque it sends). The status goes first: its sim_time is the mission clock the controller's reference and
 // carrier model run on, and the set it belongs to must find it there.
 // The frames of the current set again, as they were (lockstep re-sends): sensing again would draw
 // new sensor errors, and a lossy bus would then change the run.
@@ -217,8 +220,15 @@ void send_sensors(Plant *p)
     const uint8_t c = static_cast<uint8_t>(p->sets++ & 0x0F);
     p->set_counter = c;
     ufm_can_frame_t f;
-    if (p->step >= p->next_status) {
-        p->next_status = (p->step / 100 + 1) * 100;
+    if (p->brakes != p->brakes_told) {
+        p->brakes_told = p->brakes;
+        p->status_repeats = 3;
+    }
+    if (p->step >= p->next_status || p->status_repeats > 0) {
+        if (p->step >= p->next_status)
+            p->next_status = (p->step / 100 + 1) * 100;
+        if (p->status_repeats > 0)
+            p->status_repeats--;
         ufm_plant_truth_state_t tr;
         ufm_plant_truth(p->plant, &tr);
         ufm_msg_plant_status_t ps = {static_cast<uint8_t>(p->brakes ? UFM_NODE_SAFE : UFM_NODE_RUN),

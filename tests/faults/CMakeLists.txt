@@ -16,3 +16,9 @@ ufm_command_test(NAME estimate_divergence
           ${CMAKE_CURRENT_BINARY_DIR}/estimate
   LABELS faults integration NETNS TIMEOUT 180
   ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+# Torque commands lost on the way to the plant: its brakes, and the controller told by its status.
+ufm_command_test(NAME plant_braked
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_plant_braked.py ${CMAKE_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/plant_braked
+  LABELS faults integration NETNS TIMEOUT 120)
+set_tests_properties(plant_braked PROPERTIES RUN_SERIAL TRUE ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")

@@ -55,6 +55,13 @@ typedef struct {
     int skipped;       /**< periods since the last step beyond the one of dt (releases the
                             process skipped): the slow observer first predicts through them with
                             the torque the plant held (at most UFM_CTL_MAX_SKIP are made up) */
+    int held;          /**< 1: the plant's brakes hold the joints (it has not applied our torque
+                            yet, or stopped): the adaptive gain, w and the IFTSMC integrals are
+                            not integrated - nothing winds up against an arm that cannot move -
+                            and the slow observer does not predict. It still corrects: the news
+                            of the brakes comes a period or two late (measured: pinning it to the
+                            encoder at rest for the first 2 cycles, while the arm had already
+                            started, left it 0.7 rad/s behind and 0.1 rad off 0.12 s later) */
 } ufm_ctl_input_t;
 
 /** Skipped periods a step makes up for at most (bounds its execution time). */

@@ -1,0 +1,69 @@
+"""Torque commands stop reaching the plant while the controller runs (bursts of 40 lost frames
+on the plant's receive side only; its sensor frames still reach the controller), in real time on
+the loopback bus with the AMM plant, in a private network namespace. Checked:
+  - the plant's command watchdog puts the brakes on (at least once, else the run proves nothing);
+  - the controller learns of it from the plant's status (sent when the brakes change) within
+    5 ms of each, and enters its safe state for it (EV_PLANT_BRAKED), not later for a diverged
+    estimate (EV_ESTIMATE: the observers had predicted motion under torque the plant never got);
+  - every safe state is left again, the plant releases its brakes after the controller's
+    recovery, joint error after 1 s below 0.05 rad, no telemetry gaps, both exit 0.
+The same run with the old controller (no status watch) entered its safe state 0.1 s later by
+EV_ESTIMATE (0.119 rad).      check_plant_braked.py BUILD_DIR OUT_DIR
+"""
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+from analyze import metrics, read_log, series  # noqa: E402
+from checks import report  # noqa: E402
+
+EV_SAFE_ENTERED, EV_SAFE_LEFT, EV_COMMAND_TIMEOUT, EV_ESTIMATE, EV_PLANT_BRAKED = 3, 4, 7, 19, 20
+PLANT_SPEC = "fault:loss=0.0005,burst=40,seed=3:loopback"
+
+
+def main() -> int:
+    build, out = sys.argv[1], pathlib.Path(sys.argv[2])
+    r = subprocess.run([sys.executable, str(ROOT / "tools" / "run_stack.py"), "--build-dir", build, "--out", str(out),
+                        "--model", "amm", "--quiet", "--no-record", "--duration", "3",
+                        f"--plant-arg=--can={PLANT_SPEC}"], capture_output=True, text=True)
+    lg = read_log(str(out / "telemetry.lcmlog"))
+    ev = lg["UFM_EVENTS"]
+    for e in ev:
+        if e.code in (EV_SAFE_ENTERED, EV_SAFE_LEFT, EV_COMMAND_TIMEOUT, EV_ESTIMATE, EV_PLANT_BRAKED):
+            print(f"  t_sim {e.header.t_sim:7.3f} {e.node:10s} {e.code:2d} {e.text}")
+    s = series(lg)
+    m = metrics(s, 0.3, 3.0)
+    late = s["t"] >= 1.0
+    err = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max()))
+    c_end = max(e.header.t_mono_ns for e in ev if e.node == "controller")
+    # the run's end is a command timeout too (the controller has stopped)
+    braked = [e.header.t_mono_ns for e in ev if e.node == "plant" and e.code == EV_COMMAND_TIMEOUT
+              and e.header.t_mono_ns < c_end - 5_000_000]
+    told = [e.header.t_mono_ns for e in ev if e.node == "controller" and e.code == EV_PLANT_BRAKED]
+    ctl = [e for e in ev if e.node == "controller"]
+    entered = sum(1 for e in ctl if e.code == EV_SAFE_ENTERED)
+    left = sum(1 for e in ctl if e.code == EV_SAFE_LEFT)
+    lags = [min((t - b for t in told if t >= b), default=None) for b in braked]
+    print(f"plant command timeouts {len(braked)}, controller told {len(told)}, lags "
+          f"{[None if x is None else round(x * 1e-6, 2) for x in lags]} ms; E_XY {m['E_XY']:.4f} m, "
+          f"max |e| after 1 s {err:.4f} rad, gaps {lg['gaps']}")
+    checks = [
+        ("run exits 0", r.returncode == 0),
+        (f"the plant braked on its command watchdog ({len(braked)} times)", len(braked) >= 1),
+        (f"the controller was told each time within 5 ms ({[None if x is None else round(x * 1e-6, 2) for x in lags]} ms)",
+         all(x is not None and x <= 5_000_000 for x in lags) and len(told) == len(braked)),
+        ("no diverged estimate", not any(e.code == EV_ESTIMATE for e in ctl)),
+        (f"every safe state of the controller left ({left} of {entered})", entered >= 1 and left == entered),
+        (f"joint error after 1 s below 0.05 rad ({err:.4f})", err < 0.05),
+        ("finite", m["finite"]),
+        ("no telemetry gaps", sum(lg["gaps"].values()) == 0),
+    ]
+    return report(checks)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
