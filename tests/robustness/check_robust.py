@@ -3,10 +3,12 @@ the fault-injecting transport (ufm/can_fault.h), each fault injected on what bot
 in a private network namespace.
 
 For every fault the stated behaviour is checked:
-  - the loop stays stable: finite, both exit 0, joint error after 1 s below 0.1 rad, and never
-    in the safe state - unless the machine stalled one of the processes for longer than a
-    watchdog (each such entry is printed with its cause and the stall, and must be left again) (the paper's scenario; loss5 and jitter2 run it whole and print the tracking
-    errors beside the clean run's, the others run 3 s);
+  - the loop stays stable (the paper's scenario; loss5 and jitter2 run it whole and print the
+    tracking errors beside the clean run's, the others run 3 s): finite, both exit 0, joint
+    error after 1 s below 0.1 rad, and never in the safe state - unless the machine stalled one
+    of the processes for longer than a watchdog: each such entry is printed with its cause and
+    the stall, must be left again, and tracking is judged again from 1 s after it was left (the
+    observers and gains start again: a new reaching phase);
   - both nodes report the fault as LCM events with counts: for each kind of faulty frame the
     fault produces (lost, late, repeated, bad CRC, unexpected id) there is an event of the
     right code on each node, and the count of its last event equals the node's final bus
@@ -87,11 +89,18 @@ def main() -> int:
         lg = read_log(str(d / "telemetry.lcmlog"))
         s = series(lg)
         m = metrics(s, 0.3, duration or 2 * np.pi)
-        late = s["t"] >= 1.0
-        e = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max()))
         entries = safe_entries(lg)
         safe = len(entries)
-        left = sum(1 for ev in lg["UFM_EVENTS"] if ev.code == EV_SAFE_LEFT and ev.node == "controller")
+        lefts = [ev.header.t_sim for ev in lg["UFM_EVENTS"] if ev.code == EV_SAFE_LEFT and ev.node == "controller"]
+        left = len(lefts)
+        # Tracking is judged from 1 s after the start, and after an explained safe state from 1 s
+        # after it was left (the observers and gains start again: a new reaching phase).
+        late = s["t"] >= 1.0
+        for x in entries:
+            back = min((t for t in lefts if t >= x["t"]), default=float("inf"))
+            late &= ~((s["t"] >= x["t"]) & (s["t"] < back + 1.0))
+        e = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max())) \
+            if late.any() else 0.0
         gaps = sum(lg["gaps"].values())
         rep = {node: reported(lg["UFM_EVENTS"], node) for node in ("controller", "plant")}
         last_bus = {b.node: b for b in lg["UFM_BUS_STATS"]}
