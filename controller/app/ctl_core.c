@@ -79,7 +79,7 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     in.held = (flags & UFM_CTL_CORE_HELD) != 0;
     /* The model at the observer's prediction of the pose when the sample is old. */
     const double predicted[2] = {c->x.obs[0].z0, c->x.obs[1].z0};
-    const double *pose = in.theta_stale && !in.held && ufm_ctl_predicts(&c->x) ? predicted : in.theta;
+    const double *pose = in.theta_stale && ufm_ctl_predicts(&c->x, &in) ? predicted : in.theta;
     /* The carrier's nominal motion is known (paper section 5); its disturbance is not. */
     ufm_carrier_t car;
     ufm_carrier_nominal(&c->cfg.scenario.carrier, t, &car);

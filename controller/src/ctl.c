@@ -120,7 +120,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         ufm_ctl_reference(&p->ref, in->t, &ref);
 
     /* ---- stage 3: estimates (prior of the slow observer, eq. 46) ---- */
-    const int predicts = ufm_ctl_predicts(&n) && !in->held;
+    const int predicts = ufm_ctl_predicts(&n, in);
     if (predicts && in->skipped > 0) {
         /* Periods the process skipped passed for the arm too, under the torque it held: the
          * observer makes them up by prediction, one step per period, so that its prior is for

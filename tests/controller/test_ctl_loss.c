@@ -54,9 +54,9 @@ START_TEST(test_warmup)
         ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .theta_stale = k % 3 == 1,
                               .skipped = k % 5 == 4 ? 5 : 0};
         const ufm_ctl_state_t before = x;
-        ck_assert_int_eq(ufm_ctl_predicts(&x), fresh >= UFM_CTL_WARMUP);
+        ck_assert_int_eq(ufm_ctl_predicts(&x, &in), fresh >= UFM_CTL_WARMUP);
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
-        if (!ufm_ctl_predicts(&before) && before.primed && in.skipped) {
+        if (!ufm_ctl_predicts(&before, &in) && before.primed && in.skipped) {
             /* a skip not made up: the observer took exactly one step, as without the skip */
             ufm_ctl_state_t y = before;
             ufm_ctl_output_t o2;
@@ -67,9 +67,11 @@ START_TEST(test_warmup)
         }
         fresh += !in.theta_stale;
     }
-    ck_assert(ufm_ctl_predicts(&x));
+    const ufm_ctl_input_t free_arm = {.held = 0}, braked = {.held = 1};
+    ck_assert(ufm_ctl_predicts(&x, &free_arm));
+    ck_assert(!ufm_ctl_predicts(&x, &braked)); /* nothing is predicted against the brakes */
     ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
-    ck_assert(!ufm_ctl_predicts(&x)); /* a restart warms up again */
+    ck_assert(!ufm_ctl_predicts(&x, &free_arm)); /* a restart warms up again */
 }
 END_TEST
 

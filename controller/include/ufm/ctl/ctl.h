@@ -75,10 +75,11 @@ typedef struct {
  *  rad from the encoders 35 cycles later). Until then a stale sample is used as it is. */
 #define UFM_CTL_WARMUP 10
 
-/** 1 when the slow observer is primed and warm: it predicts through stale samples and skips. */
-static inline int ufm_ctl_predicts(const ufm_ctl_state_t *x)
+/** 1 when the slow observer predicts through a stale sample and skipped periods in the step
+ *  with input @p in: primed, warm, and the plant's brakes not holding the joints. */
+static inline int ufm_ctl_predicts(const ufm_ctl_state_t *x, const ufm_ctl_input_t *in)
 {
-    return x->primed && x->corrected >= UFM_CTL_WARMUP;
+    return x->primed && x->corrected >= UFM_CTL_WARMUP && !in->held;
 }
 
 /** Outputs of one step: the torque and everything telemetry wants. */
