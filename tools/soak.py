@@ -19,6 +19,7 @@ configuration; the shipped one leaves them unpinned). Not a CI test; run it by h
 A scenario longer than its circle period simply keeps tracking the circle.
 """
 import argparse
+import bisect
 import json
 import os
 import pathlib
@@ -52,8 +53,6 @@ def steal_ticks():
 
 def late_within(events, t0, t1, late_ns):
     """Whether any of events [(t_ns, latency_ns)], sorted by time, is later than late_ns in [t0, t1]."""
-    import bisect
-
     a, b = bisect.bisect_left(events, (t0, -1)), bisect.bisect_right(events, (t1, 1 << 62))
     return any(events[k][1] > late_ns for k in range(a, b))
 
@@ -62,8 +61,6 @@ def blocked_fraction(probe, t0, t1, reach_ns=50_000_000):
     """Share of [t0, t1] in which the probe - runnable, above both loops - could not run: the union
     of its late wake-ups [release, release + latency] (probe: [(release_ns, latency_ns)], sorted)
     clipped to [t0, t1]. Probe releases are a period apart, so the share is sampled, not exact."""
-    import bisect
-
     a, b = bisect.bisect_left(probe, (t0 - reach_ns, -1)), bisect.bisect_right(probe, (t1, 1 << 62))
     covered, reach = 0, t0
     for r, lat in probe[a:b]:
@@ -82,8 +79,6 @@ def attribute(misses, steal, other, probe, window_ns=30_000_000, late_ns=300_000
     latency_ns)]); or the probe on this loop's CPU (probe: the same, from latency_probe) could not
     run for at least half of the span from the cycle's release to its end: a stall of the machine,
     not of either process."""
-    import bisect
-
     ts = [t for t, _ in steal]
     explained, unexplained = [], []
     by = {"steal": 0, "other_loop": 0, "probe": 0}

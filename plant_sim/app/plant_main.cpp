@@ -197,10 +197,6 @@ void report_faults(Plant *p)
     ufm_tel_report_faults(p->tel, &p->watch, &p->mb, &bs, stamp(p), tr.t);
 }
 
-// The sensor frames of step k: joints and strain every period, navigation every 10, status every
-// 100 and in the 3 periods after the brakes changed (the controller must know when the arm is
-// held: its observers predict motion under the torque it sends). The status goes first: its sim_time is the mission clock the controller's reference and
-// carrier model run on, and the set it belongs to must find it there.
 // The frames of the current set again, as they were (lockstep re-sends): sensing again would draw
 // new sensor errors, and a lossy bus would then change the run.
 void resend_sensors(Plant *p)
@@ -209,6 +205,11 @@ void resend_sensors(Plant *p)
         send(p, &p->set[i]);
 }
 
+// The sensor frames of step k: joints and strain every period, navigation every 10, status every
+// 100 and in the 3 periods after the brakes changed (the controller must know when the arm is
+// held: its observers predict motion under the torque it sends). The status goes first: its
+// sim_time is the mission clock the controller's reference and carrier model run on, and the
+// set it belongs to must find it there.
 void send_sensors(Plant *p)
 {
     p->n_set = 0;
