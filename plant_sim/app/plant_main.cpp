@@ -237,7 +237,9 @@ void send_sensors(Plant *p)
         ufm_can_encode_plant_status(&ps, p->status_counter++, &f);
         p->set[p->n_set++] = f;
     }
-    ufm_msg_joints_t j = {{s.theta[0], s.theta[1]}};
+    // The drive's echo: the command the arm moved under since the last sample (the mailbox takes
+    // the next one only after this set is out, in both modes).
+    ufm_msg_joints_t j = {{s.theta[0], s.theta[1]}, p->mb.counter[UFM_MSG_TORQUE]};
     ufm_can_encode_joints(&j, c, &f);
     p->set[p->n_set++] = f;
     ufm_msg_strain_t st = {{s.strain[0], s.strain[1]}, 3};

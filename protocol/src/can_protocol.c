@@ -121,6 +121,7 @@ ufm_can_status_t ufm_can_encode_joints(const ufm_msg_joints_t *m, uint8_t counte
     int clamped = 0;
     ENC(joint_angles, JOINT_ANGLES, theta1, THETA1, m->theta[0]);
     ENC(joint_angles, JOINT_ANGLES, theta2, THETA2, m->theta[1]);
+    raw.applied = m->applied & 0x0F;
     raw.counter = counter & 0x0F;
     return finish(f, UFM_CAN_ID_JOINT_ANGLES, ufm_can_joint_angles_pack(f->data, &raw, 8), 1, clamped);
 }
@@ -137,6 +138,7 @@ ufm_can_status_t ufm_can_decode_joints(const ufm_can_frame_t *f, ufm_msg_joints_
         return UFM_CAN_E_RANGE;
     m->theta[0] = DEC(joint_angles, theta1);
     m->theta[1] = DEC(joint_angles, theta2);
+    m->applied = raw.applied;
     *counter = raw.counter;
     return UFM_CAN_OK;
 }

@@ -56,7 +56,7 @@ static ufm_can_bus_t *open_ok(const char *spec)
 
 static void joint_frame(int i, ufm_can_frame_t *f)
 {
-    ufm_msg_joints_t m = {{i * 1e-4, -0.5}};
+    ufm_msg_joints_t m = {{i * 1e-4, -0.5}, 0};
     ck_assert_int_eq(ufm_can_encode_joints(&m, (uint8_t)(i & 15), f), UFM_CAN_OK);
 }
 

@@ -215,7 +215,8 @@ static int stored_equals(const ufm_can_mailbox_t *mb, int s, const msg_t *m)
         return mb->torque.tau[0] == m->torque.tau[0] && mb->torque.tau[1] == m->torque.tau[1] &&
                mb->torque.mode == m->torque.mode;
     case UFM_MSG_JOINTS:
-        return mb->joints.theta[0] == m->joints.theta[0] && mb->joints.theta[1] == m->joints.theta[1];
+        return mb->joints.theta[0] == m->joints.theta[0] && mb->joints.theta[1] == m->joints.theta[1] &&
+               mb->joints.applied == m->joints.applied;
     case UFM_MSG_STRAIN:
         return mb->strain.strain[0] == m->strain.strain[0] && mb->strain.strain[1] == m->strain.strain[1] &&
                mb->strain.valid_mask == m->strain.valid_mask;

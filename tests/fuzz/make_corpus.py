@@ -47,7 +47,7 @@ ALL = 0x7F
 frames = {
     "torque": frame("TorqueCmd", 1, tau1=12.5, tau2=-3.25, mode=1),
     "torque_max": frame("TorqueCmd", 2, tau1=8000, tau2=-8000, mode=2),
-    "joints": frame("JointAngles", 3, theta1=0.2618, theta2=-0.2618),
+    "joints": frame("JointAngles", 3, theta1=0.2618, theta2=-0.2618, applied=2),
     "joints_edge": frame("JointAngles", 15, theta1=6.7, theta2=-6.7),
     "strain": frame("Strain", 0, strain1=1e-4, strain2=-8.3e-3, status=3),
     "pose": frame("CarrierPose", 4, x0=-0.1, y0=0.01, alpha=0.02, status=1),

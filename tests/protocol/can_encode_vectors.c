@@ -20,8 +20,9 @@ int main(void)
             ufm_msg_torque_t m = {{v[0], v[1]}, (uint8_t)mode};
             st = ufm_can_encode_torque(&m, (uint8_t)counter, &f);
         } else if (strcmp(name, "JointAngles") == 0) {
-            if (scanf("%lf %lf", &v[0], &v[1]) != 2) return 2;
-            ufm_msg_joints_t m = {{v[0], v[1]}};
+            unsigned applied;
+            if (scanf("%lf %lf %u", &v[0], &v[1], &applied) != 3) return 2;
+            ufm_msg_joints_t m = {{v[0], v[1]}, (uint8_t)applied};
             st = ufm_can_encode_joints(&m, (uint8_t)counter, &f);
         } else if (strcmp(name, "Strain") == 0) {
             unsigned mask;

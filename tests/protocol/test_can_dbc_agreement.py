@@ -19,7 +19,7 @@ def crc8_sae_j1850(data: bytes) -> int:
 # (message, ordered signal names the C helper reads after the counter)
 ARGS = {
     "TorqueCmd": ["tau1", "tau2", "mode"],
-    "JointAngles": ["theta1", "theta2"],
+    "JointAngles": ["theta1", "theta2", "applied"],
     "Strain": ["strain1", "strain2", "status"],
     "CarrierPose": ["x0", "y0", "alpha", "status"],
     "CarrierRate": ["vx", "vy", "valpha", "status"],

@@ -38,11 +38,12 @@ START_TEST(test_sensor_round_trips)
 {
     ufm_can_frame_t f;
     uint8_t c;
-    ufm_msg_joints_t j = {{3.4033920413889427, -1.2345678}}, jo;
+    ufm_msg_joints_t j = {{3.4033920413889427, -1.2345678}, 11}, jo;
     ck_assert_int_eq(ufm_can_encode_joints(&j, 5, &f), UFM_CAN_OK);
     ck_assert_int_eq(ufm_can_decode_joints(&f, &jo, &c), UFM_CAN_OK);
-    ck_assert_double_eq_tol(jo.theta[0], j.theta[0], 1e-7 + 1e-12);
-    ck_assert_double_eq_tol(jo.theta[1], j.theta[1], 1e-7 + 1e-12);
+    ck_assert_double_eq_tol(jo.theta[0], j.theta[0], 4e-7 + 1e-12); /* half of 8e-7 rad */
+    ck_assert_double_eq_tol(jo.theta[1], j.theta[1], 4e-7 + 1e-12);
+    ck_assert_uint_eq(jo.applied, 11);
     ck_assert_uint_eq(c, 5);
 
     ufm_msg_strain_t s = {{2.4e-5, -7.3e-4}, 3}, so;
@@ -93,7 +94,7 @@ START_TEST(test_nonfinite_refused)
         memset(&f, 0x5A, sizeof f);
         ufm_msg_torque_t t = {{1.0, bad[i]}, 1};
         ck_assert_int_eq(ufm_can_encode_torque(&t, 0, &f), UFM_CAN_E_NONFINITE);
-        ufm_msg_joints_t j = {{bad[i], 0.0}};
+        ufm_msg_joints_t j = {{bad[i], 0.0}, 0};
         ck_assert_int_eq(ufm_can_encode_joints(&j, 0, &f), UFM_CAN_E_NONFINITE);
         ufm_msg_strain_t s = {{0.0, bad[i]}, 3};
         ck_assert_int_eq(ufm_can_encode_strain(&s, 0, &f), UFM_CAN_E_NONFINITE);
@@ -116,7 +117,7 @@ START_TEST(test_out_of_range_clamped_not_wrapped)
     ck_assert_int_eq(ufm_can_decode_torque(&f, &to, &c), UFM_CAN_OK);
     ck_assert_double_eq_tol(to.tau[0], 8000.0, 1e-9);
     ck_assert_double_eq_tol(to.tau[1], -8000.0, 1e-9);
-    ufm_msg_joints_t j = {{100.0, -7.0}}, jo;
+    ufm_msg_joints_t j = {{100.0, -7.0}, 0}, jo;
     ck_assert_int_eq(ufm_can_encode_joints(&j, 0, &f), UFM_CAN_CLAMPED);
     ck_assert_int_eq(ufm_can_decode_joints(&f, &jo, &c), UFM_CAN_OK);
     ck_assert_double_eq_tol(jo.theta[0], 6.7, 1e-6);
@@ -211,7 +212,7 @@ START_TEST(test_mailbox_classifies)
     ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), -1);
     ck_assert_uint_eq(mb.unknown_id, 2);
 
-    ufm_msg_joints_t j = {{3.1, 0.2}};
+    ufm_msg_joints_t j = {{3.1, 0.2}, 0};
     ufm_can_encode_joints(&j, 4, &f);
     f.t_ns = 123;
     ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), UFM_MSG_JOINTS);

@@ -10,7 +10,7 @@
 
 static void joints(ufm_can_mailbox_t *mb, uint8_t counter)
 {
-    ufm_msg_joints_t m = {{0.1, 0.2}};
+    ufm_msg_joints_t m = {{0.1, 0.2}, 0};
     ufm_can_frame_t f;
     ufm_can_encode_joints(&m, counter, &f);
     ufm_can_mailbox_put(mb, &f);

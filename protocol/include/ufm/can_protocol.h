@@ -36,7 +36,8 @@ typedef enum { UFM_TORQUE_MODE_SAFE = 0, UFM_TORQUE_MODE_RUN = 1, UFM_TORQUE_MOD
 typedef enum { UFM_NODE_INIT = 0, UFM_NODE_RUN = 1, UFM_NODE_SAFE = 2, UFM_NODE_FAULT = 3 } ufm_node_state_t;
 
 typedef struct { double tau[2]; uint8_t mode; } ufm_msg_torque_t;        /**< [N m] */
-typedef struct { double theta[2]; } ufm_msg_joints_t;                      /**< [rad] */
+/** theta [rad]; applied: counter of the torque command applied over the period before the sample */
+typedef struct { double theta[2]; uint8_t applied; } ufm_msg_joints_t;
 typedef struct { double strain[2]; uint8_t valid_mask; } ufm_msg_strain_t; /**< [m/m] */
 typedef struct { double x0, y0, alpha; uint8_t status; } ufm_msg_carrier_pose_t;    /**< [m, m, rad] */
 typedef struct { double vx, vy, valpha; uint8_t status; } ufm_msg_carrier_rate_t;   /**< [m/s, m/s, rad/s] */
