@@ -87,6 +87,11 @@ typedef struct {
     int innovation_run;          /* consecutive fresh cycles with |theta - x1_hat| > innovation_max */
     int have_last_torque;
     int plant_released;          /* a status of ours in RUN has said: brakes off */
+    long long n_sent;            /* torque commands sent */
+    long long sent_at[16];       /* index (of n_sent) of the last command sent with each counter */
+    long long run_from;          /* index of the first command of the law's current run */
+    long long sample_index;      /* joint samples, counted by their rolling counter */
+    uint8_t sample_counter;      /* the last one's counter */
 } proc_t;
 
 static void usage(FILE *to)
@@ -198,7 +203,26 @@ static void send_torque(proc_t *p, const double tau[2], uint8_t mode, uint8_t co
         ufm_can_encode_torque(&m, counter, &f);
     }
     p->last_torque = f;
+    p->sent_at[counter & 0x0F] = p->n_sent++;
     ufm_can_bus_send(p->bus, &f);
+}
+
+/* The plant's echo in a fresh joint frame (the counter of the command it applied over the period
+ * before the sample) for the law: how many commands before our last one it was (-1 when it is
+ * not one of the law's current run - sent before a restart, or never - or too old to tell), and
+ * the sample's index minus the command's (ufm_ctl_input_t.echo_shift). A plant that held a
+ * command for 16 periods or more would alias; its watchdog brakes at 20 ms. */
+static void echo(const proc_t *p, int *lag, long long *shift)
+{
+    *lag = -1;
+    *shift = 0;
+    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
+        return;
+    const long long at = p->sent_at[p->mb.joints.applied & 0x0F];
+    if (!p->cfg.proc.torque_echo || at < 0 || at < p->run_from || p->n_sent - 1 - at >= UFM_CTL_LAG_MAX)
+        return;
+    *lag = (int)(p->n_sent - 1 - at);
+    *shift = p->sample_index - at;
 }
 
 static void enter_safe(proc_t *p, int32_t code, const char *why)
@@ -222,6 +246,7 @@ static void publish_state(proc_t *p, const double tau_sent[2], int64_t t_mono)
     m.mode = (int8_t)p->mode;
     m.fast_enabled = (int8_t)p->cfg.ctl.fast.enabled;
     m.sensors_stale = (int8_t)(p->mode == MODE_RUN ? p->stale : 0);
+    m.cmd_lag = (int8_t)(p->mode == MODE_RUN ? p->core.out.lag : -1);
     const ufm_ctl_output_t *o = &p->core.out;
     for (int j = 0; j < 2; ++j) {
         m.saturated |= (int8_t)(o->sat[j] ? 1 << j : 0);
@@ -273,6 +298,12 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     p->stale = stale;
     /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
     const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
+    if (p->core.n_steps == 0)
+        p->run_from = p->n_sent; /* this cycle's command is the run's first */
+    int lag;
+    long long shift;
+    echo(p, &lag, &shift);
+    ufm_ctl_core_applied(&p->core, lag, shift);
     ufm_ctl_status_t st =
         ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, tau);
     if (st != UFM_CTL_OK) {
@@ -476,6 +507,12 @@ static int run(proc_t *p)
             fresh_set = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) != 0;
             counter = p->tx_counter++;
         }
+        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) {
+            /* counted by their rolling counter: a lost sample still counts */
+            const uint8_t c = p->mb.counter[UFM_MSG_JOINTS];
+            p->sample_index += (c - p->sample_counter) & 0x0F;
+            p->sample_counter = c;
+        }
         mission_clock(p, cycle);
         supervise(p, fresh_set, p->cli.lockstep ? 0 : ci.skipped, ufm_mono_ns());
         watch_plant(p);
@@ -551,6 +588,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "ufm_controller: %s\n", err);
         return 2;
     }
+    for (int i = 0; i < 16; ++i)
+        p.sent_at[i] = -1;
     const char *spec = p.cli.can ? p.cli.can : p.cfg.proc.can;
     const uint32_t ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
                             UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};

@@ -115,6 +115,7 @@ ufm_cfg_status_t ufm_ctl_config_load(const char *path, ufm_ctl_config_t *c, char
         {"controller", "sensor_timeout", UFM_CFG_DOUBLE, &pr->sensor_timeout, 1e-4, 10.0},
         {"controller", "recover_frames", UFM_CFG_INT, &pr->recover_frames, 1, 100000},
         {"controller", "predict_stale", UFM_CFG_INT, &pr->predict_stale, 0, 1},
+        {"controller", "torque_echo", UFM_CFG_INT, &pr->torque_echo, 0, 1},
         {"controller", "innovation_max", UFM_CFG_DOUBLE, &pr->innovation_max, 1e-3, 10.0},
         {"controller", "innovation_cycles", UFM_CFG_INT, &pr->innovation_cycles, 1, 100000},
         {"controller", "telemetry_slots", UFM_CFG_INT, &pr->telemetry_slots, 2, 1 << 22},

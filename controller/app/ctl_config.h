@@ -19,6 +19,7 @@ typedef struct {
     double sensor_timeout;     /**< [s] */
     int recover_frames;
     int predict_stale;         /**< 1: a cycle without a new sensor frame is predicted through */
+    int torque_echo;           /**< 1: the observer takes the torque the plant says it applied */
     double innovation_max;     /**< |theta - x1_hat| beyond this [rad] ... */
     int innovation_cycles;     /**< ... for this many fresh cycles in a row: estimate diverged */
     int telemetry_slots;

@@ -34,6 +34,7 @@ int ufm_ctl_core_init(ufm_ctl_core_t *c, const ufm_ctl_config_t *cfg, char *err,
 {
     memset(c, 0, sizeof *c);
     c->cfg = *cfg;
+    c->applied_lag = -1;
     ufm_model_status_t ms = ufm_amm_init(&c->cfg.arm, &c->model);
     if (ms != UFM_MODEL_OK) {
         snprintf(err, err_len, "model: %s", ufm_model_strerror(ms));
@@ -52,9 +53,16 @@ void ufm_ctl_core_restart(ufm_ctl_core_t *c)
 {
     ufm_ctl_init(&c->cfg.ctl, &c->x);
     c->n_steps = 0;
+    c->applied_lag = -1;
 }
 
 void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n) { c->skipped = n > 0 ? n : 0; }
+
+void ufm_ctl_core_applied(ufm_ctl_core_t *c, int lag, long long shift)
+{
+    c->applied_lag = lag >= 0 ? lag : -1;
+    c->echo_shift = shift;
+}
 
 void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2])
 {
@@ -74,6 +82,9 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     ufm_ctl_core_q(c, strain, in.q);
     in.skipped = c->skipped;
     c->skipped = 0;
+    in.applied_lag = c->applied_lag;
+    in.echo_shift = c->echo_shift;
+    c->applied_lag = -1;
     in.theta_stale = (flags & UFM_CTL_CORE_THETA_STALE) != 0;
     in.q_stale = (flags & UFM_CTL_CORE_Q_STALE) != 0;
     in.held = (flags & UFM_CTL_CORE_HELD) != 0;

@@ -120,6 +120,53 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         ufm_ctl_reference(&p->ref, in->t, &ref);
 
     /* ---- stage 3: estimates (prior of the slow observer, eq. 46) ---- */
+    /* The plant's echo says which command acted over the period before the sample. The
+     * estimate took the usual one for it (ufm_ctl_input_t.echo_shift at its commonest), of age
+     * a - j when the echo's shift is j above that, and has propagated that many steps since. An
+     * older command (j > 0: one lost on its way, or late) is a torque error of one period; the
+     * observer's gains being weak next to its model, it is corrected as the open-loop error it
+     * left: du dt in z1, du dt^2 (age + 1/2) in z0. Without it, commands lost in the saturated
+     * reaching phase (700 rad/s^2, commands changing by 1000 N m in 5 ms) left the observer
+     * 0.06-1.4 rad off the arm, which its gain sheds only in seconds. */
+    double echo_du[2] = {0.0, 0.0};
+    if (in->skipped > 0)
+        n.n_shifts = 0;
+    if (n.primed && !in->theta_stale && in->skipped == 0 && in->applied_lag >= 0 &&
+        in->applied_lag < n.n_hist) {
+        n.shifts[n.shift_next] = in->echo_shift;
+        n.shift_next = (n.shift_next + 1) % UFM_CTL_LAG_WINDOW;
+        if (n.n_shifts < UFM_CTL_LAG_WINDOW)
+            n.n_shifts++;
+        /* The usual shift: the commonest of the window (the later on a tie), counted in bins
+         * around this one; one further off than the history is not counted. */
+        int count[2 * UFM_CTL_LAG_MAX + 1] = {0};
+        for (int k = 0; k < n.n_shifts; ++k) {
+            const long long v = n.shifts[(n.shift_next - 1 - k + UFM_CTL_LAG_WINDOW) % UFM_CTL_LAG_WINDOW] -
+                                in->echo_shift + UFM_CTL_LAG_MAX;
+            if (v >= 0 && v <= 2 * UFM_CTL_LAG_MAX)
+                count[v]++;
+        }
+        int best = UFM_CTL_LAG_MAX;
+        for (int v = 0; v <= 2 * UFM_CTL_LAG_MAX; ++v)
+            if (count[v] >= count[best])
+                best = v;
+        /* Only a shift above the usual is corrected for: a command older than usual acted (lost
+         * on its way, or late). One below it may be a newer command in time, but also the plant's
+         * own catch-up after a stall of its loop (its samples count sets sent, not periods): a
+         * correction there would be false for as long as the window takes to follow. */
+        const int j_above = UFM_CTL_LAG_MAX - best;
+        const int a = in->applied_lag;
+        const int taken = j_above > 0 && j_above <= a ? a - j_above : a;
+        n.lag = taken;
+        if (taken != a) {
+            const double dtau[2] = {n.tau_hist[a][0] - n.tau_hist[taken][0], n.tau_hist[a][1] - n.tau_hist[taken][1]};
+            ufm_mul2(Minv, dtau, echo_du);
+            for (int i = 0; i < 2; ++i) {
+                n.obs[i].z0 += (taken + 0.5) * dt * dt * echo_du[i];
+                n.obs[i].z1 = ufm_clamp_sym(n.obs[i].z1 + dt * echo_du[i], lim.z1_max);
+            }
+        }
+    }
     const int predicts = ufm_ctl_predicts(&n, in);
     if (predicts && in->skipped > 0) {
         /* Periods the process skipped passed for the arm too, under the torque it held: the
@@ -127,7 +174,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
          * now and not for the last computed cycle (measured: 0.11 rad of innovation after 20 ms
          * host stalls, which the innovation watch took for divergence). */
         double u0[2];
-        model_accel(Minv, st, n.tau_prev, u0);
+        model_accel(Minv, st, n.tau_hist[0], u0);
         const int k = in->skipped < UFM_CTL_MAX_SKIP ? in->skipped : UFM_CTL_MAX_SKIP;
         for (int j = 0; j < k; ++j)
             for (int i = 0; i < 2; ++i)
@@ -376,8 +423,14 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         out->zeta2_hat[i] = zh[1][i];
         out->zeta3_hat[i] = zh[2][i];
         out->s_f[i] = sf[i];
-        n.tau_prev[i] = tau[i];
+        out->echo_du[i] = echo_du[i];
     }
+    out->lag = n.lag;
+    memmove(n.tau_hist[1], n.tau_hist[0], sizeof n.tau_hist - sizeof n.tau_hist[0]);
+    n.tau_hist[0][0] = tau[0];
+    n.tau_hist[0][1] = tau[1];
+    if (n.n_hist < UFM_CTL_LAG_MAX)
+        n.n_hist++;
     n.n_steps++;
     *x = n;
     out->status = UFM_CTL_OK;

@@ -10,6 +10,11 @@ set_target_properties(test_gauges PROPERTIES LINKER_LANGUAGE CXX)
 
 # Lost sensor samples: the controller's core predicts through them (tools/closedloop --loss).
 ufm_command_test(NAME closed_loop_sensor_loss
-  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_sensor_loss.py $<TARGET_FILE:closedloop>
-          ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/sensor_loss
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_frame_loss.py $<TARGET_FILE:closedloop>
+          ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/sensor_loss sensors
+  LABELS controller faults TIMEOUT 300)
+# Lost torque commands: the plant's echo corrects the observer (tools/closedloop --cmd-loss).
+ufm_command_test(NAME closed_loop_command_loss
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_frame_loss.py $<TARGET_FILE:closedloop>
+          ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/command_loss commands
   LABELS controller faults TIMEOUT 300)

@@ -1,13 +1,25 @@
-"""Lost sensor samples in closed loop against the plant's AMM model (tools/closedloop --loss, the
-same core as the controller process; deterministic: one seed, sensor errors as in [sensors]).
-ANFSMC with the configured gains over the paper's scenario:
+"""Lost frames in closed loop against the plant's AMM model (tools/closedloop, the same core as
+the controller process; deterministic: one seed, sensor errors as in [sensors]). ANFSMC with the
+configured gains over the paper's scenario.
+
+sensors - lost sensor samples (--loss):
   - isolated losses (5 % and 20 % of the periods, at random): the loop rides through by
     prediction: E_XY within 1.5x the run without losses, joint error after 1 s below 0.02 rad;
   - bursts of 8 and 16 periods (2 % of the periods start one): prediction (the default) tracks
     better than handing the law the stale sample as if new (--hold, predict_stale = 0).
-For isolated losses prediction and holding are within a few per cent of each other (printed):
-a 1 ms old sample is about 1 mrad off, inside the encoder's 6 mrad error.
-    check_sensor_loss.py CLOSEDLOOP_BIN CONFIG OUT_DIR
+  For isolated losses prediction and holding are within a few per cent of each other (printed):
+  a 1 ms old sample is about 1 mrad off, inside the encoder's 6 mrad error.
+
+commands - torque commands lost on their way to the plant (--cmd-loss), which keeps applying
+the last one it got; the plant one period behind as in real time (--lag 1):
+  - told by the plant's echo (JointAngles.applied, the default), the loop rides through: E_XY
+    within 1.5x the run without losses for isolated losses and bursts of 5, the observer within
+    0.03 rad of the arm after the first 20 ms; bursts of 15 stay finite with the joint error
+    after 1 s below 0.05 rad;
+  - untold (--no-echo, torque_echo = 0), the observer takes every command for applied: bursts
+    leave it far off the arm (printed: 0.06-1.4 rad), and E_XY is larger than told;
+  - without losses the echo changes nothing: the same E_XY, lag 0 and 1.
+    check_frame_loss.py CLOSEDLOOP_BIN CONFIG OUT_DIR sensors|commands
 """
 import pathlib
 import subprocess
@@ -30,14 +42,15 @@ def run(exe, config, out, name, args):
     m = metrics(s, 0.3, 2 * np.pi)
     late = s["t"] >= 1.0
     m["e_late"] = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max()))
-    print(f"{name:22s} E_XY {m['E_XY']:.5f} m, E_theta {m['E_theta1']:.5f}/{m['E_theta2']:.5f} rad, "
-          f"max |e| after 1 s {m['e_late']:.4f} rad   ({r.stderr.strip()})")
+    w = s["t"] >= 0.02
+    m["est"] = float(max(np.abs(s["x1h1"] - s["th1"])[w].max(), np.abs(s["x1h2"] - s["th2"])[w].max()))
+    print(f"{name:26s} E_XY {m['E_XY']:.5f} m, E_theta {m['E_theta1']:.5f}/{m['E_theta2']:.5f} rad, "
+          f"max |e| after 1 s {m['e_late']:.4f} rad, max |x1_hat - theta| {m['est']:.4f} rad   "
+          f"({r.stderr.strip()})")
     return m
 
 
-def main() -> int:
-    exe, config, out = sys.argv[1], sys.argv[2], pathlib.Path(sys.argv[3])
-    out.mkdir(parents=True, exist_ok=True)
+def sensors(exe, config, out) -> list:
     checks = []
     clean = run(exe, config, out, "no loss", [])
     for p in ("0.05", "0.2"):
@@ -53,6 +66,36 @@ def main() -> int:
         checks.append((f"bursts of {b}: predicted E_XY {m['E_XY']:.5f} below held {h['E_XY']:.5f}",
                        m["E_XY"] < h["E_XY"]))
         checks.append((f"bursts of {b}: finite", m["finite"]))
+    return checks
+
+
+def commands(exe, config, out) -> list:
+    checks = []
+    for lag in ("0", "1"):
+        clean = run(exe, config, out, f"lag {lag}, no loss", ["--lag", lag])
+        b = run(exe, config, out, f"lag {lag}, no loss, untold", ["--lag", lag, "--no-echo"])
+        checks.append((f"lag {lag}, no loss: the echo changes nothing (E_XY {clean['E_XY']:.6f} / {b['E_XY']:.6f})",
+                       clean["E_XY"] == b["E_XY"]))
+    for p, burst in (("0.05", "1"), ("0.02", "5"), ("0.01", "15")):
+        name = f"lost {p} x {burst}"
+        args = ["--lag", "1", "--cmd-loss", p, "--cmd-burst", burst]
+        m = run(exe, config, out, name, args)
+        u = run(exe, config, out, name + ", untold", args + ["--no-echo"])
+        checks.append((f"{name}: finite", m["finite"]))
+        checks.append((f"{name}: told E_XY {m['E_XY']:.5f} below untold {u['E_XY']:.5f}", m["E_XY"] < u["E_XY"]))
+        if burst == "15":
+            checks.append((f"{name}: joint error after 1 s below 0.05 rad ({m['e_late']:.4f})", m["e_late"] < 0.05))
+            continue
+        checks.append((f"{name}: E_XY {m['E_XY']:.5f} within 1.5x no loss {clean['E_XY']:.5f}",
+                       m["E_XY"] < 1.5 * clean["E_XY"]))
+        checks.append((f"{name}: observer within 0.03 rad of the arm ({m['est']:.4f})", m["est"] < 0.03))
+    return checks
+
+
+def main() -> int:
+    exe, config, out, what = sys.argv[1], sys.argv[2], pathlib.Path(sys.argv[3]), sys.argv[4]
+    out.mkdir(parents=True, exist_ok=True)
+    checks = {"sensors": sensors, "commands": commands}[what](exe, config, out)
     return 1 if print_checks(checks) else 0
 
 

@@ -25,3 +25,6 @@ ufm_check_test(NAME test_ctl_fast SOURCES test_ctl_fast.c LIBS ufm_ctl_test_fixt
 # Lost encoder samples: the observer predicts through them.
 ufm_check_test(NAME test_ctl_loss SOURCES test_ctl_loss.c LIBS ufm_ctl_test_fixture
                LABELS controller faults TIMEOUT 120)
+# Torque commands lost or late on their way to the plant: its echo corrects the observer.
+ufm_check_test(NAME test_ctl_echo SOURCES test_ctl_echo.c LIBS ufm_ctl_test_fixture
+               LABELS controller faults TIMEOUT 120)

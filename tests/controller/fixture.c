@@ -133,6 +133,16 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
     uint64_t loss_seed = seed ^ 0xD1B54A32D192ED03ULL;
     double last_theta[2] = {0.0, 0.0}, sx2 = 0.0;
     int burst_left = 0, pending = 0;
+    /* The commands on their way (cmd_lag, cmd_loss): the one acting is the newest that reached
+     * the plant; without either, the plant applies each step's torque over the next period. */
+    const int cmd_model = o->cmd_lag > 0 || o->cmd_loss > 0.0;
+    enum { RING = 32 };
+    double cmd[RING][2];
+    int delivered[RING];
+    long n_cmd = 0, acting = -1;
+    int cmd_left = 0;
+    uint64_t cmd_seed = seed ^ 0x2545F4914F6CDD1DULL;
+    double act[2] = {0.0, 0.0};
     ufm_ctl_output_t out;
     memset(&out, 0, sizeof out);
     const int N = (int)lround(o->T / p.dt);
@@ -170,6 +180,11 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         }
         last_theta[0] = in.theta[0];
         last_theta[1] = in.theta[1];
+        if (cmd_model) {
+            const int told = o->echo && !in.theta_stale && acting >= 0 && n_cmd - 1 - acting < UFM_CTL_LAG_MAX;
+            in.applied_lag = told ? (int)(n_cmd - 1 - acting) : -1;
+            in.echo_shift = k - acting; /* sample k: one per period */
+        }
         ufm_slow_terms_t st;
         fx_slow_terms(&model, in.theta, x2n, &st);
         in.slow = &st;
@@ -177,6 +192,28 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         if (s != UFM_CTL_OK) {
             r.status = (int)s;
             return r;
+        }
+        if (t >= 0.05)
+            for (int i = 0; i < 2; ++i)
+                r.x1_err_max = fmax(r.x1_err_max, fabs(out.x1_hat[i] - y[i]));
+        act[0] = out.tau[0];
+        act[1] = out.tau[1];
+        if (cmd_model) {
+            if (o->cmd_loss > 0.0 && cmd_left == 0 && 0.5 * (fx_uniform(&cmd_seed) + 1.0) < o->cmd_loss)
+                cmd_left = o->cmd_burst > 0 ? o->cmd_burst : 1;
+            cmd[n_cmd % RING][0] = out.tau[0];
+            cmd[n_cmd % RING][1] = out.tau[1];
+            delivered[n_cmd % RING] = cmd_left == 0;
+            if (cmd_left > 0) {
+                cmd_left--;
+                r.cmd_lost++;
+            }
+            n_cmd++;
+            const long j = n_cmd - 1 - o->cmd_lag;
+            if (j >= 0 && delivered[j % RING])
+                acting = j;
+            act[0] = acting >= 0 ? cmd[acting % RING][0] : 0.0;
+            act[1] = acting >= 0 ? cmd[acting % RING][1] : 0.0;
         }
         if (o->skip_every > 0 && k >= o->skip_every && (k % o->skip_every) == o->skip_len)
             for (int i = 0; i < 2; ++i)
@@ -228,13 +265,13 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         for (int j = 0; j < sub; ++j) {
             const double tt = t + j * h;
             double k1[4], k2[4], k3[4], k4[4], yt[4];
-            plant_rhs(&plant, y, out.tau, tt, o->dist_amp, k1);
+            plant_rhs(&plant, y, act, tt, o->dist_amp, k1);
             for (int m = 0; m < 4; ++m) yt[m] = y[m] + 0.5 * h * k1[m];
-            plant_rhs(&plant, yt, out.tau, tt + 0.5 * h, o->dist_amp, k2);
+            plant_rhs(&plant, yt, act, tt + 0.5 * h, o->dist_amp, k2);
             for (int m = 0; m < 4; ++m) yt[m] = y[m] + 0.5 * h * k2[m];
-            plant_rhs(&plant, yt, out.tau, tt + 0.5 * h, o->dist_amp, k3);
+            plant_rhs(&plant, yt, act, tt + 0.5 * h, o->dist_amp, k3);
             for (int m = 0; m < 4; ++m) yt[m] = y[m] + h * k3[m];
-            plant_rhs(&plant, yt, out.tau, tt + h, o->dist_amp, k4);
+            plant_rhs(&plant, yt, act, tt + h, o->dist_amp, k4);
             for (int m = 0; m < 4; ++m) y[m] += h / 6.0 * (k1[m] + 2 * k2[m] + 2 * k3[m] + k4[m]);
         }
         if (!isfinite(y[0]) || !isfinite(y[1]) || fabs(y[2]) > 1e3 || fabs(y[3]) > 1e3) {

@@ -52,6 +52,8 @@ typedef struct {
     double x2_err_rms;  /**< RMS of x2_hat - true joint rate over [0.3, T], both joints [rad/s] */
     int lost;           /**< encoder samples lost */
     double innov_after_skip; /**< max |x1_hat - theta| (true) over the steps right after a skip [rad] */
+    double x1_err_max;  /**< max |x1_hat - theta| (true) from 0.05 s on [rad] */
+    int cmd_lost;       /**< torque commands lost on their way to the plant */
 } fx_run_t;
 
 /** Options of a run. */
@@ -72,6 +74,12 @@ typedef struct {
     int skip_tell;          /**< 1: the next step is told (ufm_ctl_input_t.skipped) */
     int loss_hold;          /**< 1: a lost sample is handed over as the last one marked fresh
                                  (no prediction), for comparison */
+    int cmd_lag;            /**< the plant applies each command this many periods after its step */
+    double cmd_loss;        /**< probability that a torque command is lost (the plant keeps the
+                                 last one it got) ... */
+    int cmd_burst;          /**< ... for this many commands in a row (0: 1) */
+    int echo;               /**< 1: the law is told which command acted (ufm_ctl_input_t.
+                                 applied_lag); 0: -1 when cmd_lag or cmd_loss is set */
 } fx_opts_t;
 
 /** Run law p on the rigid arm from theta_d(0) + (pi/12, pi/12) at rest. */

@@ -1,7 +1,8 @@
 """Integration: both processes on the loopback transport run the configured scenario in lockstep
 to the end, twice with the same seed. Checks: both exit 0, the run reaches the scenario's end,
 every value is finite, the loop never entered the safe state, the joint error stays bounded after
-the reaching phase, the LCM log has no sequence gaps, and the two runs published bit-identical
+the reaching phase, the plant's echo says every command acted over the period after its step
+(cmd_lag 0), the LCM log has no sequence gaps, and the two runs published bit-identical
 messages on every channel (lockstep is deterministic; only lcm-logger's receive times differ).
 
     check_lockstep.py BUILD_DIR OUT_DIR [--model bullet|amm]
@@ -77,6 +78,10 @@ def main() -> int:
             print(f"run {i}: max joint error after 1 s {e:.4f} rad, E_XY {m.get('E_XY'):.4f} m, "
                   f"tau_peak {m.get('tau_peak'):.0f} N m")
             checks.append((f"run {i} joint error after 1 s below 0.2 rad ({e:.4f})", e < 0.2))
+            # The plant's echo: in lockstep each command acts over the period after its step.
+            lags = {m.cmd_lag for m in lg["UFM_CTRL_STATE"] if m.mode == 1}
+            checks.append((f"run {i} the plant's echo says lag 0 in every cycle (lags seen {sorted(lags)})",
+                           lags == {0}))
     l1, l2 = out / "run1" / "telemetry.lcmlog", out / "run2" / "telemetry.lcmlog"
     if l1.exists() and l2.exists():
         p1, p2 = payloads(l1), payloads(l2)

@@ -13,7 +13,9 @@ For every fault the stated behaviour is checked:
     fault produces (lost, late, repeated, bad CRC, unexpected id) there is an event of the
     right code on each node, and the count of its last event equals the node's final bus
     counter of that kind (nothing summarised away); the clean run has no such event;
-  - the telemetry has no sequence gaps.
+  - the telemetry has no sequence gaps;
+  - the command lag the plant's echo gives (ctrl_state_t.cmd_lag, printed per case) is 0 or 1 in
+    the clean run.
     check_robust.py BUILD_DIR OUT_DIR
 """
 import pathlib
@@ -104,8 +106,11 @@ def main() -> int:
         gaps = sum(lg["gaps"].values())
         rep = {node: reported(lg["UFM_EVENTS"], node) for node in ("controller", "plant")}
         last_bus = {b.node: b for b in lg["UFM_BUS_STATS"]}
+        run_states = [c for c in lg["UFM_CTRL_STATE"] if c.mode == 1]
+        lags = {k: sum(1 for c in run_states if c.cmd_lag == k) for k in sorted({c.cmd_lag for c in run_states})}
         print(f"{name:8s} ({spec}): E_theta {m['E_theta1']:.4f}/{m['E_theta2']:.4f} rad, E_XY {m['E_XY']:.4f} m, "
-              f"max |e| after 1 s {e:.4f} rad, safe {safe}, gaps {gaps}, exit {r.returncode}")
+              f"max |e| after 1 s {e:.4f} rad, safe {safe}, gaps {gaps}, exit {r.returncode}, "
+              f"command lag (cycles) {lags}")
         for x in entries:
             print(f"         safe state at t = {x['t']:.3f} s: {x['cause'][1]} (event {x['cause'][0]}); longest "
                   f"stall of a loop in the 0.2 s before: {x['stall_ms']:.1f} ms, "
@@ -139,6 +144,12 @@ def main() -> int:
         checks.append((f"{name}: every safe state left again ({left} of {safe})", left >= safe))
         checks.append((f"{name}: no telemetry gaps", gaps == 0))
         checks.append((f"{name}: joint error after 1 s below 0.1 rad ({e:.4f})", e < 0.1))
+        if name == "clean":
+            # The plant takes commands in right after sending its samples: a command is in time
+            # for the next period (0) or the one after (1), by the phase of the two loops.
+            usual = sum(n for k, n in lags.items() if k in (0, 1))
+            checks.append((f"clean: the plant's echo puts the command lag at 0 or 1 in {usual} of "
+                           f"{len(run_states)} cycles (at least 95 %)", usual >= 0.95 * max(1, len(run_states))))
     return report(checks)
 
 

@@ -4,10 +4,16 @@
 // physics allows. Writes one CSV row per control period with the columns tools/analyze.py uses.
 //   closedloop --config FILE [--law NAME] [--model bullet|amm] [--seed N] [--set KEY=V[,V]]...
 //              [--out CSV] [--duration S] [--loss P [--burst N] [--hold]]
+//              [--cmd-loss P [--cmd-burst N]] [--lag N] [--no-echo]
 // --loss drops each period's sensor sample (joints and gauges together) with probability P, in
 // bursts of N periods, from a generator of its own (seeded by --seed): the law then gets the
 // last sample marked stale, as the controller process does when a frame is lost; --hold hands
 // it over as if new instead (predict_stale = 0), for comparison.
+// --cmd-loss P [--cmd-burst N] drops torque commands on their way to the plant the same way (its
+// own generator): the plant keeps applying the last command it got, as the plant process does.
+// --lag N: the plant applies each command N periods after the one it was computed for (1 is the
+// real-time plant: its period starts before the command arrives). The law is told which command
+// acted (the plant's echo, JointAngles.applied) unless --no-echo (torque_echo = 0).
 // --set overrides a controller parameter by its library name (e.g. anfsmc.C1=25,25, obs.L=5).
 #include <getopt.h>
 
@@ -25,6 +31,52 @@ extern "C" {
 }
 
 namespace {
+
+// A probability in [0, 1) for flag; -1 with a message naming it.
+int parse_prob(const char *s, const char *flag, double *v)
+{
+    char *end = nullptr;
+    *v = std::strtod(s, &end);
+    if (*end || end == s || !(*v >= 0.0 && *v < 1.0)) {
+        std::fprintf(stderr, "closedloop: %s needs 0 <= P < 1, not '%s'\n", flag, s);
+        return -1;
+    }
+    return 0;
+}
+
+// An integer in [lo, hi] for flag; -1 with a message naming it.
+int parse_count(const char *s, const char *flag, long lo, long hi, long *v)
+{
+    char *end = nullptr;
+    *v = std::strtol(s, &end, 10);
+    if (*end || end == s || *v < lo || *v > hi) {
+        std::fprintf(stderr, "closedloop: %s needs an integer in [%ld, %ld], not '%s'\n", flag, lo, hi, s);
+        return -1;
+    }
+    return 0;
+}
+
+// Losses in bursts: each period not already in a burst starts one of n periods with probability
+// p, from a generator of its own (xorshift64*).
+struct Drops {
+    uint64_t rng;
+    double p;
+    long burst, left;
+    long count;
+    bool next(long k)
+    {
+        if (p > 0.0 && k > 0 && left == 0) {
+            rng ^= rng >> 12, rng ^= rng << 25, rng ^= rng >> 27;
+            if (static_cast<double>((rng * 2685821657736338717ULL) >> 11) * 0x1.0p-53 < p)
+                left = burst;
+        }
+        if (left == 0)
+            return false;
+        --left;
+        ++count;
+        return true;
+    }
+};
 
 int apply_set(ufm_ctl_params_t *p, const char *kv)
 {
@@ -64,18 +116,20 @@ int main(int argc, char **argv)
     double duration = -1.0;
     const char *sets[64];
     int n_sets = 0;
-    double loss = 0.0;
-    long burst = 1;
-    int hold = 0;
+    double loss = 0.0, cmd_loss = 0.0;
+    long burst = 1, cmd_burst = 1, lag = 0;
+    int hold = 0, echo = 1;
     static const struct option opts[] = {
         {"config", required_argument, nullptr, 'c'}, {"law", required_argument, nullptr, 'w'},
         {"model", required_argument, nullptr, 'm'},  {"seed", required_argument, nullptr, 's'},
         {"set", required_argument, nullptr, 'S'},    {"out", required_argument, nullptr, 'o'},
         {"duration", required_argument, nullptr, 'd'}, {"help", no_argument, nullptr, 'h'},
         {"loss", required_argument, nullptr, 'L'},   {"burst", required_argument, nullptr, 'B'},
-        {"hold", no_argument, nullptr, 'H'},
+        {"hold", no_argument, nullptr, 'H'},         {"cmd-loss", required_argument, nullptr, 'C'},
+        {"cmd-burst", required_argument, nullptr, 'D'}, {"lag", required_argument, nullptr, 'g'},
+        {"no-echo", no_argument, nullptr, 'E'},
         {nullptr, 0, nullptr, 0}};
-    for (int o; (o = getopt_long(argc, argv, "c:w:m:s:S:o:d:hL:B:H", opts, nullptr)) != -1;) {
+    for (int o; (o = getopt_long(argc, argv, "c:w:m:s:S:o:d:hL:B:HC:D:g:E", opts, nullptr)) != -1;) {
         char *end = nullptr;
         switch (o) {
         case 'c': config = optarg; break;
@@ -105,18 +159,27 @@ int main(int argc, char **argv)
             if (*end || !(duration > 0)) { std::fprintf(stderr, "closedloop: bad --duration\n"); return 2; }
             break;
         case 'L':
-            loss = std::strtod(optarg, &end);
-            if (*end || !(loss >= 0.0 && loss < 1.0)) { std::fprintf(stderr, "closedloop: --loss needs 0 <= P < 1\n"); return 2; }
+            if (parse_prob(optarg, "--loss", &loss) != 0) return 2;
             break;
         case 'B':
-            burst = std::strtol(optarg, &end, 10);
-            if (*end || burst < 1) { std::fprintf(stderr, "closedloop: --burst needs N >= 1\n"); return 2; }
+            if (parse_count(optarg, "--burst", 1, 1000000, &burst) != 0) return 2;
             break;
         case 'H': hold = 1; break;
+        case 'C':
+            if (parse_prob(optarg, "--cmd-loss", &cmd_loss) != 0) return 2;
+            break;
+        case 'D':
+            if (parse_count(optarg, "--cmd-burst", 1, 1000000, &cmd_burst) != 0) return 2;
+            break;
+        case 'g':
+            if (parse_count(optarg, "--lag", 0, 8, &lag) != 0) return 2;
+            break;
+        case 'E': echo = 0; break;
         case 'h':
             std::printf("usage: closedloop --config FILE [--law NAME] [--model bullet|amm] [--seed N]\n"
                         "                  [--set KEY=V[,V]]... [--out CSV] [--duration S]\n"
-                        "                  [--loss P [--burst N] [--hold]]\n");
+                        "                  [--loss P [--burst N] [--hold]]\n"
+                        "                  [--cmd-loss P [--cmd-burst N]] [--lag N] [--no-echo]\n");
             return 0;
         default: return 2;
         }
@@ -176,8 +239,15 @@ int main(int argc, char **argv)
     const long n = std::lround(std::floor(T / dt + 0.5));
     int rc = 0;
     ufm_plant_sensed_t se{}, fresh{};
-    uint64_t loss_rng = 0x9E3779B97F4A7C15ULL ^ static_cast<uint64_t>(seed >= 0 ? seed : 1);
-    long burst_left = 0, lost = 0;
+    const uint64_t s0 = static_cast<uint64_t>(seed >= 0 ? seed : 1);
+    Drops sensor_drops = {0x9E3779B97F4A7C15ULL ^ s0, loss, burst, 0, 0};
+    Drops cmd_drops = {0xD1B54A32D192ED03ULL ^ s0, cmd_loss, cmd_burst, 0, 0};
+    // The commands by step, for the plant's lag and losses: the one acting is the newest that
+    // reached it (-1: none yet, zero torque).
+    constexpr long kRing = 32;
+    static double cmd[kRing][2];
+    static bool delivered[kRing];
+    long acting = -1;
     for (long k = 0; k < n; ++k) {
         const double t = k * dt;
         ufm_plant_truth_state_t tr;
@@ -186,18 +256,15 @@ int main(int argc, char **argv)
         // The sensor model draws its errors every period either way, so that the same seed gives
         // the same noise with and without losses.
         unsigned stale = 0;
-        if (loss > 0.0 && k > 0 && burst_left == 0) {
-            loss_rng ^= loss_rng >> 12, loss_rng ^= loss_rng << 25, loss_rng ^= loss_rng >> 27;
-            if (static_cast<double>((loss_rng * 2685821657736338717ULL) >> 11) * 0x1.0p-53 < loss)
-                burst_left = burst;
-        }
-        if (burst_left > 0) {
-            --burst_left;
-            ++lost;
+        const bool sample_lost = sensor_drops.next(k);
+        if (sample_lost)
             stale = hold ? 0u : UFM_CTL_CORE_THETA_STALE | UFM_CTL_CORE_Q_STALE;
-        } else {
+        else
             se = fresh;
-        }
+        // The echo with the sample: which step's command acted over the last period, counted
+        // back from the last step.
+        if (echo && !sample_lost && acting >= 0 && k - 1 - acting < UFM_CTL_LAG_MAX)
+            ufm_ctl_core_applied(&core, static_cast<int>(k - 1 - acting), k - acting);
         double tau[2];
         ufm_ctl_status_t st = ufm_ctl_core_step(&core, t, se.theta, se.strain, stale, tau);
         if (st != UFM_CTL_OK) {
@@ -219,7 +286,14 @@ int main(int argc, char **argv)
                      o.ref.dtheta[0], o.ref.dtheta[1], tr.dtheta[0], tr.dtheta[1], o.zeta1_hat[0],
                      o.zeta2_hat[0], o.zeta1_hat[1], o.zeta2_hat[1], q_meas[0], q_meas[1], se.theta[0],
                      se.theta[1], o.zeta1[0], o.zeta1[1], o.xi_bar[0], o.xi_bar[1]);
-        if (ufm_plant_advance(plant, tau, 0, dt, err, sizeof err) != 0) {
+        cmd[k % kRing][0] = tau[0];
+        cmd[k % kRing][1] = tau[1];
+        delivered[k % kRing] = !cmd_drops.next(k);
+        if (k - lag >= 0 && delivered[(k - lag) % kRing])
+            acting = k - lag;
+        const double none[2] = {0.0, 0.0};
+        const double *act = acting >= 0 ? cmd[acting % kRing] : none;
+        if (ufm_plant_advance(plant, act, 0, dt, err, sizeof err) != 0) {
             std::fprintf(stderr, "closedloop: %s\n", err);
             rc = 1;
             break;
@@ -228,8 +302,11 @@ int main(int argc, char **argv)
     if (f != stdout)
         std::fclose(f);
     if (loss > 0.0)
-        std::fprintf(stderr, "closedloop: %ld of %ld sensor samples lost (%s)\n", lost, n,
+        std::fprintf(stderr, "closedloop: %ld of %ld sensor samples lost (%s)\n", sensor_drops.count, n,
                      hold ? "held as new" : "predicted through");
+    if (cmd_loss > 0.0)
+        std::fprintf(stderr, "closedloop: %ld of %ld torque commands lost (the plant held the last one)\n",
+                     cmd_drops.count, n);
     ufm_plant_destroy(plant);
     return rc;
 }

@@ -27,6 +27,15 @@
 extern "C" {
 #endif
 
+/** Torques kept for the plant's echo (ufm_ctl_input_t.applied_lag): a lag this long or longer
+ *  (a plant holding a command 16 periods old is 4 periods from its command watchdog) is taken as
+ *  not known. */
+#define UFM_CTL_LAG_MAX 16
+
+/** Echoes over which the usual command lag is the commonest one (longer than a burst of lost
+ *  commands can last before the plant's watchdog brakes). */
+#define UFM_CTL_LAG_WINDOW 64
+
 /** Mutable state of the controller (caller-owned, fixed size). */
 typedef struct {
     int initialised;      /**< set by ufm_ctl_init */
@@ -37,7 +46,13 @@ typedef struct {
     ufm_hosm_t fobs[2];   /**< fast observer per mode: zeta1_hat, zeta2_hat, zeta3_hat (eq. 52) */
     ufm_sta_t sta[2];     /**< adaptive STA per joint: K1, w (eqs. 43-44) */
     double I6[2], I7[2];  /**< IFTSMC integrals of sig^Gamma6(z), sig^Gamma7(z) (eq. 84) */
-    double tau_prev[2];   /**< torque applied in the last step [N m] */
+    double tau_hist[UFM_CTL_LAG_MAX][2]; /**< torques of the last steps, newest first [N m] */
+    int n_hist;           /**< entries of tau_hist set since init */
+    long long shifts[UFM_CTL_LAG_WINDOW]; /**< the last echoes' ufm_ctl_input_t.echo_shift, a ring */
+    int n_shifts;         /**< entries of shifts set since init or the last skip */
+    int shift_next;       /**< next slot of shifts */
+    int lag;              /**< age of the command the estimate took for the period of the last
+                               echo (ufm_ctl_output_t.lag) */
 } ufm_ctl_state_t;
 
 /** Inputs of one step. */
@@ -62,7 +77,23 @@ typedef struct {
                             of the brakes comes a period or two late (measured: pinning it to the
                             encoder at rest for the first 2 cycles, while the arm had already
                             started, left it 0.7 rad/s behind and 0.1 rad off 0.12 s later) */
-} ufm_ctl_input_t;
+    int applied_lag;   /**< the plant's echo that came with this sample: the torque that acted
+                            over the period before the sample was the one of the step
+                            applied_lag steps before the last (0: the last step's own); -1: not
+                            known (no fresh sample, or a command older than the history) */
+    long long echo_shift; /**< the sample's index minus the index of that command, both counted
+                            by the caller (any offset: only changes count). It is constant while
+                            every command acts over the period it usually does - however late
+                            the samples come - and grows by one for each period the plant held
+                            an older command (lost on its way, or late). The slow observer
+                            propagates each step with that step's torque, so its estimate runs
+                            the usual lag ahead of the encoders - what the law needs with that
+                            delay in the loop (measured: propagating with the torque that really
+                            acts next, real-time E_XY 0.0073 m instead of 0.0008). The usual
+                            shift is the commonest of the last UFM_CTL_LAG_WINDOW; an echo above
+                            it is a period under an older command than the estimate took, and is
+                            corrected for. A step with skipped periods forgets the window (the
+                            commands stopped while the samples went on) */} ufm_ctl_input_t;
 
 /** Skipped periods a step makes up for at most (bounds its execution time). */
 #define UFM_CTL_MAX_SKIP 64
@@ -102,6 +133,10 @@ typedef struct {
                                                 [rad, rad/s, rad/s^2] */
     double x2_hat_next[2]; /**< x2_hat predicted for the next step [rad/s]: the rates at which to
                                 evaluate the next step's C_r */
+    int lag;               /**< age of the command the estimate took for the period of the last
+                                echo: 0 in lockstep, 0 or 1 in real time (ufm_ctl_state_t.lag) */
+    double echo_du[2];     /**< acceleration error the plant's echo corrected the estimate for
+                                [rad/s^2] (0: the usual command acted) */
     double zeta1[2];       /**< measured fast variable xi - xi_bar (eq. 34) */
     double xi_bar[2];      /**< boundary-layer term (eq. 33) */
     double zeta1_hat[2], zeta2_hat[2], zeta3_hat[2]; /**< fast observer estimates used */
