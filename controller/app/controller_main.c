@@ -92,6 +92,7 @@ typedef struct {
     long long run_from;          /* index of the first command of the law's current run */
     long long sample_index;      /* joint samples, counted by their rolling counter */
     uint8_t sample_counter;      /* the last one's counter */
+    int braked;                  /* the last Strain frame: the brakes held the arm (UFM_STRAIN_BRAKED) */
 } proc_t;
 
 static void usage(FILE *to)
@@ -296,8 +297,7 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     if (!p->cfg.proc.predict_stale)
         stale = 0;
     p->stale = stale;
-    /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
-    const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
+    const unsigned held = p->braked ? UFM_CTL_CORE_HELD : 0u;
     if (p->core.n_steps == 0)
         p->run_from = p->n_sent; /* this cycle's command is the run's first */
     int lag;
@@ -513,6 +513,10 @@ static int run(proc_t *p)
             p->sample_index += (c - p->sample_counter) & 0x0F;
             p->sample_counter = c;
         }
+        /* The plant's Strain frame says whether its brakes held the arm over the period before
+         * the sample (the last one that came holds if this one did not). */
+        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN))
+            p->braked = (p->mb.strain.status & UFM_STRAIN_BRAKED) != 0;
         mission_clock(p, cycle);
         supervise(p, fresh_set, p->cli.lockstep ? 0 : ci.skipped, ufm_mono_ns());
         watch_plant(p);
@@ -590,6 +594,7 @@ int main(int argc, char **argv)
     }
     for (int i = 0; i < 16; ++i)
         p.sent_at[i] = -1;
+    p.braked = 1; /* until the plant says otherwise */
     const char *spec = p.cli.can ? p.cli.can : p.cfg.proc.can;
     const uint32_t ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
                             UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};
