@@ -90,8 +90,11 @@ typedef struct {
     long long n_sent;            /* torque commands sent */
     long long sent_at[16];       /* index (of n_sent) of the last command sent with each counter */
     long long run_from;          /* index of the first command of the law's current run */
-    long long sample_index;      /* joint samples, counted by their rolling counter */
-    uint8_t sample_counter;      /* the last one's counter */
+    uint8_t sample_clock;        /* the joint sample counter this cycle stands for: the last fresh
+                                    one's, plus the periods since (stale or skipped) */
+    uint8_t sent_clock[16];      /* the sample clock each command counter was sent at */
+    uint8_t held_sample;         /* counter of the last sample that said the brakes held ... */
+    int since_held;              /* ... and the periods from it to this cycle's (0: not known) */
     int braked;                  /* the last Strain frame: the brakes held the arm (UFM_STRAIN_BRAKED) */
 } proc_t;
 
@@ -205,14 +208,15 @@ static void send_torque(proc_t *p, const double tau[2], uint8_t mode, uint8_t co
     }
     p->last_torque = f;
     p->sent_at[counter & 0x0F] = p->n_sent++;
+    p->sent_clock[counter & 0x0F] = p->sample_clock;
     ufm_can_bus_send(p->bus, &f);
 }
 
 /* The plant's echo in a fresh joint frame (the counter of the command it applied over the period
  * before the sample) for the law: how many commands before our last one it was (-1 when it is
  * not one of the law's current run - sent before a restart, or never - or too old to tell), and
- * the sample's index minus the command's (ufm_ctl_input_t.echo_shift). A plant that held a
- * command for 16 periods or more would alias; its watchdog brakes at 20 ms. */
+ * the sample periods from its sending to the sample (ufm_ctl_input_t.echo_shift). A plant that
+ * held a command for 16 periods or more would alias; its watchdog brakes at 20 ms. */
 static void echo(const proc_t *p, int *lag, long long *shift)
 {
     *lag = -1;
@@ -223,7 +227,9 @@ static void echo(const proc_t *p, int *lag, long long *shift)
     if (!p->cfg.proc.torque_echo || at < 0 || at < p->run_from || p->n_sent - 1 - at >= UFM_CTL_LAG_MAX)
         return;
     *lag = (int)(p->n_sent - 1 - at);
-    *shift = p->sample_index - at;
+    /* in sample periods, from the clock it was sent at to the sample that names it: rolling
+     * counters only, so a corrupted counter upsets the few samples around it, not the run */
+    *shift = (p->mb.counter[UFM_MSG_JOINTS] - p->sent_clock[p->mb.joints.applied & 0x0F]) & 0x0F;
 }
 
 static void enter_safe(proc_t *p, int32_t code, const char *why)
@@ -297,13 +303,16 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     if (!p->cfg.proc.predict_stale)
         stale = 0;
     p->stale = stale;
-    const unsigned held = p->braked ? UFM_CTL_CORE_HELD : 0u;
+    /* Only a sample that says so: after a stale one the plant may well have let go (it does
+     * on our first command), and pinning the observer to an old sample while the arm moves
+     * cost more than predicting (200 Hz in the VM: 3 periods pinned, 0.035 rad off). */
+    const unsigned held = p->braked && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) ? UFM_CTL_CORE_HELD : 0u;
     if (p->core.n_steps == 0)
         p->run_from = p->n_sent; /* this cycle's command is the run's first */
     int lag;
     long long shift;
     echo(p, &lag, &shift);
-    ufm_ctl_core_applied(&p->core, lag, shift);
+    ufm_ctl_core_echo(&p->core, lag, shift, p->since_held);
     ufm_ctl_status_t st =
         ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, tau);
     if (st != UFM_CTL_OK) {
@@ -507,16 +516,20 @@ static int run(proc_t *p)
             fresh_set = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) != 0;
             counter = p->tx_counter++;
         }
-        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) {
-            /* counted by their rolling counter: a lost sample still counts */
-            const uint8_t c = p->mb.counter[UFM_MSG_JOINTS];
-            p->sample_index += (c - p->sample_counter) & 0x0F;
-            p->sample_counter = c;
-        }
         /* The plant's Strain frame says whether its brakes held the arm over the period before
-         * the sample (the last one that came holds if this one did not). */
-        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN))
+         * the sample; since_held: periods from the last sample that said so to this one, by
+         * the counters (the joint frame of that sample may have been lost). */
+        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) {
             p->braked = (p->mb.strain.status & UFM_STRAIN_BRAKED) != 0;
+            if (p->braked)
+                p->held_sample = p->mb.counter[UFM_MSG_STRAIN];
+        }
+        p->since_held = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) && !p->braked
+                            ? (p->mb.counter[UFM_MSG_JOINTS] - p->held_sample) & 0x0F
+                            : 0;
+        p->sample_clock = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS))
+                              ? p->mb.counter[UFM_MSG_JOINTS]
+                              : (uint8_t)((p->sample_clock + 1 + (p->cli.lockstep ? 0 : ci.skipped)) & 0x0F);
         mission_clock(p, cycle);
         supervise(p, fresh_set, p->cli.lockstep ? 0 : ci.skipped, ufm_mono_ns());
         watch_plant(p);

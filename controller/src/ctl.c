@@ -133,15 +133,17 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         n.n_shifts = 0;
     int made_up = 0;
     if (n.primed && !in->held && n.held) {
-        /* Released: the arm has moved since the last held sample, e periods ago (skipped ones
-         * and stale samples included), under the command the echo names for the last of them
+        /* Released: the arm has moved since the last held sample, e periods ago (by the
+         * samples' counters; skipped ones and stale samples included), under the command the
+         * echo names for the last of them
          * (the newest if not known) and the ones before it for the earlier; then the usual lag
          * ahead under the ones still on their way - the frame the estimate runs in. Measured
          * without it (the estimate moving under our torque while the brakes held, 9 ms at a
          * recovery): 1 rad/s of rate error the observer's gain did not shed, 0.13 rad off 0.27 s
          * later. */
         const int a0 = in->applied_lag >= 0 && in->applied_lag < n.n_hist ? in->applied_lag : 0;
-        const int e = n.held_age + 1 + (in->skipped < UFM_CTL_MAX_SKIP ? in->skipped : UFM_CTL_MAX_SKIP);
+        const int gap = in->since_held > 0 ? in->since_held : 1 + in->skipped;
+        const int e = gap < UFM_CTL_MAX_SKIP ? gap : UFM_CTL_MAX_SKIP;
         /* oldest first: the command of age j acted (or will act) over the j-th period back
          * from a0 ahead of the sample */
         for (int j = e - 1 + a0; n.n_hist > 0 && j >= 0; --j) {
@@ -152,7 +154,6 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         }
         made_up = 1;
     }
-    n.held_age = in->held && in->theta_stale ? n.held_age + 1 + in->skipped : 0;
     n.held = in->held;
     if (n.primed && !in->held && !in->theta_stale && in->skipped == 0 && in->applied_lag >= 0 &&
         in->applied_lag < n.n_hist) {

@@ -53,8 +53,7 @@ typedef struct {
     int shift_next;       /**< next slot of shifts */
     int lag;              /**< age of the command the estimate took for the period of the last
                                echo (ufm_ctl_output_t.lag) */
-    int held;             /**< the last step's ufm_ctl_input_t.held ... */
-    int held_age;         /**< ... and the periods since its last fresh sample */
+    int held;             /**< the last step's ufm_ctl_input_t.held */
 } ufm_ctl_state_t;
 
 /** Inputs of one step. */
@@ -87,11 +86,11 @@ typedef struct {
                             over the period before the sample was the one of the step
                             applied_lag steps before the last (0: the last step's own); -1: not
                             known (no fresh sample, or a command older than the history) */
-    long long echo_shift; /**< the sample's index minus the index of that command, both counted
-                            by the caller (any offset: only changes count). It is constant while
-                            every command acts over the period it usually does - however late
-                            the samples come - and grows by one for each period the plant held
-                            an older command (lost on its way, or late). The slow observer
+    long long echo_shift; /**< sample periods from the sending of that command to this sample,
+                            as the caller counts them (any offset: only changes count). It is
+                            constant while every command acts over the period it usually does -
+                            however late the samples come - and grows by one for each period the
+                            plant held an older command (lost on its way, or late). The slow observer
                             propagates each step with that step's torque, so its estimate runs
                             the usual lag ahead of the encoders - what the law needs with that
                             delay in the loop (measured: propagating with the torque that really
@@ -99,7 +98,10 @@ typedef struct {
                             shift is the commonest of the last UFM_CTL_LAG_WINDOW; an echo above
                             it is a period under an older command than the estimate took, and is
                             corrected for. A step with skipped periods forgets the window (the
-                            commands stopped while the samples went on) */} ufm_ctl_input_t;
+                            commands stopped while the samples went on) */    int since_held;    /**< plant periods from the last sample that said the brakes held the
+                            arm to this one, by the samples' counters (0: not known - then
+                            1 + skipped): how long the arm has moved when it is released */
+} ufm_ctl_input_t;
 
 /** Skipped periods a step makes up for at most (bounds its execution time). */
 #define UFM_CTL_MAX_SKIP 64
