@@ -124,6 +124,8 @@ def metrics(s: dict, window_start: float, duration: float) -> dict:
 
 
 EV_SAFE_ENTERED = 3
+EV_DEADLINE_MISS = 5
+MISS_WAKEUP = 1  # ufm_miss_t: woke so late that the work spilled past the next deadline
 
 
 def safe_entries(log: dict, watchdog: float = 0.02) -> list:
@@ -133,8 +135,13 @@ def safe_entries(log: dict, watchdog: float = 0.02) -> list:
     torque_timeout) trips it by design, whatever the bus did. An entry counts as explained by
     such a stall when either loop's timing shows one - skipped releases plus wake-up latency of at
     least half the watchdog (the rest can be frames lost around it) - in the 0.2 s before it.
-    Returns dicts: t [s] (the event's t_sim), t_mono_ns (its header's stamp), cause (the controller's event just before: code, text), stall_ms (the
-    longest gap found, 0 if none) and explained."""
+    An entry for repeated deadline misses is explained too when the machine starved both loops:
+    every miss of the controller in the 30 ms before it a late wake-up with its own work under a
+    tenth of a period, and the plant's loop waking late in the same span (measured in a CI run:
+    16 late wake-ups of 1.3-5 ms in each loop in 20 ms, the controller's work 13-39 us).
+    Returns dicts: t [s] (the event's t_sim), t_mono_ns (its header's stamp), cause (the
+    controller's event just before: code, text), stall_ms (the longest gap found, 0 if none),
+    starved (the second case) and explained."""
     ev = [e for e in log["UFM_EVENTS"] if e.node == "controller"]
     gaps = [(m.header.t_mono_ns, (m.skipped * m.period_ns + max(m.wakeup_latency_ns, 0)) * 1e-9)
             for ch in ("UFM_TIMING_CTRL", "UFM_TIMING_PLANT") for m in log.get(ch, [])]
@@ -145,8 +152,13 @@ def safe_entries(log: dict, watchdog: float = 0.02) -> list:
         cause = ev[i - 1] if i > 0 else None
         t = e.header.t_mono_ns
         stall = max((g for tm, g in gaps if t - 200_000_000 <= tm <= t + 1_000_000), default=0.0)
+        span = lambda ch: [m for m in log.get(ch, []) if t - 30_000_000 <= m.header.t_mono_ns <= t + 1_000_000]  # noqa: E731
+        ctrl = [m for m in span("UFM_TIMING_CTRL") if m.miss_cause != 0]
+        starved = bool(cause and cause.code == EV_DEADLINE_MISS and ctrl
+                       and all(m.miss_cause == MISS_WAKEUP and m.exec_ns < 0.1 * m.period_ns for m in ctrl)
+                       and any(m.miss_cause == MISS_WAKEUP for m in span("UFM_TIMING_PLANT")))
         out.append({"t": e.header.t_sim, "t_mono_ns": t, "cause": (cause.code, cause.text) if cause else (0, ""),
-                    "stall_ms": stall * 1e3, "explained": stall >= 0.5 * watchdog})
+                    "stall_ms": stall * 1e3, "starved": starved, "explained": stall >= 0.5 * watchdog or starved})
     return out
 
 

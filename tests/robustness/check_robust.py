@@ -114,7 +114,8 @@ def main() -> int:
         for x in entries:
             print(f"         safe state at t = {x['t']:.3f} s: {x['cause'][1]} (event {x['cause'][0]}); longest "
                   f"stall of a loop in the 0.2 s before: {x['stall_ms']:.1f} ms, "
-                  f"{'explained' if x['explained'] else 'NOT explained'} by it")
+                  f"{'explained' if x['explained'] else 'NOT explained'} by it"
+                  f"{' (both loops starved by the machine)' if x['starved'] else ''}")
         for node in ("controller", "plant"):
             b = last_bus.get(node)
             counters = {k: getattr(b, f) for k, (_, _, f) in KINDS.items()} if b else {}

@@ -5,7 +5,9 @@
      1 s less what stalls skipped (at most half; no timing figure is asserted: the machine is shared);
   3. the attribution on made-up records: a miss inside a span the probe on its CPU could not
      run in is the machine's, the same miss with the probe quiet, or only a sliver of the span
-     covered, is not.        check_latency_probe.py BUILD_DIR OUT_DIR
+     covered, is not;
+  4. a safe state for repeated deadline misses is the machine's only when both loops woke late
+     and the controller's own work stayed short.        check_latency_probe.py BUILD_DIR OUT_DIR
 """
 import pathlib
 import subprocess
@@ -15,6 +17,7 @@ from types import SimpleNamespace
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from checks import report  # noqa: E402
+from analyze import safe_entries  # noqa: E402
 from soak import attribute, blocked_fraction  # noqa: E402
 
 
@@ -56,6 +59,23 @@ def main() -> int:
         ex, un, by = attribute([miss], [], [], pr)
         checks.append((f"attribution, {name}: explained {len(ex)} (want {want}), by {by}",
                        len(ex) == want and len(un) == 1 - want and by["probe"] == want))
+    # 4. a safe state for repeated deadline misses (analyze.safe_entries): the machine's when both
+    #    loops woke late and the controller's own work stayed short; not when its work overran or
+    #    the plant's loop was on time
+    def event(t, code, text):
+        return SimpleNamespace(node="controller", code=code, text=text, header=SimpleNamespace(t_mono_ns=t, t_sim=t * 1e-9))
+
+    def cycle(t, cause, exec_ns):
+        return SimpleNamespace(header=SimpleNamespace(t_mono_ns=t), miss_cause=cause, exec_ns=exec_ns, period_ns=ms,
+                               skipped=0, wakeup_latency_ns=2 * ms if cause == 1 else 20_000)
+    events = [event(100 * ms - 1, 5, "repeated deadline misses"), event(100 * ms, 3, "safe state")]
+    for name, ctrl, plant, want in (
+            ("both loops late, short work", [cycle((88 + k) * ms, 1, 20_000) for k in range(10)], [cycle(90 * ms, 1, 0)], True),
+            ("our work overran", [cycle((88 + k) * ms, 2, 1_500_000) for k in range(10)], [cycle(90 * ms, 1, 0)], False),
+            ("the plant on time", [cycle((88 + k) * ms, 1, 20_000) for k in range(10)], [cycle(90 * ms, 0, 0)], False)):
+        x = safe_entries({"UFM_EVENTS": events, "UFM_TIMING_CTRL": ctrl, "UFM_TIMING_PLANT": plant})
+        checks.append((f"safe state for repeated misses, {name}: explained {x[0]['explained']} (want {want})",
+                       len(x) == 1 and x[0]["explained"] == want and x[0]["starved"] == want))
     return report(checks)
 
 
