@@ -93,9 +93,8 @@ typedef struct {
     uint8_t sample_clock;        /* the joint sample counter this cycle stands for: the last fresh
                                     one's, plus the periods since (stale or skipped) */
     uint8_t sent_clock[16];      /* the sample clock each command counter was sent at */
-    uint8_t held_sample;         /* counter of the last sample that said the brakes held ... */
-    int since_held;              /* ... and the periods from it to this cycle's (0: not known) */
-    int braked;                  /* the last Strain frame: the brakes held the arm (UFM_STRAIN_BRAKED) */
+    uint8_t last_echo;           /* the plant's echo in the last fresh joint frame ... */
+    int echo_moves;              /* ... and the fresh frames in a row in which it moved on */
 } proc_t;
 
 static void usage(FILE *to)
@@ -303,16 +302,14 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     if (!p->cfg.proc.predict_stale)
         stale = 0;
     p->stale = stale;
-    /* Only a sample that says so: after a stale one the plant may well have let go (it does
-     * on our first command), and pinning the observer to an old sample while the arm moves
-     * cost more than predicting (200 Hz in the VM: 3 periods pinned, 0.035 rad off). */
-    const unsigned held = p->braked && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) ? UFM_CTL_CORE_HELD : 0u;
+    /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
+    const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
     if (p->core.n_steps == 0)
         p->run_from = p->n_sent; /* this cycle's command is the run's first */
     int lag;
     long long shift;
     echo(p, &lag, &shift);
-    ufm_ctl_core_echo(&p->core, lag, shift, p->since_held);
+    ufm_ctl_core_echo(&p->core, lag, shift);
     ufm_ctl_status_t st =
         ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, tau);
     if (st != UFM_CTL_OK) {
@@ -384,6 +381,11 @@ static void watch_plant(proc_t *p)
         p->plant_released = !braked;
 }
 
+/* Our commands reach the plant: its echo moved on with each of the last two fresh samples (we
+ * send one every cycle, the safe ones too). A held echo says they do not; its 4-bit value alone
+ * cannot tell a command 16 periods old from a new one. */
+static int commands_arrive(const proc_t *p) { return p->echo_moves >= 2; }
+
 /* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:
  * releases this loop missed before this cycle (real time). */
 static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
@@ -415,7 +417,11 @@ static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
         break;
     case MODE_SAFE:
         p->good_frames = (!stale && fresh_set) ? p->good_frames + 1 : 0;
-        if (p->good_frames >= p->cfg.proc.recover_frames) {
+        /* ... and only once our commands reach the plant again. Recovering while they were
+         * still lost (plant_braked: a burst on the plant's side
+         * outlasting our sensor watchdog) had the law and the observer run 9 ms against a
+         * braked arm, and the observer 1 rad/s off when the brakes let go. */
+        if (p->good_frames >= p->cfg.proc.recover_frames && commands_arrive(p)) {
             ufm_ctl_core_restart(&p->core); /* observers re-primed from the next measurement */
             p->mode = MODE_RUN;
             event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_LEFT, 0.0, "sensors back: running again");
@@ -516,17 +522,10 @@ static int run(proc_t *p)
             fresh_set = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) != 0;
             counter = p->tx_counter++;
         }
-        /* The plant's Strain frame says whether its brakes held the arm over the period before
-         * the sample; since_held: periods from the last sample that said so to this one, by
-         * the counters (the joint frame of that sample may have been lost). */
-        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) {
-            p->braked = (p->mb.strain.status & UFM_STRAIN_BRAKED) != 0;
-            if (p->braked)
-                p->held_sample = p->mb.counter[UFM_MSG_STRAIN];
+        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) {
+            p->echo_moves = p->mb.joints.applied != p->last_echo ? p->echo_moves + 1 : 0;
+            p->last_echo = p->mb.joints.applied;
         }
-        p->since_held = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) && !p->braked
-                            ? (p->mb.counter[UFM_MSG_JOINTS] - p->held_sample) & 0x0F
-                            : 0;
         p->sample_clock = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS))
                               ? p->mb.counter[UFM_MSG_JOINTS]
                               : (uint8_t)((p->sample_clock + 1 + (p->cli.lockstep ? 0 : ci.skipped)) & 0x0F);
@@ -607,7 +606,6 @@ int main(int argc, char **argv)
     }
     for (int i = 0; i < 16; ++i)
         p.sent_at[i] = -1;
-    p.braked = 1; /* until the plant says otherwise */
     const char *spec = p.cli.can ? p.cli.can : p.cfg.proc.can;
     const uint32_t ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
                             UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};

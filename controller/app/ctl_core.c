@@ -58,11 +58,10 @@ void ufm_ctl_core_restart(ufm_ctl_core_t *c)
 
 void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n) { c->skipped = n > 0 ? n : 0; }
 
-void ufm_ctl_core_echo(ufm_ctl_core_t *c, int lag, long long shift, int gap)
+void ufm_ctl_core_echo(ufm_ctl_core_t *c, int lag, long long shift)
 {
     c->applied_lag = lag >= 0 ? lag : -1;
     c->echo_shift = shift;
-    c->since_held = gap > 0 ? gap : 0;
 }
 
 void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2])
@@ -85,8 +84,6 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     c->skipped = 0;
     in.applied_lag = c->applied_lag;
     in.echo_shift = c->echo_shift;
-    in.since_held = c->since_held;
-    c->since_held = 0;
     c->applied_lag = -1;
     in.theta_stale = (flags & UFM_CTL_CORE_THETA_STALE) != 0;
     in.q_stale = (flags & UFM_CTL_CORE_Q_STALE) != 0;

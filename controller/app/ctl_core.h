@@ -21,8 +21,7 @@ typedef struct {
     long long n_steps;        /**< steps since the last (re)start */
     int skipped;              /**< for the next step: periods skipped before it */
     int applied_lag;          /**< for the next step: the plant's echo (-1: none) ... */
-    long long echo_shift;     /**< ... its shift ... */
-    int since_held;           /**< ... and the periods since the last held one (ufm_ctl_input_t) */
+    long long echo_shift;     /**< ... and its shift (ufm_ctl_input_t) */
 } ufm_ctl_core_t;
 
 /** Set up from a loaded configuration. -1 with @p err on failure (e.g. gauges that cannot
@@ -55,11 +54,9 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
 /** Periods skipped before the next step (ufm_ctl_input_t.skipped); reset by each step. */
 void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n);
 
-/** What the next step's sample says beyond the angles (ufm_ctl_input_t.applied_lag, echo_shift,
- *  since_held): the torque that acted over the period before it was the one of the step @p lag
- *  steps before the last (-1: not known), sent @p shift sample periods before it; @p gap plant
- *  periods since the last sample that said the brakes held the arm (0: not known). Reset by
- *  each step. */
-void ufm_ctl_core_echo(ufm_ctl_core_t *c, int lag, long long shift, int gap);
+/** The plant's echo for the next step (ufm_ctl_input_t.applied_lag, echo_shift): the torque
+ *  that acted over the period before the sample was the one of the step @p lag steps before the
+ *  last (-1: not known), sent @p shift sample periods before the sample. Reset by each step. */
+void ufm_ctl_core_echo(ufm_ctl_core_t *c, int lag, long long shift);
 
 #endif
