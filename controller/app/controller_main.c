@@ -90,11 +90,9 @@ typedef struct {
     long long n_sent;            /* torque commands sent */
     long long sent_at[16];       /* index (of n_sent) of the last command sent with each counter */
     long long run_from;          /* index of the first command of the law's current run */
-    uint8_t sample_clock;        /* the joint sample counter this cycle stands for: the last fresh
-                                    one's, plus the periods since (stale or skipped) */
-    uint8_t sent_clock[16];      /* the sample clock each command counter was sent at */
-    uint8_t last_echo;           /* the plant's echo in the last fresh joint frame ... */
-    int echo_moves;              /* ... and the fresh frames in a row in which it moved on */
+    long long sample_index;      /* joint samples, counted by their rolling counter */
+    uint8_t sample_counter;      /* the last one's counter */
+    int braked;                  /* the last Strain frame: the brakes held the arm (UFM_STRAIN_BRAKED) */
 } proc_t;
 
 static void usage(FILE *to)
@@ -207,15 +205,14 @@ static void send_torque(proc_t *p, const double tau[2], uint8_t mode, uint8_t co
     }
     p->last_torque = f;
     p->sent_at[counter & 0x0F] = p->n_sent++;
-    p->sent_clock[counter & 0x0F] = p->sample_clock;
     ufm_can_bus_send(p->bus, &f);
 }
 
 /* The plant's echo in a fresh joint frame (the counter of the command it applied over the period
  * before the sample) for the law: how many commands before our last one it was (-1 when it is
  * not one of the law's current run - sent before a restart, or never - or too old to tell), and
- * the sample periods from its sending to the sample (ufm_ctl_input_t.echo_shift). A plant that
- * held a command for 16 periods or more would alias; its watchdog brakes at 20 ms. */
+ * the sample's index minus the command's (ufm_ctl_input_t.echo_shift). A plant that held a
+ * command for 16 periods or more would alias; its watchdog brakes at 20 ms. */
 static void echo(const proc_t *p, int *lag, long long *shift)
 {
     *lag = -1;
@@ -226,9 +223,7 @@ static void echo(const proc_t *p, int *lag, long long *shift)
     if (!p->cfg.proc.torque_echo || at < 0 || at < p->run_from || p->n_sent - 1 - at >= UFM_CTL_LAG_MAX)
         return;
     *lag = (int)(p->n_sent - 1 - at);
-    /* in sample periods, from the clock it was sent at to the sample that names it: rolling
-     * counters only, so a corrupted counter upsets the few samples around it, not the run */
-    *shift = (p->mb.counter[UFM_MSG_JOINTS] - p->sent_clock[p->mb.joints.applied & 0x0F]) & 0x0F;
+    *shift = p->sample_index - at;
 }
 
 static void enter_safe(proc_t *p, int32_t code, const char *why)
@@ -302,14 +297,13 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     if (!p->cfg.proc.predict_stale)
         stale = 0;
     p->stale = stale;
-    /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
-    const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
+    const unsigned held = p->braked ? UFM_CTL_CORE_HELD : 0u;
     if (p->core.n_steps == 0)
         p->run_from = p->n_sent; /* this cycle's command is the run's first */
     int lag;
     long long shift;
     echo(p, &lag, &shift);
-    ufm_ctl_core_echo(&p->core, lag, shift);
+    ufm_ctl_core_applied(&p->core, lag, shift);
     ufm_ctl_status_t st =
         ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, tau);
     if (st != UFM_CTL_OK) {
@@ -381,11 +375,6 @@ static void watch_plant(proc_t *p)
         p->plant_released = !braked;
 }
 
-/* Our commands reach the plant: its echo moved on with each of the last two fresh samples (we
- * send one every cycle, the safe ones too). A held echo says they do not; its 4-bit value alone
- * cannot tell a command 16 periods old from a new one. */
-static int commands_arrive(const proc_t *p) { return p->echo_moves >= 2; }
-
 /* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:
  * releases this loop missed before this cycle (real time). */
 static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
@@ -417,11 +406,7 @@ static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
         break;
     case MODE_SAFE:
         p->good_frames = (!stale && fresh_set) ? p->good_frames + 1 : 0;
-        /* ... and only once our commands reach the plant again. Recovering while they were
-         * still lost (plant_braked: a burst on the plant's side
-         * outlasting our sensor watchdog) had the law and the observer run 9 ms against a
-         * braked arm, and the observer 1 rad/s off when the brakes let go. */
-        if (p->good_frames >= p->cfg.proc.recover_frames && commands_arrive(p)) {
+        if (p->good_frames >= p->cfg.proc.recover_frames) {
             ufm_ctl_core_restart(&p->core); /* observers re-primed from the next measurement */
             p->mode = MODE_RUN;
             event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_LEFT, 0.0, "sensors back: running again");
@@ -523,12 +508,15 @@ static int run(proc_t *p)
             counter = p->tx_counter++;
         }
         if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) {
-            p->echo_moves = p->mb.joints.applied != p->last_echo ? p->echo_moves + 1 : 0;
-            p->last_echo = p->mb.joints.applied;
+            /* counted by their rolling counter: a lost sample still counts */
+            const uint8_t c = p->mb.counter[UFM_MSG_JOINTS];
+            p->sample_index += (c - p->sample_counter) & 0x0F;
+            p->sample_counter = c;
         }
-        p->sample_clock = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS))
-                              ? p->mb.counter[UFM_MSG_JOINTS]
-                              : (uint8_t)((p->sample_clock + 1 + (p->cli.lockstep ? 0 : ci.skipped)) & 0x0F);
+        /* The plant's Strain frame says whether its brakes held the arm over the period before
+         * the sample (the last one that came holds if this one did not). */
+        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN))
+            p->braked = (p->mb.strain.status & UFM_STRAIN_BRAKED) != 0;
         mission_clock(p, cycle);
         supervise(p, fresh_set, p->cli.lockstep ? 0 : ci.skipped, ufm_mono_ns());
         watch_plant(p);
@@ -606,6 +594,7 @@ int main(int argc, char **argv)
     }
     for (int i = 0; i < 16; ++i)
         p.sent_at[i] = -1;
+    p.braked = 1; /* until the plant says otherwise */
     const char *spec = p.cli.can ? p.cli.can : p.cfg.proc.can;
     const uint32_t ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
                             UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};

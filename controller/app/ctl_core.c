@@ -58,7 +58,7 @@ void ufm_ctl_core_restart(ufm_ctl_core_t *c)
 
 void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n) { c->skipped = n > 0 ? n : 0; }
 
-void ufm_ctl_core_echo(ufm_ctl_core_t *c, int lag, long long shift)
+void ufm_ctl_core_applied(ufm_ctl_core_t *c, int lag, long long shift)
 {
     c->applied_lag = lag >= 0 ? lag : -1;
     c->echo_shift = shift;

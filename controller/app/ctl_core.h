@@ -54,9 +54,10 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
 /** Periods skipped before the next step (ufm_ctl_input_t.skipped); reset by each step. */
 void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n);
 
-/** The plant's echo for the next step (ufm_ctl_input_t.applied_lag, echo_shift): the torque
- *  that acted over the period before the sample was the one of the step @p lag steps before the
- *  last (-1: not known), sent @p shift sample periods before the sample. Reset by each step. */
-void ufm_ctl_core_echo(ufm_ctl_core_t *c, int lag, long long shift);
+/** The plant's echo for the next step (ufm_ctl_input_t.applied_lag and echo_shift: the torque
+ *  that acted over the period before the sample was the one of the step @p lag steps before
+ *  the last; -1: not known; @p shift: the sample's index minus that command's). Reset to -1 by
+ *  each step. */
+void ufm_ctl_core_applied(ufm_ctl_core_t *c, int lag, long long shift);
 
 #endif

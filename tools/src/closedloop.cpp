@@ -264,7 +264,7 @@ int main(int argc, char **argv)
         // The echo with the sample: which step's command acted over the last period, counted
         // back from the last step.
         if (echo && !sample_lost && acting >= 0 && k - 1 - acting < UFM_CTL_LAG_MAX)
-            ufm_ctl_core_echo(&core, static_cast<int>(k - 1 - acting), k - acting);
+            ufm_ctl_core_applied(&core, static_cast<int>(k - 1 - acting), k - acting);
         double tau[2];
         ufm_ctl_status_t st = ufm_ctl_core_step(&core, t, se.theta, se.strain, stale, tau);
         if (st != UFM_CTL_OK) {
