@@ -58,6 +58,9 @@ typedef struct {
 
 typedef enum { MODE_INIT = 0, MODE_RUN = 1, MODE_SAFE = 2 } mode_t_;
 
+/* Joint motion beyond the encoders' error [rad] (sensors: +-0.006) that says the brakes are off. */
+#define UFM_HELD_MOVE 0.02
+
 typedef struct {
     cli_t cli;
     ufm_ctl_config_t cfg;
@@ -93,6 +96,7 @@ typedef struct {
     long long sample_index;      /* joint samples, counted by their rolling counter */
     uint8_t sample_counter;      /* the last one's counter */
     int braked;                  /* the last Strain frame: the brakes held the arm (UFM_STRAIN_BRAKED) */
+    double held_theta[2];        /* the joint angles of the last sample that said so */
 } proc_t;
 
 static void usage(FILE *to)
@@ -297,7 +301,14 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     if (!p->cfg.proc.predict_stale)
         stale = 0;
     p->stale = stale;
-    const unsigned held = p->braked ? UFM_CTL_CORE_HELD : 0u;
+    /* Brakes hold the joints still: encoders that moved since the last held sample by more than
+     * their error say the arm is free, whatever an older Strain frame said (the VM at 200 Hz,
+     * its Strain frame late: pinned at rest while the arm ran at 13.6 rad/s, 1.3 rad off). */
+    int moved = 0;
+    if (p->braked && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
+        for (int j = 0; j < 2; ++j)
+            moved |= fabs(p->mb.joints.theta[j] - p->held_theta[j]) > UFM_HELD_MOVE;
+    const unsigned held = p->braked && !moved ? UFM_CTL_CORE_HELD : 0u;
     if (p->core.n_steps == 0)
         p->run_from = p->n_sent; /* this cycle's command is the run's first */
     int lag;
@@ -515,8 +526,12 @@ static int run(proc_t *p)
         }
         /* The plant's Strain frame says whether its brakes held the arm over the period before
          * the sample (the last one that came holds if this one did not). */
-        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN))
+        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) {
             p->braked = (p->mb.strain.status & UFM_STRAIN_BRAKED) != 0;
+            if (p->braked && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
+                for (int j = 0; j < 2; ++j)
+                    p->held_theta[j] = p->mb.joints.theta[j];
+        }
         mission_clock(p, cycle);
         supervise(p, fresh_set, p->cli.lockstep ? 0 : ci.skipped, ufm_mono_ns());
         watch_plant(p);
