@@ -58,9 +58,6 @@ typedef struct {
 
 typedef enum { MODE_INIT = 0, MODE_RUN = 1, MODE_SAFE = 2 } mode_t_;
 
-/* Joint motion beyond the encoders' error [rad] (sensors: +-0.006) that says the brakes are off. */
-#define UFM_HELD_MOVE 0.02
-
 typedef struct {
     cli_t cli;
     ufm_ctl_config_t cfg;
@@ -95,8 +92,8 @@ typedef struct {
     long long run_from;          /* index of the first command of the law's current run */
     long long sample_index;      /* joint samples, counted by their rolling counter */
     uint8_t sample_counter;      /* the last one's counter */
-    int braked;                  /* the last Strain frame: the brakes held the arm (UFM_STRAIN_BRAKED) */
-    double held_theta[2];        /* the joint angles of the last sample that said so */
+    uint8_t last_echo;           /* the plant's echo in the last fresh joint frame ... */
+    int echo_moves;              /* ... and the fresh frames in a row in which it moved on */
 } proc_t;
 
 static void usage(FILE *to)
@@ -301,14 +298,8 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     if (!p->cfg.proc.predict_stale)
         stale = 0;
     p->stale = stale;
-    /* Brakes hold the joints still: encoders that moved since the last held sample by more than
-     * their error say the arm is free, whatever an older Strain frame said (the VM at 200 Hz,
-     * its Strain frame late: pinned at rest while the arm ran at 13.6 rad/s, 1.3 rad off). */
-    int moved = 0;
-    if (p->braked && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
-        for (int j = 0; j < 2; ++j)
-            moved |= fabs(p->mb.joints.theta[j] - p->held_theta[j]) > UFM_HELD_MOVE;
-    const unsigned held = p->braked && !moved ? UFM_CTL_CORE_HELD : 0u;
+    /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
+    const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
     if (p->core.n_steps == 0)
         p->run_from = p->n_sent; /* this cycle's command is the run's first */
     int lag;
@@ -386,6 +377,11 @@ static void watch_plant(proc_t *p)
         p->plant_released = !braked;
 }
 
+/* Our commands reach the plant: its echo moved on with each of the last two fresh samples (we
+ * send one every cycle, the safe ones too). A held echo says they do not; its 4-bit value alone
+ * cannot tell a command 16 periods old from a new one. */
+static int commands_arrive(const proc_t *p) { return p->echo_moves >= 2; }
+
 /* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:
  * releases this loop missed before this cycle (real time). */
 static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
@@ -417,7 +413,11 @@ static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
         break;
     case MODE_SAFE:
         p->good_frames = (!stale && fresh_set) ? p->good_frames + 1 : 0;
-        if (p->good_frames >= p->cfg.proc.recover_frames) {
+        /* ... and only once our commands reach the plant again. Recovering while they were
+         * still lost (plant_braked: a burst on the plant's side outlasting our sensor watchdog)
+         * had the law and the observer run 9 ms against a braked arm, and the observer 1 rad/s
+         * off when the brakes let go. */
+        if (p->good_frames >= p->cfg.proc.recover_frames && commands_arrive(p)) {
             ufm_ctl_core_restart(&p->core); /* observers re-primed from the next measurement */
             p->mode = MODE_RUN;
             event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_LEFT, 0.0, "sensors back: running again");
@@ -523,14 +523,8 @@ static int run(proc_t *p)
             const uint8_t c = p->mb.counter[UFM_MSG_JOINTS];
             p->sample_index += (c - p->sample_counter) & 0x0F;
             p->sample_counter = c;
-        }
-        /* The plant's Strain frame says whether its brakes held the arm over the period before
-         * the sample (the last one that came holds if this one did not). */
-        if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) {
-            p->braked = (p->mb.strain.status & UFM_STRAIN_BRAKED) != 0;
-            if (p->braked && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
-                for (int j = 0; j < 2; ++j)
-                    p->held_theta[j] = p->mb.joints.theta[j];
+            p->echo_moves = p->mb.joints.applied != p->last_echo ? p->echo_moves + 1 : 0;
+            p->last_echo = p->mb.joints.applied;
         }
         mission_clock(p, cycle);
         supervise(p, fresh_set, p->cli.lockstep ? 0 : ci.skipped, ufm_mono_ns());
@@ -609,7 +603,6 @@ int main(int argc, char **argv)
     }
     for (int i = 0; i < 16; ++i)
         p.sent_at[i] = -1;
-    p.braked = 1; /* until the plant says otherwise */
     const char *spec = p.cli.can ? p.cli.can : p.cfg.proc.can;
     const uint32_t ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
                             UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};

@@ -129,32 +129,9 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
      * reaching phase (700 rad/s^2, commands changing by 1000 N m in 5 ms) left the observer
      * 0.06-1.4 rad off the arm, which its gain sheds only in seconds. */
     double echo_du[2] = {0.0, 0.0};
-    if (in->skipped > 0 || in->held)
+    if (in->skipped > 0)
         n.n_shifts = 0;
-    int made_up = 0;
-    if (n.primed && !in->held && n.held) {
-        /* Released: the arm has moved since the last held sample, e periods ago (skipped ones
-         * and stale samples included), under the command the echo names for the last of them
-         * (the newest if not known) and the ones before it for the earlier; then the usual lag
-         * ahead under the ones still on their way - the frame the estimate runs in. Measured
-         * without it (the estimate moving under our torque while the brakes held, 9 ms at a
-         * recovery): 1 rad/s of rate error the observer's gain did not shed, 0.13 rad off 0.27 s
-         * later. */
-        const int a0 = in->applied_lag >= 0 && in->applied_lag < n.n_hist ? in->applied_lag : 0;
-        const int e = n.held_age + 1 + (in->skipped < UFM_CTL_MAX_SKIP ? in->skipped : UFM_CTL_MAX_SKIP);
-        /* oldest first: the command of age j acted (or will act) over the j-th period back
-         * from a0 ahead of the sample */
-        for (int j = e - 1 + a0; n.n_hist > 0 && j >= 0; --j) {
-            double u0[2];
-            model_accel(Minv, st, n.tau_hist[j < n.n_hist ? j : n.n_hist - 1], u0);
-            for (int i = 0; i < 2; ++i)
-                ufm_hosm_predict(&lim, &n.obs[i], dt, u0[i]);
-        }
-        made_up = 1;
-    }
-    n.held_age = in->held && in->theta_stale ? n.held_age + 1 + in->skipped : 0;
-    n.held = in->held;
-    if (n.primed && !in->held && !in->theta_stale && in->skipped == 0 && in->applied_lag >= 0 &&
+    if (n.primed && !in->theta_stale && in->skipped == 0 && in->applied_lag >= 0 &&
         in->applied_lag < n.n_hist) {
         n.shifts[n.shift_next] = in->echo_shift;
         n.shift_next = (n.shift_next + 1) % UFM_CTL_LAG_WINDOW;
@@ -191,7 +168,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         }
     }
     const int predicts = ufm_ctl_predicts(&n, in);
-    if (predicts && in->skipped > 0 && !made_up) {
+    if (predicts && in->skipped > 0) {
         /* Periods the process skipped passed for the arm too, under the torque it held: the
          * observer makes them up by prediction, one step per period, so that its prior is for
          * now and not for the last computed cycle (measured: 0.11 rad of innovation after 20 ms
@@ -208,11 +185,6 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
             n.obs[i].z0 = in->theta[i];
             n.obs[i].z1 = 0.0;
             n.obs[i].z2 = 0.0;
-        }
-    if (in->held)
-        for (int i = 0; i < 2; ++i) { /* the brakes held the arm: it stands at the sample */
-            n.obs[i].z0 = in->theta[i];
-            n.obs[i].z1 = 0.0;
         }
     double x1h[2], x2h[2], x3h[2], e[2], ed[2];
     for (int i = 0; i < 2; ++i) {
@@ -392,8 +364,6 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
     double u[2];
     model_accel(Minv, st, tau, u);
     for (int i = 0; i < 2; ++i) {
-        if (in->held)
-            continue; /* stays at the sample; the release is made up above */
         if (in->theta_stale && predicts)
             ufm_hosm_predict(&lim, &n.obs[i], dt, u[i]);
         else

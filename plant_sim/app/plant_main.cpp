@@ -242,10 +242,7 @@ void send_sensors(Plant *p)
     ufm_msg_joints_t j = {{s.theta[0], s.theta[1]}, p->mb.counter[UFM_MSG_TORQUE]};
     ufm_can_encode_joints(&j, c, &f);
     p->set[p->n_set++] = f;
-    // p->brakes is still the last period's: the mailbox takes the next command in after this set.
-    ufm_msg_strain_t st = {{s.strain[0], s.strain[1]},
-                           static_cast<uint8_t>(UFM_STRAIN_GAUGE1_VALID | UFM_STRAIN_GAUGE2_VALID |
-                                                (p->brakes ? UFM_STRAIN_BRAKED : 0u))};
+    ufm_msg_strain_t st = {{s.strain[0], s.strain[1]}, 3};
     ufm_can_encode_strain(&st, c, &f);
     p->set[p->n_set++] = f;
     if (p->step >= p->next_nav) {

@@ -153,7 +153,7 @@ ufm_can_status_t ufm_can_encode_strain(const ufm_msg_strain_t *m, uint8_t counte
     int clamped = 0;
     ENC(strain, STRAIN, strain1, STRAIN1, m->strain[0]);
     ENC(strain, STRAIN, strain2, STRAIN2, m->strain[1]);
-    raw.status = m->status & 0x0F;
+    raw.status = m->valid_mask & 0x0F;
     raw.counter = counter & 0x0F;
     return finish(f, UFM_CAN_ID_STRAIN, ufm_can_strain_pack(f->data, &raw, 8), 1, clamped);
 }
@@ -170,7 +170,7 @@ ufm_can_status_t ufm_can_decode_strain(const ufm_can_frame_t *f, ufm_msg_strain_
         return UFM_CAN_E_RANGE;
     m->strain[0] = DEC(strain, strain1);
     m->strain[1] = DEC(strain, strain2);
-    m->status = raw.status;
+    m->valid_mask = raw.status;
     *counter = raw.counter;
     return UFM_CAN_OK;
 }

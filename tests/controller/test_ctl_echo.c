@@ -10,8 +10,6 @@
  *     the arm and tracking as close to the reference as without losses. This arm's torques
  *     change slowly, so the untold runs (printed) differ little; on the AMM plant, whose reaching
  *     phase changes the command by 1000 N m in 5 ms, they do (closed_loop_command_loss).
- *   - brakes (ufm_ctl_input_t.held): the estimate is the sample at rest, and after them the
- *     model's prediction from the last held sample under the commands that acted.
  * The figures are printed; the bounds are the measured ones with margin. */
 #include <check.h>
 #include <math.h>
@@ -126,53 +124,6 @@ START_TEST(test_lost_commands)
 }
 END_TEST
 
-/* The brakes held the arm (ufm_ctl_input_t.held): the estimate is the sample at rest; released
- * after a skipped period, it is the model's prediction from the last held sample over the two
- * periods under the commands that acted (the echo: the newest). */
-START_TEST(test_held_then_released)
-{
-    ufm_ctl_params_t p;
-    fx_params(&p, UFM_CTL_ANFSMC);
-    ufm_ctl_state_t x;
-    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
-    const fx_arm_t arm = fx_arm_nominal();
-    const double th[2] = {0.4, 0.3}, zero[2] = {0.0, 0.0};
-    ufm_slow_terms_t st;
-    fx_slow_terms(&arm, th, zero, &st);
-    ufm_ctl_output_t out;
-    for (int k = 0; k < 5; ++k) {
-        const ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .held = 1,
-                                    .applied_lag = -1};
-        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
-        ck_assert_double_eq(out.x1_hat[0], th[0]);
-        ck_assert_double_eq(out.x2_hat[1], 0.0);
-        ck_assert_double_eq(x.obs[1].z0, th[1]); /* nothing propagated */
-    }
-    const ufm_ctl_state_t before = x;
-    const ufm_ctl_input_t in = {.t = 6 * p.dt, .theta = {th[0] + 1e-3, th[1] - 1e-3}, .slow = &st,
-                                .skipped = 1, .applied_lag = 0, .echo_shift = 7};
-    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
-    double Minv[2][2];
-    const double det = st.M_thth[0][0] * st.M_thth[1][1] - st.M_thth[0][1] * st.M_thth[1][0];
-    Minv[0][0] = st.M_thth[1][1] / det, Minv[0][1] = -st.M_thth[0][1] / det;
-    Minv[1][0] = -st.M_thth[1][0] / det, Minv[1][1] = st.M_thth[0][0] / det;
-    for (int i = 0; i < 2; ++i) {
-        double z0 = th[i], z1 = 0.0;
-        for (int j = 1; j >= 0; --j) { /* oldest first: ages 1, 0 */
-            double u = 0.0;
-            for (int m = 0; m < 2; ++m)
-                u += Minv[i][m] * (before.tau_hist[j][m] - st.C_r[m] + st.F_theta[m]);
-            const double a = before.obs[i].z2 + u;
-            z0 += p.dt * z1 + 0.5 * p.dt * p.dt * a;
-            z1 += p.dt * a;
-        }
-        ck_assert_double_eq_tol(out.x1_hat[i], z0, 1e-12);
-        ck_assert_double_eq_tol(out.x2_hat[i], z1, 1e-9);
-    }
-    ck_assert_double_ne(out.x2_hat[0], 0.0);
-}
-END_TEST
-
 int main(void)
 {
     Suite *s = suite_create("ctl_echo");
@@ -181,7 +132,6 @@ int main(void)
     tcase_add_test(tc, test_steady_lag_changes_nothing);
     tcase_add_test(tc, test_correction_formula);
     tcase_add_test(tc, test_lost_commands);
-    tcase_add_test(tc, test_held_then_released);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

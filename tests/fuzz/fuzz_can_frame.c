@@ -114,7 +114,7 @@ static ufm_can_status_t decode_all(const ufm_can_frame_t *f, msg_t *out)
             if (st == UFM_CAN_OK) {
                 REQUIRE(in(m.strain.strain[0], UFM_CAN_STRAIN_STRAIN1_MIN, UFM_CAN_STRAIN_STRAIN1_MAX));
                 REQUIRE(in(m.strain.strain[1], UFM_CAN_STRAIN_STRAIN2_MIN, UFM_CAN_STRAIN_STRAIN2_MAX));
-                REQUIRE(m.strain.status <= 15);
+                REQUIRE(m.strain.valid_mask <= 15);
                 check_roundtrip(f, k, ufm_can_encode_strain(&m.strain, c, &g), &g);
             }
             break;
@@ -219,7 +219,7 @@ static int stored_equals(const ufm_can_mailbox_t *mb, int s, const msg_t *m)
                mb->joints.applied == m->joints.applied;
     case UFM_MSG_STRAIN:
         return mb->strain.strain[0] == m->strain.strain[0] && mb->strain.strain[1] == m->strain.strain[1] &&
-               mb->strain.status == m->strain.status;
+               mb->strain.valid_mask == m->strain.valid_mask;
     case UFM_MSG_CARRIER_POSE:
         return mb->carrier_pose.x0 == m->pose.x0 && mb->carrier_pose.y0 == m->pose.y0 &&
                mb->carrier_pose.alpha == m->pose.alpha && mb->carrier_pose.status == m->pose.status;

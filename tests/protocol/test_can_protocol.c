@@ -51,7 +51,7 @@ START_TEST(test_sensor_round_trips)
     ck_assert_int_eq(ufm_can_decode_strain(&f, &so, &c), UFM_CAN_OK);
     ck_assert_double_eq_tol(so.strain[0], s.strain[0], 5e-10 + 1e-15);
     ck_assert_double_eq_tol(so.strain[1], s.strain[1], 5e-10 + 1e-15);
-    ck_assert_uint_eq(so.status, 3);
+    ck_assert_uint_eq(so.valid_mask, 3);
 
     ufm_msg_carrier_pose_t p = {-0.6283, 0.0628, 0.1257, 1}, po;
     ck_assert_int_eq(ufm_can_encode_carrier_pose(&p, 1, &f), UFM_CAN_OK);

@@ -38,11 +38,7 @@ typedef enum { UFM_NODE_INIT = 0, UFM_NODE_RUN = 1, UFM_NODE_SAFE = 2, UFM_NODE_
 typedef struct { double tau[2]; uint8_t mode; } ufm_msg_torque_t;        /**< [N m] */
 /** theta [rad]; applied: counter of the torque command applied over the period before the sample */
 typedef struct { double theta[2]; uint8_t applied; } ufm_msg_joints_t;
-/** strain [m/m]; status: UFM_STRAIN_* bits */
-typedef struct { double strain[2]; uint8_t status; } ufm_msg_strain_t;
-#define UFM_STRAIN_GAUGE1_VALID 0x01u
-#define UFM_STRAIN_GAUGE2_VALID 0x02u
-#define UFM_STRAIN_BRAKED 0x04u /**< the joint brakes held the arm over the period before the sample */
+typedef struct { double strain[2]; uint8_t valid_mask; } ufm_msg_strain_t; /**< [m/m] */
 typedef struct { double x0, y0, alpha; uint8_t status; } ufm_msg_carrier_pose_t;    /**< [m, m, rad] */
 typedef struct { double vx, vy, valpha; uint8_t status; } ufm_msg_carrier_rate_t;   /**< [m/s, m/s, rad/s] */
 typedef struct { uint8_t state, law, fault; uint32_t misses, cycle; } ufm_msg_ctrl_status_t;

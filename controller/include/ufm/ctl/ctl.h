@@ -53,8 +53,6 @@ typedef struct {
     int shift_next;       /**< next slot of shifts */
     int lag;              /**< age of the command the estimate took for the period of the last
                                echo (ufm_ctl_output_t.lag) */
-    int held;             /**< the last step's ufm_ctl_input_t.held ... */
-    int held_age;         /**< ... and the periods since its last fresh sample */
 } ufm_ctl_state_t;
 
 /** Inputs of one step. */
@@ -72,17 +70,13 @@ typedef struct {
     int skipped;       /**< periods since the last step beyond the one of dt (releases the
                             process skipped): the slow observer first predicts through them with
                             the torque the plant held (at most UFM_CTL_MAX_SKIP are made up) */
-    int held;          /**< 1: the plant's brakes held the joints over the period before the
-                            sample (its Strain frame says so with the sample): the slow observer
-                            is the sample at rest, (theta, 0), and propagates nothing; the
-                            adaptive gain, w and the IFTSMC integrals are not integrated -
-                            nothing winds up against an arm that cannot move - and nothing is
-                            predicted. At the first sample after the brakes, the observer starts
-                            from the last held one under the commands that acted since. (It had
-                            corrected towards the encoders while moving under our torque when
-                            the brakes' news came from the plant's status, 1-2 periods late: a
-                            recovery with the brakes on 9 ms longer than told left it 1 rad/s
-                            and 0.13 rad off the arm) */
+    int held;          /**< 1: the plant's brakes hold the joints (it has not applied our torque
+                            yet, or stopped): the adaptive gain, w and the IFTSMC integrals are
+                            not integrated - nothing winds up against an arm that cannot move -
+                            and the slow observer does not predict. It still corrects: the news
+                            of the brakes comes a period or two late (measured: pinning it to the
+                            encoder at rest for the first 2 cycles, while the arm had already
+                            started, left it 0.7 rad/s behind and 0.1 rad off 0.12 s later) */
     int applied_lag;   /**< the plant's echo that came with this sample: the torque that acted
                             over the period before the sample was the one of the step
                             applied_lag steps before the last (0: the last step's own); -1: not
