@@ -36,6 +36,10 @@
 
 static volatile sig_atomic_t g_stop;
 
+/* Periods by which late joint frames can bunch up: a sample's counter may run this far ahead of
+ * the cycles since the one before (the receiver's window for late frames). */
+#define UFM_SAMPLE_GAP_SLACK UFM_CAN_SEQ_LATE_WINDOW
+
 static void on_signal(int sig)
 {
     (void)sig;
@@ -92,6 +96,9 @@ typedef struct {
     long long run_from;          /* index of the first command of the law's current run */
     long long sample_index;      /* joint samples, counted by their rolling counter */
     uint8_t sample_counter;      /* the last one's counter */
+    int sample_gap;              /* periods from the one before to the newest one */
+    long long sample_cycle;      /* the cycle the newest one came in */
+    int have_sample;
     uint8_t last_echo;           /* the plant's echo in the last fresh joint frame ... */
     int echo_moves;              /* ... and the fresh frames in a row in which it moved on */
 } proc_t;
@@ -210,8 +217,8 @@ static void send_torque(proc_t *p, const double tau[2], uint8_t mode, uint8_t co
 }
 
 /* The plant's echo in a fresh joint frame (the counter of the command it applied over the period
- * before the sample) for the law: how many commands before our last one it was (-1 when it is
- * not one of the law's current run - sent before a restart, or never - or too old to tell), and
+ * before the sample) for the law: how many commands before our last one it was (-1 when it was
+ * never sent or is too old to tell), and
  * the sample's index minus the command's (ufm_ctl_input_t.echo_shift). A plant that held a
  * command for 16 periods or more would alias; its watchdog brakes at 20 ms. */
 static void echo(const proc_t *p, int *lag, long long *shift)
@@ -220,9 +227,13 @@ static void echo(const proc_t *p, int *lag, long long *shift)
     *shift = 0;
     if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
         return;
-    const long long at = p->sent_at[p->mb.joints.applied & 0x0F];
-    if (!p->cfg.proc.torque_echo || at < 0 || at < p->run_from || p->n_sent - 1 - at >= UFM_CTL_LAG_MAX)
+    long long at = p->sent_at[p->mb.joints.applied & 0x0F];
+    if (!p->cfg.proc.torque_echo || at < 0 || p->n_sent - 1 - at >= UFM_CTL_LAG_MAX)
         return;
+    /* One sent before the run (zero torque, mode SAFE): the plant applied none of the law's
+     * commands yet - the one before the run's first, as far as the law can tell */
+    if (at < p->run_from)
+        at = p->run_from - 1;
     *lag = (int)(p->n_sent - 1 - at);
     *shift = p->sample_index - at;
 }
@@ -306,6 +317,8 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     long long shift;
     echo(p, &lag, &shift);
     ufm_ctl_core_applied(&p->core, lag, shift);
+    if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS))
+        ufm_ctl_core_gap(&p->core, p->sample_gap);
     ufm_ctl_status_t st =
         ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, tau);
     if (st != UFM_CTL_OK) {
@@ -317,10 +330,10 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     }
     /* The law tracks x1_hat (e_from_x1_hat): if the observer runs away from the encoders - a
      * model that does not fit the plant, say - the law can look converged while the arm is
-     * not. Innovation = the fresh measurement against the observer's prior for this cycle. */
+     * not. Innovation = the fresh measurement against the observer's prior for its time. */
     if (!(stale & UFM_CTL_CORE_THETA_STALE)) {
         const ufm_ctl_output_t *o = &p->core.out;
-        const double d = fmax(fabs(p->mb.joints.theta[0] - o->x1_hat[0]), fabs(p->mb.joints.theta[1] - o->x1_hat[1]));
+        const double d = fmax(fabs(p->mb.joints.theta[0] - o->x1_hat_s[0]), fabs(p->mb.joints.theta[1] - o->x1_hat_s[1]));
         p->innovation_run = d > p->cfg.proc.innovation_max ? p->innovation_run + 1 : 0;
         if (p->innovation_run >= p->cfg.proc.innovation_cycles) {
             char why[128];
@@ -521,7 +534,17 @@ static int run(proc_t *p)
         if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) {
             /* counted by their rolling counter: a lost sample still counts */
             const uint8_t c = p->mb.counter[UFM_MSG_JOINTS];
-            p->sample_index += (c - p->sample_counter) & 0x0F;
+            /* A gap the cycles since the last sample cannot explain, late frames bunching up
+             * included, is a wrong counter (a sender's fault): the periods are counted by the
+             * cycles instead, or every later echo would be taken for a delay that changed. */
+            const long long since = p->have_sample ? cycle - p->sample_cycle : 1;
+            int gap = (c - p->sample_counter) & 0x0F;
+            if (gap == 0 || gap > since + UFM_SAMPLE_GAP_SLACK)
+                gap = since < 1 ? 1 : (since > 15 ? 15 : (int)since);
+            p->sample_gap = gap;
+            p->sample_index += gap;
+            p->sample_cycle = cycle;
+            p->have_sample = 1;
             p->sample_counter = c;
             p->echo_moves = p->mb.joints.applied != p->last_echo ? p->echo_moves + 1 : 0;
             p->last_echo = p->mb.joints.applied;

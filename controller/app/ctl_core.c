@@ -54,6 +54,7 @@ void ufm_ctl_core_restart(ufm_ctl_core_t *c)
     ufm_ctl_init(&c->cfg.ctl, &c->x);
     c->n_steps = 0;
     c->applied_lag = -1;
+    c->sample_gap = 0;
 }
 
 void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n) { c->skipped = n > 0 ? n : 0; }
@@ -63,6 +64,8 @@ void ufm_ctl_core_applied(ufm_ctl_core_t *c, int lag, long long shift)
     c->applied_lag = lag >= 0 ? lag : -1;
     c->echo_shift = shift;
 }
+
+void ufm_ctl_core_gap(ufm_ctl_core_t *c, int gap) { c->sample_gap = gap > 0 ? gap : 0; }
 
 void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2])
 {
@@ -85,10 +88,12 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     in.applied_lag = c->applied_lag;
     in.echo_shift = c->echo_shift;
     c->applied_lag = -1;
+    in.sample_gap = c->sample_gap;
+    c->sample_gap = 0;
     in.theta_stale = (flags & UFM_CTL_CORE_THETA_STALE) != 0;
     in.q_stale = (flags & UFM_CTL_CORE_Q_STALE) != 0;
     in.held = (flags & UFM_CTL_CORE_HELD) != 0;
-    /* The model at the observer's prediction of the pose when the sample is old. */
+    /* The model at the observer's estimate of the pose (not a held sample) when the sample is old. */
     const double predicted[2] = {c->x.obs[0].z0, c->x.obs[1].z0};
     const double *pose = in.theta_stale && ufm_ctl_predicts(&c->x, &in) ? predicted : in.theta;
     /* The carrier's nominal motion is known (paper section 5); its disturbance is not. */

@@ -22,6 +22,7 @@ typedef struct {
     int skipped;              /**< for the next step: periods skipped before it */
     int applied_lag;          /**< for the next step: the plant's echo (-1: none) ... */
     long long echo_shift;     /**< ... and its shift (ufm_ctl_input_t) */
+    int sample_gap;           /**< for the next step: periods since the sample before (0: not known) */
 } ufm_ctl_core_t;
 
 /** Set up from a loaded configuration. -1 with @p err on failure (e.g. gauges that cannot
@@ -59,5 +60,9 @@ void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n);
  *  the last; -1: not known; @p shift: the sample's index minus that command's). Reset to -1 by
  *  each step. */
 void ufm_ctl_core_applied(ufm_ctl_core_t *c, int lag, long long shift);
+
+/** Periods between the next step's sample and the one before, from their counters
+ *  (ufm_ctl_input_t.sample_gap; 0: not known). Reset by each step. */
+void ufm_ctl_core_gap(ufm_ctl_core_t *c, int gap);
 
 #endif

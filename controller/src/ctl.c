@@ -120,77 +120,106 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         ufm_ctl_reference(&p->ref, in->t, &ref);
 
     /* ---- stage 3: estimates (prior of the slow observer, eq. 46) ---- */
-    /* The plant's echo says which command acted over the period before the sample. The
-     * estimate took the usual one for it (ufm_ctl_input_t.echo_shift at its commonest), of age
-     * a - j when the echo's shift is j above that, and has propagated that many steps since. An
-     * older command (j > 0: one lost on its way, or late) is a torque error of one period; the
-     * observer's gains being weak next to its model, it is corrected as the open-loop error it
-     * left: du dt in z1, du dt^2 (age + 1/2) in z0. Without it, commands lost in the saturated
-     * reaching phase (700 rad/s^2, commands changing by 1000 N m in 5 ms) left the observer
-     * 0.06-1.4 rad off the arm, which its gain sheds only in seconds. */
-    double echo_du[2] = {0.0, 0.0};
+    /* The loop has delays on both sides: a sample comes 0-2 periods late, and a command acts
+     * over a period some periods after its step (1 in real time: the plant's period starts
+     * before the command arrives). The observer estimates the arm at the newest sample's time,
+     * propagated with the torques that really acted - the plant's echo says which, for the
+     * period before each sample; the usual delay (the commonest shift) stands in for periods no
+     * echo covered. The law gets that estimate predicted with the commands still on their way
+     * up to the period its own command will act over. Measured on the AMM plant with frames
+     * 0-2 periods late on both sides (tools/closedloop --lag 1 --jitter 2): an estimate that
+     * took every sample for fresh and the torques for acting at once ran up to 0.13 rad from
+     * the arm, E_XY 0.004-0.028 m (0.0008 without the jitter). */
+    ufm_hosm_gains_t g;
+    ufm_hosm_gains(p->obs.L, &g);
+    const double zero2[2] = {0.0, 0.0};
+    double u_none[2]; /* before the first command: the plant applied none */
+    model_accel(Minv, st, zero2, u_none);
+    const int predicts = ufm_ctl_predicts(&n, in);
+    const int periods = 1 + (in->skipped > 0 ? (in->skipped < UFM_CTL_MAX_SKIP ? in->skipped : UFM_CTL_MAX_SKIP) : 0);
     if (in->skipped > 0)
         n.n_shifts = 0;
-    if (n.primed && !in->theta_stale && in->skipped == 0 && in->applied_lag >= 0 &&
-        in->applied_lag < n.n_hist) {
-        n.shifts[n.shift_next] = in->echo_shift;
-        n.shift_next = (n.shift_next + 1) % UFM_CTL_LAG_WINDOW;
-        if (n.n_shifts < UFM_CTL_LAG_WINDOW)
-            n.n_shifts++;
-        /* The usual shift: the commonest of the window (the later on a tie), counted in bins
-         * around this one; one further off than the history is not counted. */
-        int count[2 * UFM_CTL_LAG_MAX + 1] = {0};
-        for (int k = 0; k < n.n_shifts; ++k) {
-            const long long v = n.shifts[(n.shift_next - 1 - k + UFM_CTL_LAG_WINDOW) % UFM_CTL_LAG_WINDOW] -
-                                in->echo_shift + UFM_CTL_LAG_MAX;
-            if (v >= 0 && v <= 2 * UFM_CTL_LAG_MAX)
-                count[v]++;
-        }
-        int best = UFM_CTL_LAG_MAX;
-        for (int v = 0; v <= 2 * UFM_CTL_LAG_MAX; ++v)
-            if (count[v] >= count[best])
-                best = v;
-        /* Only a shift above the usual is corrected for: a command older than usual acted (lost
-         * on its way, or late). One below it may be a newer command in time, but also the plant's
-         * own catch-up after a stall of its loop (its samples count sets sent, not periods): a
-         * correction there would be false for as long as the window takes to follow. */
-        const int j_above = UFM_CTL_LAG_MAX - best;
-        const int a = in->applied_lag;
-        const int taken = j_above > 0 && j_above <= a ? a - j_above : a;
-        n.lag = taken;
-        if (taken != a) {
-            const double dtau[2] = {n.tau_hist[a][0] - n.tau_hist[taken][0], n.tau_hist[a][1] - n.tau_hist[taken][1]};
-            ufm_mul2(Minv, dtau, echo_du);
-            for (int i = 0; i < 2; ++i) {
-                n.obs[i].z0 += (taken + 0.5) * dt * dt * echo_du[i];
-                n.obs[i].z1 = ufm_clamp_sym(n.obs[i].z1 + dt * echo_du[i], lim.z1_max);
-            }
-        }
-    }
-    const int predicts = ufm_ctl_predicts(&n, in);
-    if (predicts && in->skipped > 0) {
-        /* Periods the process skipped passed for the arm too, under the torque it held: the
-         * observer makes them up by prediction, one step per period, so that its prior is for
-         * now and not for the last computed cycle (measured: 0.11 rad of innovation after 20 ms
-         * host stalls, which the innovation watch took for divergence). */
-        double u0[2];
-        model_accel(Minv, st, n.tau_hist[0], u0);
-        const int k = in->skipped < UFM_CTL_MAX_SKIP ? in->skipped : UFM_CTL_MAX_SKIP;
-        for (int j = 0; j < k; ++j)
-            for (int i = 0; i < 2; ++i)
-                ufm_hosm_predict(&lim, &n.obs[i], dt, u0[i]);
-    }
-    if (!n.primed)
+    n.since = n.since + periods < UFM_CTL_MAX_SKIP ? n.since + periods : UFM_CTL_MAX_SKIP;
+    if (!n.primed) {
         for (int i = 0; i < 2; ++i) {
             n.obs[i].z0 = in->theta[i];
             n.obs[i].z1 = 0.0;
             n.obs[i].z2 = 0.0;
+            n.theta_s[i] = in->theta[i];
         }
-    double x1h[2], x2h[2], x3h[2], e[2], ed[2];
+        n.since = 0;
+    } else if (!in->theta_stale) {
+        int a = -1;
+        if (!in->theta_stale && in->skipped == 0 && in->applied_lag >= 0 && in->applied_lag < UFM_CTL_LAG_MAX) {
+            n.shifts[n.shift_next] = in->echo_shift;
+            n.shift_next = (n.shift_next + 1) % UFM_CTL_LAG_WINDOW;
+            if (n.n_shifts < UFM_CTL_LAG_WINDOW)
+                n.n_shifts++;
+            /* The usual shift: the commonest of the window (the later on a tie), counted in bins
+             * around this one; one further off than the echo's range is not counted. */
+            int count[2 * UFM_CTL_LAG_MAX + 1] = {0};
+            for (int k = 0; k < n.n_shifts; ++k) {
+                const long long v = n.shifts[(n.shift_next - 1 - k + UFM_CTL_LAG_WINDOW) % UFM_CTL_LAG_WINDOW] -
+                                    in->echo_shift + UFM_CTL_LAG_MAX;
+                if (v >= 0 && v <= 2 * UFM_CTL_LAG_MAX)
+                    count[v]++;
+            }
+            int best = UFM_CTL_LAG_MAX;
+            for (int v = 0; v <= 2 * UFM_CTL_LAG_MAX; ++v)
+                if (count[v] >= count[best])
+                    best = v;
+            /* shift - usual periods more than usual from the command that acted to this sample:
+             * an older command held (lost on its way, or late), or a sample late by as many */
+            a = in->applied_lag;
+            const int b = a + (best - UFM_CTL_LAG_MAX);
+            n.base = b < 0 ? 0 : (b < UFM_CTL_HIST - 1 ? b : UFM_CTL_HIST - 1);
+        }
+        /* From the last sample to this one, period by period: the correction by the last
+         * sample, then the model. Counted back from this sample, period r had the command of
+         * age base + r, the period before the sample (r = 0) the echo's. After `skipped`
+         * releases without a command the plant held the newest over the periods whose usual
+         * command would have come from them: age base + r - skipped, at least 0. */
+        const int held_for = periods - 1;
+        n.lag = a >= 0 ? a : (n.base > held_for ? n.base - held_for : 0);
+        int gap = in->sample_gap > 0 ? in->sample_gap : n.since;
+        if (gap > UFM_CTL_MAX_SKIP)
+            gap = UFM_CTL_MAX_SKIP;
+        for (int r = gap - 1; r >= 0; --r) {
+            const int age = r == 0 ? n.lag : (n.base + r > held_for ? n.base + r - held_for : 0);
+            const double *ua = age < n.n_hist ? n.u_hist[age] : (n.n_hist == UFM_CTL_HIST ? n.u_hist[UFM_CTL_HIST - 1] : u_none);
+            for (int i = 0; i < 2; ++i) {
+                if (r == gap - 1)
+                    ufm_hosm_step(&g, &lim, &n.obs[i], dt, n.theta_s[i], ua[i]);
+                else
+                    ufm_hosm_predict(&lim, &n.obs[i], dt, ua[i]);
+            }
+        }
+        n.theta_s[0] = in->theta[0];
+        n.theta_s[1] = in->theta[1];
+        n.since = 0;
+    }
+    /* The prediction for the law: from the sample's time over the periods up to the one this
+     * step's command will act over, each under the command of age h - 1 - r counted from its
+     * start. Held by the brakes or not yet warm: the estimate at the sample's time. */
+    int horizon = predicts ? n.base + n.since : 0;
+    if (horizon > UFM_CTL_MAX_SKIP)
+        horizon = UFM_CTL_MAX_SKIP;
+    ufm_hosm_t pr[2] = {n.obs[0], n.obs[1]};
+    for (int r = 0; r < horizon; ++r) {
+        const int age = horizon - 1 - r;
+        const double *ua = age < n.n_hist ? n.u_hist[age] : (n.n_hist == UFM_CTL_HIST ? n.u_hist[UFM_CTL_HIST - 1] : u_none);
+        for (int i = 0; i < 2; ++i) {
+            if (r == 0)
+                ufm_hosm_step(&g, &lim, &pr[i], dt, n.theta_s[i], ua[i]);
+            else
+                ufm_hosm_predict(&lim, &pr[i], dt, ua[i]);
+        }
+    }
+    double x1h[2], x2h[2], x3h[2], e[2], ed[2], x2n[2];
     for (int i = 0; i < 2; ++i) {
-        x1h[i] = n.obs[i].z0;
-        x2h[i] = n.obs[i].z1; /* joint rates are not measured: the observer's estimate */
-        x3h[i] = n.obs[i].z2; /* lumped disturbance M^-1 F_L + F_o */
+        x1h[i] = pr[i].z0;
+        x2h[i] = pr[i].z1; /* joint rates are not measured: the observer's estimate */
+        x3h[i] = pr[i].z2; /* lumped disturbance M^-1 F_L + F_o */
         /* A stale sample is older than the observer's prediction of now. */
         e[i] = (p->obs.e_from_x1_hat || (in->theta_stale && predicts) ? x1h[i] : in->theta[i]) - ref.theta[i];
         ed[i] = x2h[i] - ref.dtheta[i];
@@ -356,18 +385,19 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
                                         p->iftsmc.I_max);
             }
 
-    /* Slow observer with the applied torque (fast part included): x3_hat then holds no
-     * saturation error, and the slow law does not fight tau_fast through -x3_hat. Measured on
-     * the flexible test arm: feeding tau - tau_fast instead let the joints run away. */
-    ufm_hosm_gains_t g;
-    ufm_hosm_gains(p->obs.L, &g);
+    /* The slow observer's input is the applied torque (fast part included): x3_hat then holds
+     * no saturation error, and the slow law does not fight tau_fast through -x3_hat. Measured on
+     * the flexible test arm: feeding tau - tau_fast instead let the joints run away. It is kept
+     * by age and used when the period this torque acts over is propagated (stage 3). */
     double u[2];
     model_accel(Minv, st, tau, u);
     for (int i = 0; i < 2; ++i) {
-        if (in->theta_stale && predicts)
-            ufm_hosm_predict(&lim, &n.obs[i], dt, u[i]);
+        ufm_hosm_t nx = pr[i];
+        if (horizon == 0)
+            ufm_hosm_step(&g, &lim, &nx, dt, n.theta_s[i], u[i]);
         else
-            ufm_hosm_step(&g, &lim, &n.obs[i], dt, in->theta[i], u[i]);
+            ufm_hosm_predict(&lim, &nx, dt, u[i]);
+        x2n[i] = nx.z1;
     }
 
     double zh[3][2] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
@@ -416,20 +446,21 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         out->x1_hat[i] = x1h[i];
         out->x2_hat[i] = x2h[i];
         out->x3_hat[i] = x3h[i];
-        out->x2_hat_next[i] = n.obs[i].z1;
+        out->x2_hat_next[i] = x2n[i];
+        out->x1_hat_s[i] = n.obs[i].z0;
         out->zeta1[i] = zeta1[i];
         out->xi_bar[i] = xi_bar[i];
         out->zeta1_hat[i] = zh[0][i];
         out->zeta2_hat[i] = zh[1][i];
         out->zeta3_hat[i] = zh[2][i];
         out->s_f[i] = sf[i];
-        out->echo_du[i] = echo_du[i];
     }
     out->lag = n.lag;
-    memmove(n.tau_hist[1], n.tau_hist[0], sizeof n.tau_hist - sizeof n.tau_hist[0]);
-    n.tau_hist[0][0] = tau[0];
-    n.tau_hist[0][1] = tau[1];
-    if (n.n_hist < UFM_CTL_LAG_MAX)
+    out->horizon = horizon;
+    memmove(n.u_hist[1], n.u_hist[0], sizeof n.u_hist - sizeof n.u_hist[0]);
+    n.u_hist[0][0] = u[0];
+    n.u_hist[0][1] = u[1];
+    if (n.n_hist < UFM_CTL_HIST)
         n.n_hist++;
     n.n_steps++;
     *x = n;

@@ -13,8 +13,13 @@ ufm_command_test(NAME closed_loop_sensor_loss
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_frame_loss.py $<TARGET_FILE:closedloop>
           ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/sensor_loss sensors
   LABELS controller faults TIMEOUT 300)
-# Lost torque commands: the plant's echo corrects the observer (tools/closedloop --cmd-loss).
+# Lost torque commands: the plant's echo tells the observer (tools/closedloop --cmd-loss).
 ufm_command_test(NAME closed_loop_command_loss
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_frame_loss.py $<TARGET_FILE:closedloop>
           ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/command_loss commands
+  LABELS controller faults TIMEOUT 300)
+# Late frames on both sides: the observer follows the samples' time (tools/closedloop --jitter).
+ufm_command_test(NAME closed_loop_jitter
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_frame_loss.py $<TARGET_FILE:closedloop>
+          ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/jitter jitter
   LABELS controller faults TIMEOUT 300)

@@ -18,8 +18,15 @@ the last one it got; the plant one period behind as in real time (--lag 1):
     after 1 s below 0.05 rad;
   - untold (--no-echo, torque_echo = 0), the observer takes every command for applied: bursts
     leave it far off the arm (printed: 0.06-1.4 rad), and E_XY is larger than told;
-  - without losses the echo changes nothing: the same E_XY, lag 0 and 1.
-    check_frame_loss.py CLOSEDLOOP_BIN CONFIG OUT_DIR sensors|commands
+  - in lockstep (lag 0) the echo changes nothing: the same E_XY; one period behind (lag 1) the
+    estimate predicted over the delay tracks within 1.2x of lockstep.
+
+jitter - every sample and every command 0-1 or 0-2 periods late (--jitter, order kept; the
+fault transport's delay_ms = jitter_ms = 0.5 or 1 on both nodes), four seeds: the observer
+follows each sample's time and the commands that acted (the echo), the law gets it predicted
+over the delay of the moment: E_XY below 0.01 m (printed beside the run without jitter), joint
+error after 1 s below 0.03 rad, the observer within 0.08 rad of the arm at its sample's time.
+    check_frame_loss.py CLOSEDLOOP_BIN CONFIG OUT_DIR sensors|commands|jitter
 """
 import pathlib
 import subprocess
@@ -44,6 +51,9 @@ def run(exe, config, out, name, args):
     m["e_late"] = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max()))
     w = s["t"] >= 0.02
     m["est"] = float(max(np.abs(s["x1h1"] - s["th1"])[w].max(), np.abs(s["x1h2"] - s["th2"])[w].max()))
+    # the observer at its newest sample's time, against the arm then
+    k = np.maximum(s["sample"].astype(int), 0)
+    m["est_s"] = float(max(np.abs(s["x1s1"] - s["th1"][k])[w].max(), np.abs(s["x1s2"] - s["th2"][k])[w].max()))
     print(f"{name:26s} E_XY {m['E_XY']:.5f} m, E_theta {m['E_theta1']:.5f}/{m['E_theta2']:.5f} rad, "
           f"max |e| after 1 s {m['e_late']:.4f} rad, max |x1_hat - theta| {m['est']:.4f} rad   "
           f"({r.stderr.strip()})")
@@ -71,11 +81,14 @@ def sensors(exe, config, out) -> list:
 
 def commands(exe, config, out) -> list:
     checks = []
-    for lag in ("0", "1"):
-        clean = run(exe, config, out, f"lag {lag}, no loss", ["--lag", lag])
-        b = run(exe, config, out, f"lag {lag}, no loss, untold", ["--lag", lag, "--no-echo"])
-        checks.append((f"lag {lag}, no loss: the echo changes nothing (E_XY {clean['E_XY']:.6f} / {b['E_XY']:.6f})",
-                       clean["E_XY"] == b["E_XY"]))
+    lockstep = run(exe, config, out, "lag 0, no loss", ["--lag", "0"])
+    b = run(exe, config, out, "lag 0, no loss, untold", ["--lag", "0", "--no-echo"])
+    checks.append((f"lag 0, no loss: the echo changes nothing (E_XY {lockstep['E_XY']:.6f} / {b['E_XY']:.6f})",
+                   lockstep["E_XY"] == b["E_XY"]))
+    clean = run(exe, config, out, "lag 1, no loss", ["--lag", "1"])
+    run(exe, config, out, "lag 1, no loss, untold", ["--lag", "1", "--no-echo"])
+    checks.append((f"lag 1, no loss: predicted over the delay, E_XY {clean['E_XY']:.5f} within 1.2x lockstep "
+                   f"{lockstep['E_XY']:.5f}", clean["E_XY"] < 1.2 * lockstep["E_XY"]))
     for p, burst in (("0.05", "1"), ("0.02", "5"), ("0.01", "15")):
         name = f"lost {p} x {burst}"
         args = ["--lag", "1", "--cmd-loss", p, "--cmd-burst", burst]
@@ -92,10 +105,28 @@ def commands(exe, config, out) -> list:
     return checks
 
 
+def jitter(exe, config, out) -> list:
+    checks = []
+    for seed in ("1", "2", "3", "4"):
+        clean = run(exe, config, out, f"seed {seed}, lag 1", ["--lag", "1", "--seed", seed])
+        for j in ("1", "2"):
+            name = f"seed {seed}, jitter {j}"
+            m = run(exe, config, out, name, ["--lag", "1", "--jitter", j, "--seed", seed])
+            checks.append((f"{name}: finite", m["finite"]))
+            checks.append((f"{name}: E_XY {m['E_XY']:.5f} below 0.01 m (no jitter {clean['E_XY']:.5f})",
+                           m["E_XY"] < 0.01))
+            checks.append((f"{name}: joint error after 1 s below 0.03 rad ({m['e_late']:.4f})", m["e_late"] < 0.03))
+            checks.append((f"{name}: observer within 0.08 rad of the arm at its sample's time ({m['est_s']:.4f})",
+                           m["est_s"] < 0.08))
+        if seed == "1":
+            run(exe, config, out, f"seed {seed}, jitter 2, untold", ["--lag", "1", "--jitter", "2", "--no-echo"])
+    return checks
+
+
 def main() -> int:
     exe, config, out, what = sys.argv[1], sys.argv[2], pathlib.Path(sys.argv[3]), sys.argv[4]
     out.mkdir(parents=True, exist_ok=True)
-    checks = {"sensors": sensors, "commands": commands}[what](exe, config, out)
+    checks = {"sensors": sensors, "commands": commands, "jitter": jitter}[what](exe, config, out)
     return 1 if print_checks(checks) else 0
 
 

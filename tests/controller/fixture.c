@@ -181,7 +181,8 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         last_theta[0] = in.theta[0];
         last_theta[1] = in.theta[1];
         if (cmd_model) {
-            const int told = o->echo && !in.theta_stale && acting >= 0 && n_cmd - 1 - acting < UFM_CTL_LAG_MAX;
+            /* before the first command arrived the plant applied none: command -1, zero torque */
+            const int told = o->echo && !in.theta_stale && n_cmd - 1 - acting < UFM_CTL_LAG_MAX;
             in.applied_lag = told ? (int)(n_cmd - 1 - acting) : -1;
             in.echo_shift = k - acting; /* sample k: one per period */
         }

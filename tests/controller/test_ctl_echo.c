@@ -2,10 +2,12 @@
  * the closed-form arm of test_ctl_laws (noise +-0.006 rad, mass errors, disturbance), ANFSMC at
  * 1 kHz, with the plant applying each command 0 or 1 periods after its step (lockstep, real
  * time) and losing some on the way (it keeps applying the last one it got):
- *   - a steady lag, nothing lost: the echo changes nothing, bit for bit (the estimate runs the
- *     lag ahead of the encoders, as without the echo);
- *   - the usual lag is the commonest echo; an echo off it corrects the estimate by the open-loop
- *     error of one period under the other torque (checked against the formula);
+ *   - a steady lag, nothing lost: in lockstep the echo changes nothing, bit for bit; one period
+ *     behind, the estimate predicted over the delay tracks within 1.2x of lockstep;
+ *   - by hand: the observer at the sample's time propagated with the echo's command, the usual
+ *     one for a period no echo covered, and the law's estimate predicted from there over the
+ *     commands on their way, through a held command, a late sample and the one after it, and
+ *     releases the process skipped;
  *   - commands lost at random and in bursts of 5 and 15: told, the observer stays as close to
  *     the arm and tracking as close to the reference as without losses. This arm's torques
  *     change slowly, so the untold runs (printed) differ little; on the AMM plant, whose reaching
@@ -16,6 +18,7 @@
 #include <stdio.h>
 
 #include "fixture.h"
+#include "ufm/ctl/hosm.h"
 #include "ufm_check.h"
 
 static const double TWO_PI = 6.283185307179586;
@@ -35,19 +38,38 @@ static fx_run_t run(int lag, double loss, int burst, int echo)
     return r;
 }
 
-START_TEST(test_steady_lag_changes_nothing)
+START_TEST(test_steady_lag)
 {
-    for (int lag = 0; lag <= 1; ++lag) {
-        const fx_run_t told = run(lag, 0.0, 1, 1), untold = run(lag, 0.0, 1, 0);
-        ck_assert_double_eq(told.rmse_xy, untold.rmse_xy);
-        ck_assert_double_eq(told.x1_err_max, untold.x1_err_max);
-    }
+    const fx_run_t told0 = run(0, 0.0, 1, 1), untold0 = run(0, 0.0, 1, 0);
+    /* lockstep: the usual command is the last one, so the echo changes nothing, bit for bit */
+    ck_assert_double_eq(told0.rmse_xy, untold0.rmse_xy);
+    ck_assert_double_eq(told0.x1_err_max, untold0.x1_err_max);
+    /* one period behind: predicted over it, the law tracks as it does in lockstep */
+    const fx_run_t told1 = run(1, 0.0, 1, 1);
+    ck_assert_double_lt(told1.rmse_xy, 1.2 * told0.rmse_xy);
 }
 END_TEST
 
-/* By hand: echoes at lag 1 with samples 0-2 periods late change nothing; then one 2 above the
- * usual shift (the plant held an older command) corrects by the formula. */
-START_TEST(test_correction_formula)
+/* Periods by hand from z: the first corrected by the sample f, the rest the model alone, each
+ * under the command of the given age in x0's history. */
+static void walk(const ufm_ctl_params_t *p, const ufm_ctl_state_t *x0, int i, ufm_hosm_t *z, double f,
+                 const int *ages, int n)
+{
+    ufm_hosm_gains_t g;
+    ufm_hosm_gains(p->obs.L, &g);
+    const ufm_hosm_limits_t lim = {p->obs.x2_max, p->obs.x3_max};
+    for (int j = 0; j < n; ++j) {
+        if (j == 0)
+            ufm_hosm_step(&g, &lim, z, p->dt, f, x0->u_hist[ages[j]][i]);
+        else
+            ufm_hosm_predict(&lim, z, p->dt, x0->u_hist[ages[j]][i]);
+    }
+}
+
+/* By hand, at lag 1 (shift 2): the observer at the sample's time is propagated with the torques
+ * that acted - the echo's for the period before the sample, the usual one's for a period no echo
+ * covered - and the law's estimate predicted from there up to the period its command acts over. */
+START_TEST(test_by_hand)
 {
     ufm_ctl_params_t p;
     fx_params(&p, UFM_CTL_ANFSMC);
@@ -57,52 +79,85 @@ START_TEST(test_correction_formula)
     const double zero[2] = {0.0, 0.0};
     ufm_slow_terms_t st;
     ufm_ctl_output_t out;
-    /* on the reference but for a small offset: the torque is not saturated and changes */
     double th[2];
     ufm_ctl_ref_t ref;
-    for (int k = 0; k < 40; ++k) {
+    int k = 0;
+    for (; k < 40; ++k) { /* near the reference: the torque is not saturated and changes */
         ufm_ctl_reference(&p.ref, k * p.dt, &ref);
         th[0] = ref.theta[0] + 0.01 * sin(300.0 * k * p.dt);
         th[1] = ref.theta[1] - 0.01;
         fx_slow_terms(&arm, th, zero, &st);
-        /* lag 1, the samples 0-2 periods late (the age moves, the shift does not) */
-        const int late = k % 3;
-        const ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st,
-                                    .applied_lag = k < 3 ? -1 : 1 + late, .echo_shift = 2};
+        const ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .sample_gap = 1,
+                                    .applied_lag = k < 2 ? -1 : 1, .echo_shift = 2};
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
-        ck_assert_double_eq(out.echo_du[0], 0.0);
-        ck_assert_double_eq(out.echo_du[1], 0.0);
-        if (k >= 3)
-            ck_assert_int_eq(out.lag, 1 + late);
     }
-    ufm_ctl_state_t a = x, b = x;
-    ufm_ctl_output_t oa, ob;
-    fx_slow_terms(&arm, th, zero, &st);
-    ufm_ctl_input_t in = {.t = 40 * p.dt, .theta = {th[0], th[1]}, .slow = &st, .applied_lag = 1, .echo_shift = 2};
-    ck_assert_int_eq(ufm_ctl_step(&p, &a, &in, &oa), UFM_CTL_OK);
-    ck_assert_double_eq(oa.echo_du[0], 0.0);
-    /* the plant held the command two before the usual one for that period */
-    in.applied_lag = 3;
-    in.echo_shift = 4;
-    ck_assert_int_eq(ufm_ctl_step(&p, &b, &in, &ob), UFM_CTL_OK);
-    ck_assert_int_eq(ob.lag, 1);
-    double M[2][2], Minv[2][2];
-    for (int i = 0; i < 2; ++i)
-        for (int j = 0; j < 2; ++j)
-            M[i][j] = st.M_thth[i][j];
-    const double det = M[0][0] * M[1][1] - M[0][1] * M[1][0];
-    Minv[0][0] = M[1][1] / det, Minv[0][1] = -M[0][1] / det, Minv[1][0] = -M[1][0] / det, Minv[1][1] = M[0][0] / det;
-    const double dt = p.dt;
+    ck_assert_int_eq(out.lag, 1);
+    ck_assert_int_eq(out.horizon, 1);
+
+    /* the plant held the command two older than usual over the period before the sample */
+    ufm_ctl_state_t x0 = x;
+    th[0] += 1e-3;
+    ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .sample_gap = 1,
+                          .applied_lag = 3, .echo_shift = 4};
+    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+    ck_assert_int_eq(out.lag, 3);
+    ck_assert_int_eq(out.horizon, 1);
     for (int i = 0; i < 2; ++i) {
-        double du = 0.0;
-        for (int j = 0; j < 2; ++j)
-            du += Minv[i][j] * (x.tau_hist[3][j] - x.tau_hist[1][j]);
-        ck_assert_double_eq_tol(ob.echo_du[i], du, 1e-9 * (1.0 + fabs(du)));
-        /* the prior this step used: z0 + dt^2 (d + 1/2) du, z1 + dt du with d = 1 */
-        ck_assert_double_eq_tol(ob.x1_hat[i] - oa.x1_hat[i], 1.5 * dt * dt * du, 1e-12);
-        ck_assert_double_eq_tol(ob.x2_hat[i] - oa.x2_hat[i], dt * du, 1e-12);
+        ufm_hosm_t z = x0.obs[i];
+        walk(&p, &x0, i, &z, x0.theta_s[i], (const int[]){3}, 1);
+        ck_assert_double_eq(out.x1_hat_s[i], z.z0);
+        walk(&p, &x0, i, &z, th[i], (const int[]){0}, 1);
+        ck_assert_double_eq(out.x1_hat[i], z.z0);
+        ck_assert_double_eq(out.x2_hat[i], z.z1);
     }
-    ck_assert_double_gt(fabs(ob.echo_du[0]) + fabs(ob.echo_du[1]), 0.0);
+
+    /* no sample in the next period (late): predicted one period further */
+    ++k;
+    x0 = x;
+    in = (ufm_ctl_input_t){.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .theta_stale = 1,
+                           .applied_lag = -1};
+    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+    ck_assert_int_eq(out.horizon, 2);
+    for (int i = 0; i < 2; ++i) {
+        ufm_hosm_t z = x0.obs[i];
+        walk(&p, &x0, i, &z, x0.theta_s[i], (const int[]){1, 0}, 2);
+        ck_assert_double_eq(out.x1_hat[i], z.z0);
+    }
+
+    /* it comes with the next one, two periods after the one before: the period it skipped had
+     * the usual command (age base + 1), the one before the new sample the echo's */
+    ++k;
+    x0 = x;
+    const double th_new[2] = {th[0] + 2e-3, th[1] - 1e-3};
+    in = (ufm_ctl_input_t){.t = k * p.dt, .theta = {th_new[0], th_new[1]}, .slow = &st, .sample_gap = 2,
+                           .applied_lag = 1, .echo_shift = 2};
+    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+    ck_assert_int_eq(out.horizon, 1);
+    for (int i = 0; i < 2; ++i) {
+        ufm_hosm_t z = x0.obs[i];
+        walk(&p, &x0, i, &z, x0.theta_s[i], (const int[]){2, 1}, 2);
+        ck_assert_double_eq(out.x1_hat_s[i], z.z0);
+        walk(&p, &x0, i, &z, th_new[i], (const int[]){0}, 1);
+        ck_assert_double_eq(out.x1_hat[i], z.z0);
+    }
+
+    /* three releases skipped (no commands): the first period after the last sample had the
+     * usual command, the plant held the newest over the rest */
+    k += 4;
+    x0 = x;
+    const double th_skip[2] = {th_new[0] + 4e-3, th_new[1] - 2e-3};
+    in = (ufm_ctl_input_t){.t = k * p.dt, .theta = {th_skip[0], th_skip[1]}, .slow = &st, .sample_gap = 4,
+                           .skipped = 3, .applied_lag = 0, .echo_shift = 5};
+    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+    ck_assert_int_eq(out.horizon, 1);
+    ck_assert_int_eq(out.lag, 0);
+    for (int i = 0; i < 2; ++i) {
+        ufm_hosm_t z = x0.obs[i];
+        walk(&p, &x0, i, &z, x0.theta_s[i], (const int[]){1, 0, 0, 0}, 4);
+        ck_assert_double_eq(out.x1_hat_s[i], z.z0);
+        walk(&p, &x0, i, &z, th_skip[i], (const int[]){0}, 1);
+        ck_assert_double_eq(out.x1_hat[i], z.z0);
+    }
 }
 END_TEST
 
@@ -129,8 +184,8 @@ int main(void)
     Suite *s = suite_create("ctl_echo");
     TCase *tc = tcase_create("echo");
     tcase_set_timeout(tc, 60);
-    tcase_add_test(tc, test_steady_lag_changes_nothing);
-    tcase_add_test(tc, test_correction_formula);
+    tcase_add_test(tc, test_steady_lag);
+    tcase_add_test(tc, test_by_hand);
     tcase_add_test(tc, test_lost_commands);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);

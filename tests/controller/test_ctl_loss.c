@@ -36,7 +36,10 @@ START_TEST(test_predict_is_the_model_step)
 END_TEST
 
 /* Just primed, the rate estimate is 0 and the real plant still holds its brakes until our first
- * command reaches it: no prediction until UFM_CTL_WARMUP fresh samples have corrected it. */
+ * command reaches it: the law gets the estimate at the sample's time, predicted over nothing,
+ * until UFM_CTL_WARMUP fresh samples have corrected it. The observer itself follows the samples'
+ * time from the start (held back one period per sample, it started 0.7 rad/s and more off the
+ * arm whenever samples came late, which its gain sheds only in seconds). */
 START_TEST(test_warmup)
 {
     ufm_ctl_params_t p;
@@ -52,18 +55,16 @@ START_TEST(test_warmup)
     for (int k = 0; k < 3 * UFM_CTL_WARMUP; ++k) {
         /* every third sample stale, every fifth step after skipped releases */
         ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .theta_stale = k % 3 == 1,
-                              .skipped = k % 5 == 4 ? 5 : 0};
-        const ufm_ctl_state_t before = x;
-        ck_assert_int_eq(ufm_ctl_predicts(&x, &in), fresh >= UFM_CTL_WARMUP);
+                              .skipped = k % 5 == 4 ? 5 : 0, .applied_lag = -1};
+        const int warm = fresh >= UFM_CTL_WARMUP;
+        ck_assert_int_eq(ufm_ctl_predicts(&x, &in), warm);
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
-        if (!ufm_ctl_predicts(&before, &in) && before.primed && in.skipped) {
-            /* a skip not made up: the observer took exactly one step, as without the skip */
-            ufm_ctl_state_t y = before;
-            ufm_ctl_output_t o2;
-            in.skipped = 0;
-            ck_assert_int_eq(ufm_ctl_step(&p, &y, &in, &o2), UFM_CTL_OK);
-            ck_assert_double_eq(y.obs[0].z0, x.obs[0].z0);
-            ck_assert_double_eq(y.obs[1].z1, x.obs[1].z1);
+        if (!warm) {
+            ck_assert_int_eq(out.horizon, 0);
+            ck_assert_double_eq(out.x1_hat[0], x.obs[0].z0);
+            ck_assert_double_eq(out.x2_hat[1], x.obs[1].z1);
+        } else if (in.theta_stale) {
+            ck_assert_int_ge(out.horizon, 1); /* predicted over the periods since the sample */
         }
         fresh += !in.theta_stale;
     }

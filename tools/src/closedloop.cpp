@@ -4,7 +4,7 @@
 // physics allows. Writes one CSV row per control period with the columns tools/analyze.py uses.
 //   closedloop --config FILE [--law NAME] [--model bullet|amm] [--seed N] [--set KEY=V[,V]]...
 //              [--out CSV] [--duration S] [--loss P [--burst N] [--hold]]
-//              [--cmd-loss P [--cmd-burst N]] [--lag N] [--no-echo]
+//              [--cmd-loss P [--cmd-burst N]] [--lag N] [--jitter N] [--no-echo]
 // --loss drops each period's sensor sample (joints and gauges together) with probability P, in
 // bursts of N periods, from a generator of its own (seeded by --seed): the law then gets the
 // last sample marked stale, as the controller process does when a frame is lost; --hold hands
@@ -14,6 +14,9 @@
 // --lag N: the plant applies each command N periods after the one it was computed for (1 is the
 // real-time plant: its period starts before the command arrives). The law is told which command
 // acted (the plant's echo, JointAngles.applied) unless --no-echo (torque_echo = 0).
+// --jitter N delays every sample on its way to the law and every command on its way to the plant
+// by 0..N periods more, uniformly (a generator of its own), order kept: the fault transport's
+// delay_ms = jitter_ms = N/2 periods on both nodes. A period without a newer sample is stale.
 // --set overrides a controller parameter by its library name (e.g. anfsmc.C1=25,25, obs.L=5).
 #include <getopt.h>
 
@@ -55,6 +58,22 @@ int parse_count(const char *s, const char *flag, long lo, long hi, long *v)
     }
     return 0;
 }
+
+// Delays of 0..n periods, uniform, in order: a frame never arrives before the one ahead of it.
+struct Jitter {
+    uint64_t rng;
+    long n, last;
+    long arrival(long k)
+    {
+        long d = 0;
+        if (n > 0) {
+            rng ^= rng >> 12, rng ^= rng << 25, rng ^= rng >> 27;
+            d = static_cast<long>(((rng * 2685821657736338717ULL) >> 33) % static_cast<uint64_t>(n + 1));
+        }
+        last = k + d > last ? k + d : last;
+        return last;
+    }
+};
 
 // Losses in bursts: each period not already in a burst starts one of n periods with probability
 // p, from a generator of its own (xorshift64*).
@@ -117,7 +136,7 @@ int main(int argc, char **argv)
     const char *sets[64];
     int n_sets = 0;
     double loss = 0.0, cmd_loss = 0.0;
-    long burst = 1, cmd_burst = 1, lag = 0;
+    long burst = 1, cmd_burst = 1, lag = 0, jitter = 0;
     int hold = 0, echo = 1;
     static const struct option opts[] = {
         {"config", required_argument, nullptr, 'c'}, {"law", required_argument, nullptr, 'w'},
@@ -127,9 +146,9 @@ int main(int argc, char **argv)
         {"loss", required_argument, nullptr, 'L'},   {"burst", required_argument, nullptr, 'B'},
         {"hold", no_argument, nullptr, 'H'},         {"cmd-loss", required_argument, nullptr, 'C'},
         {"cmd-burst", required_argument, nullptr, 'D'}, {"lag", required_argument, nullptr, 'g'},
-        {"no-echo", no_argument, nullptr, 'E'},
+        {"no-echo", no_argument, nullptr, 'E'}, {"jitter", required_argument, nullptr, 'J'},
         {nullptr, 0, nullptr, 0}};
-    for (int o; (o = getopt_long(argc, argv, "c:w:m:s:S:o:d:hL:B:HC:D:g:E", opts, nullptr)) != -1;) {
+    for (int o; (o = getopt_long(argc, argv, "c:w:m:s:S:o:d:hL:B:HC:D:g:EJ:", opts, nullptr)) != -1;) {
         char *end = nullptr;
         switch (o) {
         case 'c': config = optarg; break;
@@ -175,11 +194,15 @@ int main(int argc, char **argv)
             if (parse_count(optarg, "--lag", 0, 8, &lag) != 0) return 2;
             break;
         case 'E': echo = 0; break;
+        case 'J':
+            if (parse_count(optarg, "--jitter", 0, 8, &jitter) != 0) return 2;
+            break;
         case 'h':
             std::printf("usage: closedloop --config FILE [--law NAME] [--model bullet|amm] [--seed N]\n"
                         "                  [--set KEY=V[,V]]... [--out CSV] [--duration S]\n"
                         "                  [--loss P [--burst N] [--hold]]\n"
-                        "                  [--cmd-loss P [--cmd-burst N]] [--lag N] [--no-echo]\n");
+                        "                  [--cmd-loss P [--cmd-burst N]] [--lag N] [--jitter N]\n"
+                        "                  [--no-echo]\n");
             return 0;
         default: return 2;
         }
@@ -233,7 +256,7 @@ int main(int argc, char **argv)
     }
     std::fprintf(f, "t,th1_ref,th2_ref,th1,th2,x_ref,y_ref,x,y,w_tip,q1,q2,tau1,tau2,tau_slow1,tau_slow2,"
                     "tau_fast1,tau_fast2,x1h1,x1h2,x2h1,x2h2,x3h1,x3h2,K1_1,K1_2,s1,s2,dth1_ref,dth2_ref,"
-                    "dth1,dth2,z1h1,z2h1,z1h2,z2h2,q1_meas,q2_meas,th1_meas,th2_meas,zeta1_1,zeta1_2,xibar1,xibar2\n");
+                    "dth1,dth2,z1h1,z2h1,z1h2,z2h2,q1_meas,q2_meas,th1_meas,th2_meas,zeta1_1,zeta1_2,xibar1,xibar2,x1s1,x1s2,horizon,sample\n");
     const double dt = ccfg.ctl.dt;
     const double T = duration > 0 ? duration : pcfg.scenario.duration;
     const long n = std::lround(std::floor(T / dt + 0.5));
@@ -242,31 +265,52 @@ int main(int argc, char **argv)
     const uint64_t s0 = static_cast<uint64_t>(seed >= 0 ? seed : 1);
     Drops sensor_drops = {0x9E3779B97F4A7C15ULL ^ s0, loss, burst, 0, 0};
     Drops cmd_drops = {0xD1B54A32D192ED03ULL ^ s0, cmd_loss, cmd_burst, 0, 0};
-    // The commands by step, for the plant's lag and losses: the one acting is the newest that
-    // reached it (-1: none yet, zero torque).
+    Jitter sensor_jitter = {0x2545F4914F6CDD1DULL ^ s0, jitter, -1};
+    Jitter cmd_jitter = {0x94D049BB133111EBULL ^ s0, jitter, -1};
+    // Samples and commands by period, for losses, lags and jitter. The sample of period k is sensed
+    // before its period and carries the echo: the command that acted over the period before it.
+    // The command acting is the newest that reached the plant (-1: none yet, zero torque).
     constexpr long kRing = 32;
+    static ufm_plant_sensed_t sensed[kRing];
+    static long sample_arrival[kRing], echo_of[kRing], cmd_arrival[kRing];
+    static bool sample_lost[kRing], delivered[kRing];
     static double cmd[kRing][2];
-    static bool delivered[kRing];
-    long acting = -1;
+    long acting = -1, used = -1;
     for (long k = 0; k < n; ++k) {
         const double t = k * dt;
         ufm_plant_truth_state_t tr;
         ufm_plant_truth(plant, &tr);
-        ufm_plant_sense(plant, &fresh);
         // The sensor model draws its errors every period either way, so that the same seed gives
         // the same noise with and without losses.
+        ufm_plant_sense(plant, &fresh);
+        sensed[k % kRing] = fresh;
+        sample_lost[k % kRing] = sensor_drops.next(k);
+        sample_arrival[k % kRing] = sensor_jitter.arrival(k);
+        echo_of[k % kRing] = acting;
+        long m = used;
+        for (long i = k; i > used && i > k - kRing; --i)
+            if (!sample_lost[i % kRing] && sample_arrival[i % kRing] <= k) {
+                m = i;
+                break;
+            }
         unsigned stale = 0;
-        const bool sample_lost = sensor_drops.next(k);
-        if (sample_lost)
+        if (m == used) {
             stale = hold ? 0u : UFM_CTL_CORE_THETA_STALE | UFM_CTL_CORE_Q_STALE;
-        else
-            se = fresh;
-        // The echo with the sample: which step's command acted over the last period, counted
-        // back from the last step.
-        if (echo && !sample_lost && acting >= 0 && k - 1 - acting < UFM_CTL_LAG_MAX)
-            ufm_ctl_core_applied(&core, static_cast<int>(k - 1 - acting), k - acting);
-        double tau[2];
-        ufm_ctl_status_t st = ufm_ctl_core_step(&core, t, se.theta, se.strain, stale, tau);
+        } else {
+            if (used >= 0)
+                ufm_ctl_core_gap(&core, static_cast<int>(m - used));
+            used = m;
+            se = sensed[m % kRing];
+            // The echo, counted back from the last step (its age) and from the sample (its shift).
+            // Before the first command arrived the plant applied none: command -1, zero torque.
+            const long a = echo_of[m % kRing];
+            if (echo && k - 1 - a < UFM_CTL_LAG_MAX)
+                ufm_ctl_core_applied(&core, static_cast<int>(k - 1 - a), m - a);
+        }
+        // Like the controller process, the law starts with the first sample (zero torque until then).
+        double tau[2] = {0.0, 0.0};
+        const ufm_ctl_status_t st =
+            used < 0 ? UFM_CTL_OK : ufm_ctl_core_step(&core, t, se.theta, se.strain, stale, tau);
         if (st != UFM_CTL_OK) {
             std::fprintf(stderr, "closedloop: t = %.3f s: %s\n", t, ufm_ctl_strerror(st));
             rc = 1;
@@ -278,19 +322,23 @@ int main(int argc, char **argv)
         ufm_ctl_core_q(&core, se.strain, q_meas);
         std::fprintf(f, "%.6f,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
                         "%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
-                        "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g\n",
+                        "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%d,%ld\n",
                      t, o.ref.theta[0], o.ref.theta[1], tr.theta[0], tr.theta[1], ee_ref[0], ee_ref[1],
                      tr.ee_task[0], tr.ee_task[1], tr.w_tip, tr.q[0], tr.q[1], tau[0], tau[1], o.tau_slow[0],
                      o.tau_slow[1], o.tau_fast[0], o.tau_fast[1], o.x1_hat[0], o.x1_hat[1], o.x2_hat[0],
                      o.x2_hat[1], o.x3_hat[0], o.x3_hat[1], o.K1[0], o.K1[1], o.s[0], o.s[1],
                      o.ref.dtheta[0], o.ref.dtheta[1], tr.dtheta[0], tr.dtheta[1], o.zeta1_hat[0],
                      o.zeta2_hat[0], o.zeta1_hat[1], o.zeta2_hat[1], q_meas[0], q_meas[1], se.theta[0],
-                     se.theta[1], o.zeta1[0], o.zeta1[1], o.xi_bar[0], o.xi_bar[1]);
+                     se.theta[1], o.zeta1[0], o.zeta1[1], o.xi_bar[0], o.xi_bar[1], o.x1_hat_s[0], o.x1_hat_s[1], o.horizon, used);
         cmd[k % kRing][0] = tau[0];
         cmd[k % kRing][1] = tau[1];
         delivered[k % kRing] = !cmd_drops.next(k);
-        if (k - lag >= 0 && delivered[(k - lag) % kRing])
-            acting = k - lag;
+        cmd_arrival[k % kRing] = cmd_jitter.arrival(k + lag);
+        for (long i = k; i > acting && i > k - kRing; --i)
+            if (delivered[i % kRing] && cmd_arrival[i % kRing] <= k) {
+                acting = i;
+                break;
+            }
         const double none[2] = {0.0, 0.0};
         const double *act = acting >= 0 ? cmd[acting % kRing] : none;
         if (ufm_plant_advance(plant, act, 0, dt, err, sizeof err) != 0) {

@@ -27,12 +27,14 @@
 extern "C" {
 #endif
 
-/** Torques kept for the plant's echo (ufm_ctl_input_t.applied_lag): a lag this long or longer
- *  (a plant holding a command 16 periods old is 4 periods from its command watchdog) is taken as
- *  not known. */
+/** The plant's echo (ufm_ctl_input_t.applied_lag) is taken as known for commands younger than
+ *  this (a plant holding a command 16 periods old is 4 periods from its command watchdog). */
 #define UFM_CTL_LAG_MAX 16
 
-/** Echoes over which the usual command lag is the commonest one (longer than a burst of lost
+/** Commands (their model accelerations) kept for the slow observer and its prediction. */
+#define UFM_CTL_HIST 32
+
+/** Echoes over which the usual shift is the commonest one (longer than a burst of lost
  *  commands can last before the plant's watchdog brakes). */
 #define UFM_CTL_LAG_WINDOW 64
 
@@ -46,13 +48,20 @@ typedef struct {
     ufm_hosm_t fobs[2];   /**< fast observer per mode: zeta1_hat, zeta2_hat, zeta3_hat (eq. 52) */
     ufm_sta_t sta[2];     /**< adaptive STA per joint: K1, w (eqs. 43-44) */
     double I6[2], I7[2];  /**< IFTSMC integrals of sig^Gamma6(z), sig^Gamma7(z) (eq. 84) */
-    double tau_hist[UFM_CTL_LAG_MAX][2]; /**< torques of the last steps, newest first [N m] */
-    int n_hist;           /**< entries of tau_hist set since init */
+    double u_hist[UFM_CTL_HIST][2]; /**< the model acceleration of each step's torque (eq. 46's
+                                         input), newest first [rad/s^2] */
+    int n_hist;           /**< entries of u_hist set since init */
+    double theta_s[2];    /**< the newest encoder sample; obs is the estimate at its time, before
+                               it is corrected by it [rad] */
+    int since;            /**< periods since that sample */
+    int base;             /**< the command age of the period before that sample, if the usual
+                               delay held: the estimate for the law is predicted base + since
+                               periods ahead of obs */
     long long shifts[UFM_CTL_LAG_WINDOW]; /**< the last echoes' ufm_ctl_input_t.echo_shift, a ring */
     int n_shifts;         /**< entries of shifts set since init or the last skip */
     int shift_next;       /**< next slot of shifts */
-    int lag;              /**< age of the command the estimate took for the period of the last
-                               echo (ufm_ctl_output_t.lag) */
+    int lag;              /**< age of the command that acted over the period before the newest
+                               sample (the echo's; base where it gave none) */
 } ufm_ctl_state_t;
 
 /** Inputs of one step. */
@@ -68,34 +77,39 @@ typedef struct {
                             and e is taken from x1_hat: rides through isolated losses */
     int q_stale;       /**< 1: no new gauge sample this period; the fast observer predicts */
     int skipped;       /**< periods since the last step beyond the one of dt (releases the
-                            process skipped): the slow observer first predicts through them with
-                            the torque the plant held (at most UFM_CTL_MAX_SKIP are made up) */
+                            process skipped): they count for the slow observer's prediction, the
+                            plant holding the last command it got over them (at most
+                            UFM_CTL_MAX_SKIP periods are made up) */
     int held;          /**< 1: the plant's brakes hold the joints (it has not applied our torque
                             yet, or stopped): the adaptive gain, w and the IFTSMC integrals are
                             not integrated - nothing winds up against an arm that cannot move -
-                            and the slow observer does not predict. It still corrects: the news
-                            of the brakes comes a period or two late (measured: pinning it to the
-                            encoder at rest for the first 2 cycles, while the arm had already
-                            started, left it 0.7 rad/s behind and 0.1 rad off 0.12 s later) */
+                            and the law gets the slow observer's estimate at the sample's time,
+                            predicted over nothing. The observer still follows the samples with
+                            the commands the echo names: the news of the brakes comes a period or
+                            two late (measured: pinning it to the encoder at rest for the first
+                            2 cycles, while the arm had already started, left it 0.7 rad/s
+                            behind and 0.1 rad off 0.12 s later) */
+    int sample_gap;    /**< periods between this encoder sample and the one before, from their
+                            counters (0: not known - the periods since, as if none came late) */
     int applied_lag;   /**< the plant's echo that came with this sample: the torque that acted
                             over the period before the sample was the one of the step
                             applied_lag steps before the last (0: the last step's own); -1: not
-                            known (no fresh sample, or a command older than the history) */
+                            known (no fresh sample, or a command older than UFM_CTL_LAG_MAX) */
     long long echo_shift; /**< the sample's index minus the index of that command, both counted
-                            by the caller (any offset: only changes count). It is constant while
-                            every command acts over the period it usually does - however late
-                            the samples come - and grows by one for each period the plant held
-                            an older command (lost on its way, or late). The slow observer
-                            propagates each step with that step's torque, so its estimate runs
-                            the usual lag ahead of the encoders - what the law needs with that
-                            delay in the loop (measured: propagating with the torque that really
-                            acts next, real-time E_XY 0.0073 m instead of 0.0008). The usual
-                            shift is the commonest of the last UFM_CTL_LAG_WINDOW; an echo above
-                            it is a period under an older command than the estimate took, and is
-                            corrected for. A step with skipped periods forgets the window (the
-                            commands stopped while the samples went on) */} ufm_ctl_input_t;
+                            by the caller (any offset: only changes count). Its commonest value
+                            over the last UFM_CTL_LAG_WINDOW echoes is the usual delay of a
+                            command. The slow observer estimates the arm at the time of the
+                            newest sample, propagated with the torques that acted (the echo's for
+                            the period before the sample; the usual one's for periods it did not
+                            cover); the law gets that estimate predicted up to the period its
+                            command will act over, with the commands still on their way. Without
+                            the echo (-1 throughout) the estimate is the sample's, every command
+                            taken for acting at once. A step with skipped periods forgets the
+                            window (the commands stopped while the samples went on) */
+} ufm_ctl_input_t;
 
-/** Skipped periods a step makes up for at most (bounds its execution time). */
+/** Periods the slow observer and its prediction make up in one step at most (bounds its
+ *  execution time; the sensor timeout comes first). */
 #define UFM_CTL_MAX_SKIP 64
 
 /** Fresh encoder samples after priming before the slow observer predicts through stale samples
@@ -106,8 +120,10 @@ typedef struct {
  *  rad from the encoders 35 cycles later). Until then a stale sample is used as it is. */
 #define UFM_CTL_WARMUP 10
 
-/** 1 when the slow observer predicts through a stale sample and skipped periods in the step
- *  with input @p in: primed, warm, and the plant's brakes not holding the joints. */
+/** 1 when the slow observer predicts - through stale samples, skipped periods and the delay of
+ *  the commands - in the step with input @p in: primed, warm, and the plant's brakes not
+ *  holding the joints. Otherwise a stale sample is used as new and the law gets the estimate at
+ *  the sample's time. */
 static inline int ufm_ctl_predicts(const ufm_ctl_state_t *x, const ufm_ctl_input_t *in)
 {
     return x->primed && x->corrected >= UFM_CTL_WARMUP && !in->held;
@@ -129,14 +145,17 @@ typedef struct {
     double s[2];           /**< sliding variable of the selected law */
     double K1[2], K2[2];   /**< adaptive gains after the step */
     double w[2];           /**< super-twisting integral after the step [rad/s^2] */
-    double x1_hat[2], x2_hat[2], x3_hat[2]; /**< slow observer estimates used in this step
+    double x1_hat[2], x2_hat[2], x3_hat[2]; /**< slow observer estimates used in this step, for
+                                                the period its torque will act over (horizon)
                                                 [rad, rad/s, rad/s^2] */
     double x2_hat_next[2]; /**< x2_hat predicted for the next step [rad/s]: the rates at which to
                                 evaluate the next step's C_r */
-    int lag;               /**< age of the command the estimate took for the period of the last
-                                echo: 0 in lockstep, 0 or 1 in real time (ufm_ctl_state_t.lag) */
-    double echo_du[2];     /**< acceleration error the plant's echo corrected the estimate for
-                                [rad/s^2] (0: the usual command acted) */
+    double x1_hat_s[2];    /**< x1_hat at the time of the newest sample, before its correction:
+                                x1_hat_s - theta is the observer's innovation [rad] */
+    int lag;               /**< age of the command that acted over the period before the newest
+                                sample: 0 in lockstep, mostly 1 in real time (ufm_ctl_state_t.lag) */
+    int horizon;           /**< periods x1_hat, x2_hat, x3_hat are predicted ahead of the newest
+                                sample (0 in lockstep) */
     double zeta1[2];       /**< measured fast variable xi - xi_bar (eq. 34) */
     double xi_bar[2];      /**< boundary-layer term (eq. 33) */
     double zeta1_hat[2], zeta2_hat[2], zeta3_hat[2]; /**< fast observer estimates used */
