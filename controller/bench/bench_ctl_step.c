@@ -4,7 +4,8 @@
  *    "instr_min": .., "instr_max": .., ...}
  * Timing: 1e6 steps, each timed with CLOCK_MONOTONIC, inputs cycling through scenario-like
  * classes (e = 0 exactly, |e| < sigma and |e| > sigma of both signs, sign flips every step,
- * encoder-noise-sized jitter) over 64 precomputed model-term sets of the rigid arm.
+ * encoder-noise-sized jitter) over 64 precomputed model-term sets of the rigid arm, with the
+ * plant's echo of real time (every command acting one period after its step).
  * Instructions: the program re-runs itself under valgrind --tool=callgrind with collection
  * limited to ufm_ctl_step (--toggle-collect) and a stats dump after every step, so each of the
  * 120 counted steps (all classes, after 500 warm-up steps) gives its own exact count; min/max
@@ -127,7 +128,14 @@ static void make_input(rig_t *r, long k, ufm_ctl_input_t *in)
     const double t = fmod(k * 1e-3, 2.0 * PI);
     ufm_ctl_ref_t ref;
     ufm_ctl_reference(&r->p.ref, t, &ref);
+    *in = (ufm_ctl_input_t){0};
     in->t = t;
+    /* every sample fresh, the plant one period behind as in real time: the law's estimate is
+     * predicted over one period. Each period a sample comes late adds one model step (two
+     * hosm_predict calls), at most UFM_CTL_MAX_SKIP of them. */
+    in->sample_gap = 1;
+    in->applied_lag = 1;
+    in->echo_shift = 2;
     in->theta[0] = ref.theta[0] + e_offset(k, 0, r->p.anfsmc.sigma);
     in->theta[1] = ref.theta[1] + e_offset(k + 5, 1, r->p.anfsmc.sigma);
     in->q[0] = 2e-4 * sin(0.17 * k);

@@ -77,6 +77,15 @@ static void model_accel(const double Minv[2][2], const ufm_slow_terms_t *st, con
     ufm_mul2(Minv, rhs, u);
 }
 
+/* The model acceleration of the command of that age: older than any step since init, none
+ * (u_none, zero torque); older than the history, the oldest kept. */
+static const double *u_of_age(const ufm_ctl_state_t *x, int age, const double u_none[2])
+{
+    if (age < x->n_hist)
+        return x->u_hist[age];
+    return x->n_hist == UFM_CTL_HIST ? x->u_hist[UFM_CTL_HIST - 1] : u_none;
+}
+
 static ufm_ctl_status_t fail(ufm_ctl_output_t *out, ufm_ctl_status_t st)
 {
     out->tau[0] = out->tau[1] = 0.0;
@@ -150,7 +159,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         n.since = 0;
     } else if (!in->theta_stale) {
         int a = -1;
-        if (!in->theta_stale && in->skipped == 0 && in->applied_lag >= 0 && in->applied_lag < UFM_CTL_LAG_MAX) {
+        if (in->skipped == 0 && in->applied_lag >= 0 && in->applied_lag < UFM_CTL_LAG_MAX) {
             n.shifts[n.shift_next] = in->echo_shift;
             n.shift_next = (n.shift_next + 1) % UFM_CTL_LAG_WINDOW;
             if (n.n_shifts < UFM_CTL_LAG_WINDOW)
@@ -186,7 +195,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
             gap = UFM_CTL_MAX_SKIP;
         for (int r = gap - 1; r >= 0; --r) {
             const int age = r == 0 ? n.lag : (n.base + r > held_for ? n.base + r - held_for : 0);
-            const double *ua = age < n.n_hist ? n.u_hist[age] : (n.n_hist == UFM_CTL_HIST ? n.u_hist[UFM_CTL_HIST - 1] : u_none);
+            const double *ua = u_of_age(&n, age, u_none);
             for (int i = 0; i < 2; ++i) {
                 if (r == gap - 1)
                     ufm_hosm_step(&g, &lim, &n.obs[i], dt, n.theta_s[i], ua[i]);
@@ -207,7 +216,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
     ufm_hosm_t pr[2] = {n.obs[0], n.obs[1]};
     for (int r = 0; r < horizon; ++r) {
         const int age = horizon - 1 - r;
-        const double *ua = age < n.n_hist ? n.u_hist[age] : (n.n_hist == UFM_CTL_HIST ? n.u_hist[UFM_CTL_HIST - 1] : u_none);
+        const double *ua = u_of_age(&n, age, u_none);
         for (int i = 0; i < 2; ++i) {
             if (r == 0)
                 ufm_hosm_step(&g, &lim, &pr[i], dt, n.theta_s[i], ua[i]);
