@@ -16,6 +16,13 @@ int64_t ufm_mono_ns(void)
     return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
+void ufm_busy_wait_ns(int64_t ns)
+{
+    const int64_t until = ufm_mono_ns() + ns;
+    while (ufm_mono_ns() < until) {
+    }
+}
+
 int64_t ufm_real_ns(void)
 {
     struct timespec ts;

@@ -457,13 +457,6 @@ static void heartbeat(proc_t *p, long long cycle)
     ufm_can_bus_send(p->bus, &f);
 }
 
-static void busy_stall(double seconds)
-{
-    int64_t until = ufm_mono_ns() + (int64_t)(seconds * 1e9);
-    while (ufm_mono_ns() < until) {
-    }
-}
-
 static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_info_t *ci, int64_t period,
                            int32_t injected_ns)
 {
@@ -534,14 +527,19 @@ static int run(proc_t *p)
         if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) {
             /* counted by their rolling counter: a lost sample still counts */
             const uint8_t c = p->mb.counter[UFM_MSG_JOINTS];
-            /* A gap the cycles since the last sample cannot explain, late frames bunching up
-             * included, is a wrong counter (a sender's fault): the periods are counted by the
-             * cycles instead, or every later echo would be taken for a delay that changed. */
+            /* Periods since the sample before: the counters' difference, taken modulo 16 as
+             * near the cycles since as it comes. One the cycles cannot explain, late frames
+             * bunching up included, is a wrong counter (a sender's fault): the cycles count
+             * then, or every later echo would be taken for a delay that changed. */
             const long long since = p->have_sample ? cycle - p->sample_cycle : 1;
-            int gap = (c - p->sample_counter) & 0x0F;
-            if (gap == 0 || gap > since + UFM_SAMPLE_GAP_SLACK)
-                gap = since < 1 ? 1 : (since > 15 ? 15 : (int)since);
-            p->sample_gap = gap;
+            long long gap = (c - p->sample_counter) & 0x0F;
+            while (gap + 8 < since)
+                gap += 16;
+            if (gap == 0 || llabs(gap - since) > UFM_SAMPLE_GAP_SLACK)
+                gap = since < 1 ? 1 : since;
+            if (gap > UFM_CTL_MAX_SKIP)
+                gap = UFM_CTL_MAX_SKIP;
+            p->sample_gap = (int)gap;
             p->sample_index += gap;
             p->sample_cycle = cycle;
             p->have_sample = 1;
@@ -556,7 +554,7 @@ static int run(proc_t *p)
         /* Counted in stalls, not cycle numbers: the skip policy jumps over cycle indices. */
         int32_t injected_ns = 0;
         if (p->cli.stall_cycle >= 0 && cycle >= p->cli.stall_cycle && p->stalls_done < p->cli.stall_count) {
-            busy_stall(p->cli.stall_periods * p->cfg.ctl.dt);
+            ufm_busy_wait_ns((int64_t)(p->cli.stall_periods * p->cfg.ctl.dt * 1e9));
             p->stalls_done++;
             injected_ns = (int32_t)llround(p->cli.stall_periods * p->cfg.ctl.dt * 1e9);
         }

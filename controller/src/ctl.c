@@ -185,16 +185,21 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         }
         /* From the last sample to this one, period by period: the correction by the last
          * sample, then the model. Counted back from this sample, period r had the command of
-         * age base + r, the period before the sample (r = 0) the echo's. After `skipped`
-         * releases without a command the plant held the newest over the periods whose usual
-         * command would have come from them: age base + r - skipped, at least 0. */
+         * age base + r, the period before the sample (r = 0) the echo's. An echo j periods
+         * older than usual is a command the plant held since its usual period: it acted over
+         * the j periods before too (the commands after it lost, or the plant's own stall made
+         * up under it - measured: taking the usual ones there left the observer 2-4 mrad off
+         * after each stall of 5 periods, 0.03 rad after 40). After `skipped` releases without
+         * a command the plant held the newest over the periods whose usual command would have
+         * come from them: age base + r - skipped, at least 0. */
         const int held_for = periods - 1;
         n.lag = a >= 0 ? a : (n.base > held_for ? n.base - held_for : 0);
+        const int held_j = n.lag - n.base;
         int gap = in->sample_gap > 0 ? in->sample_gap : n.since;
         if (gap > UFM_CTL_MAX_SKIP)
             gap = UFM_CTL_MAX_SKIP;
         for (int r = gap - 1; r >= 0; --r) {
-            const int age = r == 0 ? n.lag : (n.base + r > held_for ? n.base + r - held_for : 0);
+            const int age = r <= held_j || r == 0 ? n.lag : (n.base + r > held_for ? n.base + r - held_for : 0);
             const double *ua = u_of_age(&n, age, u_none);
             for (int i = 0; i < 2; ++i) {
                 if (r == gap - 1)

@@ -47,6 +47,10 @@ struct Cli {
     double duration = -1.0;
     int no_rt = 0;
     long long seed = -1;
+    long long stall_step = -1;  // test hook: from this step on ...
+    double stall_periods = 0;   // ... stall this many periods (busy, in the loop) ...
+    long long stall_count = 1;  // ... this many times ...
+    long long stall_every = 1;  // ... one every this many steps
 };
 
 struct Process {
@@ -68,7 +72,9 @@ void usage(std::FILE *to)
                  "  --duration S     simulated seconds to run (default: [scenario] duration)\n"
                  "  --seed N         sensor error seed (default: [sensors] seed)\n"
                  "  --lcm-url URL    LCM provider for telemetry\n"
-                 "  --no-rt          do not ask for SCHED_FIFO, affinity or mlockall\n");
+                 "  --no-rt          do not ask for SCHED_FIFO, affinity or mlockall\n"
+                 "  --inject-stall S:P[:N[:E]]  test hook (real time): from step S on, N stalls (default 1)\n"
+                 "                   of P periods, one every E steps (default 1), busy in the loop\n");
 }
 
 int parse_cli(int argc, char **argv, Cli *c)
@@ -78,8 +84,9 @@ int parse_cli(int argc, char **argv, Cli *c)
         {"model", required_argument, nullptr, 'm'},  {"lockstep", no_argument, nullptr, 'l'},
         {"duration", required_argument, nullptr, 'd'}, {"seed", required_argument, nullptr, 's'},
         {"lcm-url", required_argument, nullptr, 'u'}, {"no-rt", no_argument, nullptr, 'n'},
+        {"inject-stall", required_argument, nullptr, 'S'},
         {"help", no_argument, nullptr, 'h'},          {nullptr, 0, nullptr, 0}};
-    for (int o; (o = getopt_long(argc, argv, "c:b:m:ld:s:u:nh", opts, nullptr)) != -1;) {
+    for (int o; (o = getopt_long(argc, argv, "c:b:m:ld:s:u:nhS:", opts, nullptr)) != -1;) {
         char *end = nullptr;
         switch (o) {
         case 'c': c->config = optarg; break;
@@ -106,6 +113,17 @@ int parse_cli(int argc, char **argv, Cli *c)
             }
             break;
         case 'u': c->lcm_url = optarg; break;
+        case 'S': {
+            char tail = 0;
+            const int n = std::sscanf(optarg, "%lld:%lf:%lld:%lld%c", &c->stall_step, &c->stall_periods,
+                                      &c->stall_count, &c->stall_every, &tail);
+            if (n < 2 || n > 4 || c->stall_step < 0 || !(c->stall_periods > 0) || !(c->stall_periods < 1000) ||
+                c->stall_count < 1 || c->stall_every < 1) {
+                std::fprintf(stderr, "ufm_plant: --inject-stall needs STEP:PERIODS[:COUNT[:EVERY]], got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        }
         case 'n': c->no_rt = 1; break;
         case 'h': usage(stdout); return 1;
         default: usage(stderr); return 2;
@@ -209,15 +227,18 @@ void resend_sensors(Plant *p)
 // 100 and in the 3 periods after the brakes changed (the controller must know when the arm is
 // held: its observers predict motion under the torque it sends). The status goes first: its
 // sim_time is the mission clock the controller's reference and carrier model run on, and the
-// set it belongs to must find it there.
-void send_sensors(Plant *p)
+// set it belongs to must find it there. A set owed for a period made up after a stall (late)
+// holds the samples only: its status would set the controller's mission clock that many periods
+// back (measured: 5 ms behind the plant after a stall of 5 periods), and navigation goes on its
+// own schedule.
+void send_sensors(Plant *p, bool owed = false)
 {
     p->n_set = 0;
     ufm_plant_sensed_t s;
     ufm_plant_sense(p->plant, &s);
-    // One counter value per set sent, not per period: periods made up after a stall send no set,
-    // and must not look like lost (or, 13-15 of them, late) frames. In lockstep every period
-    // sends one set, so the counter is the step's.
+    // One counter value per set: every period sends one (those made up after a stall too, late),
+    // so the counter counts periods without a jump the receiver would take for lost (or, 13-15
+    // of them, late) frames.
     const uint8_t c = static_cast<uint8_t>(p->sets++ & 0x0F);
     p->set_counter = c;
     ufm_can_frame_t f;
@@ -225,7 +246,7 @@ void send_sensors(Plant *p)
         p->brakes_told = p->brakes;
         p->status_repeats = 3;
     }
-    if (p->step >= p->next_status || p->status_repeats > 0) {
+    if (!owed && (p->step >= p->next_status || p->status_repeats > 0)) {
         if (p->step >= p->next_status)
             p->next_status = (p->step / 100 + 1) * 100;
         if (p->status_repeats > 0)
@@ -245,7 +266,7 @@ void send_sensors(Plant *p)
     ufm_msg_strain_t st = {{s.strain[0], s.strain[1]}, 3};
     ufm_can_encode_strain(&st, c, &f);
     p->set[p->n_set++] = f;
-    if (p->step >= p->next_nav) {
+    if (!owed && p->step >= p->next_nav) {
         p->next_nav = (p->step / 10 + 1) * 10;
         ufm_msg_carrier_pose_t pose = {s.pose[0], s.pose[1], s.pose[2], 1};
         ufm_can_encode_carrier_pose(&pose, p->nav_counter, &f);
@@ -376,16 +397,27 @@ int run_realtime(Plant *p, double dt, long long n_steps)
     const int64_t timeout = std::llround(p->proc.torque_timeout * 1e9);
     int watchdog = 1;  // no command yet: brakes until the first one
     p->brakes = 1;
+    long long stalls_done = 0, next_stall = p->cli.stall_step;
     for (p->step = 0; p->step < n_steps && !g_stop; ++p->step) {
         ufm_cycle_info_t ci;
         ufm_period_wait(&per, &ci);
+        int32_t injected_ns = 0;
+        if (next_stall >= 0 && p->step >= next_stall && stalls_done < p->cli.stall_count) {
+            injected_ns = static_cast<int32_t>(std::llround(p->cli.stall_periods * static_cast<double>(period)));
+            ufm_busy_wait_ns(injected_ns);
+            ++stalls_done;
+            next_stall = p->step + p->cli.stall_every;  // the next wait reports the releases it took
+        }
         // Releases this loop skipped (a stall of this process or of the machine) passed for the
         // arm too: a real plant does not stop. They are made up first, under the torque and
-        // brakes held, so that the physics and the mission clock stay with the wall clock (the
-        // controller, told of its own skips, predicts through them on that basis); they send no
-        // sensor frames. Bounded: kMaxCatchUp.
+        // brakes held, so that the physics and the mission clock stay with the wall clock, and
+        // each sends the sensor set it owes, late: the controller counts periods by the joint
+        // frames' counter (its observer follows the samples' time; one set for all of them had
+        // it K periods behind the arm after a stall of K, the law's prediction short by as
+        // many). Bounded: kMaxCatchUp.
         constexpr int kMaxCatchUp = 64;
         for (int k = 0; k < std::min(ci.skipped, kMaxCatchUp) && p->step + 1 < n_steps; ++k) {
+            send_sensors(p, true);
             if (advance(p, dt) != 0)
                 return 1;
             publish_truth(p, ci.deadline_ns - (ci.skipped - k) * period);
@@ -421,6 +453,7 @@ int run_realtime(Plant *p, double dt, long long n_steps)
         lt.exec_ns = static_cast<int32_t>(ci.exec_ns);
         lt.skipped = ci.skipped;
         lt.miss_cause = static_cast<int8_t>(ci.miss);
+        lt.injected_stall_ns = injected_ns;
         lt.misses_wakeup = per.misses_wakeup;
         lt.misses_exec = per.misses_exec;
         ufm_tel_timing(p->tel, &lt);

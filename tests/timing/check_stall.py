@@ -8,7 +8,11 @@ network namespace). Asserts behaviour, never an absolute latency:
   3. one stall of 30 periods, beyond both watchdogs (20 ms): the plant's command watchdog puts the
      brakes on, the controller enters its safe state for the stall (not for a diverged estimate:
      predicting through the gap would follow an arm that did not move), both leave their safe
-     states once and tracking recovers.
+     states once and tracking recovers;
+  4. the plant's loop stalls 40 times for 5 periods (one every 50 steps): it makes the periods
+     up and sends the sensor sets it owes (no joint frame lost at the controller), the
+     controller's observer follows the samples' time: no diverged estimate, no safe state,
+     joint error after 1 s below 0.01 rad.
 Late wake-ups caused by the operating system may add wake-up misses, and on this virtual machine
 the host can also take the CPU away in the middle of a cycle (cyclictest sees stalls of up to
 8 ms), which the guest cannot tell from our own execution; such misses in cycles without an
@@ -27,12 +31,12 @@ sys.path.insert(0, str(ROOT / "tools"))
 from analyze import read_log, safe_entries, series  # noqa: E402
 from checks import report  # noqa: E402
 
-EV_SAFE_ENTERED, EV_SAFE_LEFT, EV_DEADLINE_MISS, EV_COMMAND_TIMEOUT = 3, 4, 5, 7
+EV_SAFE_ENTERED, EV_SAFE_LEFT, EV_DEADLINE_MISS, EV_COMMAND_TIMEOUT, EV_ESTIMATE = 3, 4, 5, 7, 19
 
 
-def run(build, out, stall, extra=()):
+def run(build, out, stall, extra=(), node="controller"):
     cmd = [sys.executable, str(ROOT / "tools" / "run_stack.py"), "--build-dir", build, "--out", str(out),
-           "--model", "amm", "--duration", "3", "--quiet", f"--controller-arg=--inject-stall={stall}"]
+           "--model", "amm", "--duration", "3", "--quiet", f"--{node}-arg=--inject-stall={stall}"]
     cmd += [f"--controller-arg={x}" for x in extra]
     r = subprocess.run(cmd, capture_output=True, text=True)
     return r.returncode, read_log(str(out / "telemetry.lcmlog"))
@@ -127,6 +131,25 @@ def main() -> int:
                    len(entered) == 1 + max(machine, 0) and causes[0].startswith("control loop stalled")))
     checks.append(("beyond: every safe state left", len(left) == len(entered)))
     checks.append((f"beyond: tracking recovers ({e3:.4f} rad)", e3 < 0.05))
+    # 4. the plant's loop stalls: 40 times 5 periods, one every 50 steps from 0.5 s on
+    rc, lg = run(build, out / "plant", "500:5:40:50", node="plant")
+    ev = lg["UFM_EVENTS"]
+    ptim = lg["UFM_TIMING_PLANT"]
+    made_up = sum(m.skipped for m in ptim if m.cycle >= 500)
+    ctl_bus = [b for b in lg["UFM_BUS_STATS"] if b.node == "controller"]
+    lost = ctl_bus[-1].rx_lost if ctl_bus else -1
+    machine = machine_stalls(lg, "plant")
+    entered = [e for e in ev if e.node == "controller" and e.code == EV_SAFE_ENTERED]
+    diverged = [e for e in ev if e.node == "controller" and e.code == EV_ESTIMATE]
+    e4 = late_error(lg, 1.0)
+    print(f"plant: exit {rc}, periods made up after its stalls {made_up}, joint frames lost at the controller "
+          f"{lost}, safe entered {len(entered)}, diverged {len(diverged)}, max joint error after 1 s {e4:.4f} rad")
+    checks.append(("plant: run exits 0", rc == 0))
+    checks.append((f"plant: its stalls were made up ({made_up} periods, at least 160)", made_up >= 160))
+    checks.append((f"plant: it sent the sensor sets it owed (no frame lost at the controller: {lost})", lost == 0))
+    checks.append(("plant: no diverged estimate", not diverged))
+    checks.append(("plant: no safe state but for a stall of the machine", len(entered) == machine))
+    checks.append((f"plant: tracking as without the stalls ({e4:.4f} rad, below 0.01)", e4 < 0.01))
     return report(checks)
 
 

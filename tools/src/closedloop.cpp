@@ -317,17 +317,21 @@ int main(int argc, char **argv)
             break;
         }
         const ufm_ctl_output_t &o = core.out;
+        // The reference at this period's time (the law's own is for the period its torque acts
+        // over, which can be later).
+        ufm_ctl_ref_t rt;
+        ufm_ctl_reference(&ccfg.ctl.ref, t, &rt);
         double ee_ref[2], q_meas[2];
-        ufm_ctl_fk(ccfg.ctl.ref.y_joint1, ccfg.arm.l1, ccfg.arm.l2, o.ref.theta, ee_ref);
+        ufm_ctl_fk(ccfg.ctl.ref.y_joint1, ccfg.arm.l1, ccfg.arm.l2, rt.theta, ee_ref);
         ufm_ctl_core_q(&core, se.strain, q_meas);
         std::fprintf(f, "%.6f,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
                         "%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
                         "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%d,%ld\n",
-                     t, o.ref.theta[0], o.ref.theta[1], tr.theta[0], tr.theta[1], ee_ref[0], ee_ref[1],
+                     t, rt.theta[0], rt.theta[1], tr.theta[0], tr.theta[1], ee_ref[0], ee_ref[1],
                      tr.ee_task[0], tr.ee_task[1], tr.w_tip, tr.q[0], tr.q[1], tau[0], tau[1], o.tau_slow[0],
                      o.tau_slow[1], o.tau_fast[0], o.tau_fast[1], o.x1_hat[0], o.x1_hat[1], o.x2_hat[0],
                      o.x2_hat[1], o.x3_hat[0], o.x3_hat[1], o.K1[0], o.K1[1], o.s[0], o.s[1],
-                     o.ref.dtheta[0], o.ref.dtheta[1], tr.dtheta[0], tr.dtheta[1], o.zeta1_hat[0],
+                     rt.dtheta[0], rt.dtheta[1], tr.dtheta[0], tr.dtheta[1], o.zeta1_hat[0],
                      o.zeta2_hat[0], o.zeta1_hat[1], o.zeta2_hat[1], q_meas[0], q_meas[1], se.theta[0],
                      se.theta[1], o.zeta1[0], o.zeta1[1], o.xi_bar[0], o.xi_bar[1], o.x1_hat_s[0], o.x1_hat_s[1], o.horizon, used);
         cmd[k % kRing][0] = tau[0];

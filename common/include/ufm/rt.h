@@ -17,6 +17,10 @@ int64_t ufm_mono_ns(void);
 /** CLOCK_REALTIME now [ns] (the clock CAN receive timestamps use). */
 int64_t ufm_real_ns(void);
 
+/** Spin for @p ns nanoseconds of the monotonic clock (the stall test hooks of both processes:
+ *  busy inside the loop, as an overrun of its work would be). */
+void ufm_busy_wait_ns(int64_t ns);
+
 /** What to ask of the scheduler for the calling thread. */
 typedef struct {
     int fifo_priority; /**< 1..99 for SCHED_FIFO; 0 keeps the default scheduler */
