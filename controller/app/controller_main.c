@@ -554,9 +554,9 @@ static int run(proc_t *p)
         /* Counted in stalls, not cycle numbers: the skip policy jumps over cycle indices. */
         int32_t injected_ns = 0;
         if (p->cli.stall_cycle >= 0 && cycle >= p->cli.stall_cycle && p->stalls_done < p->cli.stall_count) {
-            ufm_busy_wait_ns((int64_t)(p->cli.stall_periods * p->cfg.ctl.dt * 1e9));
-            p->stalls_done++;
             injected_ns = (int32_t)llround(p->cli.stall_periods * p->cfg.ctl.dt * 1e9);
+            ufm_busy_wait_ns(injected_ns);
+            p->stalls_done++;
         }
         double tau[2];
         uint8_t mode;

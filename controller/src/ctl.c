@@ -86,6 +86,19 @@ static const double *u_of_age(const ufm_ctl_state_t *x, int age, const double u_
     return x->n_hist == UFM_CTL_HIST ? x->u_hist[UFM_CTL_HIST - 1] : u_none;
 }
 
+/* One period of the slow observer, both joints: corrected by the samples f (the Livne-Levant
+ * step) or, f NULL, the model alone. */
+static void obs_period(const ufm_hosm_gains_t *g, const ufm_hosm_limits_t *lim, ufm_hosm_t z[2], double dt,
+                       const double *f, const double u[2])
+{
+    for (int i = 0; i < 2; ++i) {
+        if (f)
+            ufm_hosm_step(g, lim, &z[i], dt, f[i], u[i]);
+        else
+            ufm_hosm_predict(lim, &z[i], dt, u[i]);
+    }
+}
+
 static ufm_ctl_status_t fail(ufm_ctl_output_t *out, ufm_ctl_status_t st)
 {
     out->tau[0] = out->tau[1] = 0.0;
@@ -200,13 +213,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
             gap = UFM_CTL_MAX_SKIP;
         for (int r = gap - 1; r >= 0; --r) {
             const int age = r <= held_j || r == 0 ? n.lag : (n.base + r > held_for ? n.base + r - held_for : 0);
-            const double *ua = u_of_age(&n, age, u_none);
-            for (int i = 0; i < 2; ++i) {
-                if (r == gap - 1)
-                    ufm_hosm_step(&g, &lim, &n.obs[i], dt, n.theta_s[i], ua[i]);
-                else
-                    ufm_hosm_predict(&lim, &n.obs[i], dt, ua[i]);
-            }
+            obs_period(&g, &lim, n.obs, dt, r == gap - 1 ? n.theta_s : NULL, u_of_age(&n, age, u_none));
         }
         n.theta_s[0] = in->theta[0];
         n.theta_s[1] = in->theta[1];
@@ -219,16 +226,8 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
     if (horizon > UFM_CTL_MAX_SKIP)
         horizon = UFM_CTL_MAX_SKIP;
     ufm_hosm_t pr[2] = {n.obs[0], n.obs[1]};
-    for (int r = 0; r < horizon; ++r) {
-        const int age = horizon - 1 - r;
-        const double *ua = u_of_age(&n, age, u_none);
-        for (int i = 0; i < 2; ++i) {
-            if (r == 0)
-                ufm_hosm_step(&g, &lim, &pr[i], dt, n.theta_s[i], ua[i]);
-            else
-                ufm_hosm_predict(&lim, &pr[i], dt, ua[i]);
-        }
-    }
+    for (int r = 0; r < horizon; ++r)
+        obs_period(&g, &lim, pr, dt, r == 0 ? n.theta_s : NULL, u_of_age(&n, horizon - 1 - r, u_none));
     double x1h[2], x2h[2], x3h[2], e[2], ed[2], x2n[2];
     for (int i = 0; i < 2; ++i) {
         x1h[i] = pr[i].z0;
@@ -405,14 +404,10 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
      * by age and used when the period this torque acts over is propagated (stage 3). */
     double u[2];
     model_accel(Minv, st, tau, u);
-    for (int i = 0; i < 2; ++i) {
-        ufm_hosm_t nx = pr[i];
-        if (horizon == 0)
-            ufm_hosm_step(&g, &lim, &nx, dt, n.theta_s[i], u[i]);
-        else
-            ufm_hosm_predict(&lim, &nx, dt, u[i]);
-        x2n[i] = nx.z1;
-    }
+    ufm_hosm_t nx[2] = {pr[0], pr[1]};
+    obs_period(&g, &lim, nx, dt, horizon == 0 ? n.theta_s : NULL, u);
+    x2n[0] = nx[0].z1;
+    x2n[1] = nx[1].z1;
 
     double zh[3][2] = {{0.0, 0.0}, {0.0, 0.0}, {0.0, 0.0}};
     if (p->fast.enabled) {

@@ -59,6 +59,13 @@ int parse_count(const char *s, const char *flag, long lo, long hi, long *v)
     return 0;
 }
 
+// The next output of a xorshift64* generator.
+uint64_t xorshift64s(uint64_t &rng)
+{
+    rng ^= rng >> 12, rng ^= rng << 25, rng ^= rng >> 27;
+    return rng * 2685821657736338717ULL;
+}
+
 // Delays of 0..n periods, uniform, in order: a frame never arrives before the one ahead of it.
 struct Jitter {
     uint64_t rng;
@@ -66,10 +73,8 @@ struct Jitter {
     long arrival(long k)
     {
         long d = 0;
-        if (n > 0) {
-            rng ^= rng >> 12, rng ^= rng << 25, rng ^= rng >> 27;
-            d = static_cast<long>(((rng * 2685821657736338717ULL) >> 33) % static_cast<uint64_t>(n + 1));
-        }
+        if (n > 0)
+            d = static_cast<long>((xorshift64s(rng) >> 33) % static_cast<uint64_t>(n + 1));
         last = k + d > last ? k + d : last;
         return last;
     }
@@ -85,8 +90,7 @@ struct Drops {
     bool next(long k)
     {
         if (p > 0.0 && k > 0 && left == 0) {
-            rng ^= rng >> 12, rng ^= rng << 25, rng ^= rng >> 27;
-            if (static_cast<double>((rng * 2685821657736338717ULL) >> 11) * 0x1.0p-53 < p)
+            if (static_cast<double>(xorshift64s(rng) >> 11) * 0x1.0p-53 < p)
                 left = burst;
         }
         if (left == 0)
