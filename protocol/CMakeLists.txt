@@ -18,8 +18,10 @@ add_library(ufm_protocol STATIC src/can_protocol.c src/can_bus.c src/can_mailbox
 target_sources(ufm_protocol PRIVATE src/can_fault.c)
 # Counters to fault reports (ufm/can_watch.h), used by both processes.
 target_sources(ufm_protocol PRIVATE src/can_watch.c)
+# The in-memory wire for virtual-time tests of two nodes in one process (ufm/can_mem.h).
+target_sources(ufm_protocol PRIVATE src/can_mem.c)
 ufm_target_defaults(ufm_protocol)
 target_include_directories(ufm_protocol PUBLIC include PRIVATE ${gen})
-target_link_libraries(ufm_protocol PUBLIC m)
+target_link_libraries(ufm_protocol PUBLIC ufm_clock m)
 set_target_properties(ufm_protocol PROPERTIES POSITION_INDEPENDENT_CODE ON)
 set(UFM_DBC ${dbc} CACHE INTERNAL "the CAN protocol definition")

@@ -16,13 +16,6 @@ int64_t ufm_mono_ns(void)
     return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
-void ufm_busy_wait_ns(int64_t ns)
-{
-    const int64_t until = ufm_mono_ns() + ns;
-    while (ufm_mono_ns() < until) {
-    }
-}
-
 int64_t ufm_real_ns(void)
 {
     struct timespec ts;
@@ -84,33 +77,20 @@ int ufm_rt_setup(const ufm_rt_request_t *req, char *warn, size_t warn_len)
     return got;
 }
 
-void ufm_period_init(ufm_period_t *p, int64_t period_ns, int64_t start_ns)
+void ufm_period_init(ufm_period_t *p, ufm_clock_t *clock, int64_t period_ns, int64_t start_ns)
 {
     memset(p, 0, sizeof *p);
+    p->clock = clock;
     p->period_ns = period_ns;
     p->start_ns = start_ns;
     p->cycle = -1;
-}
-
-static int64_t thread_cpu_ns(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-}
-
-static void sleep_until(int64_t t_ns)
-{
-    struct timespec ts = {.tv_sec = (time_t)(t_ns / 1000000000), .tv_nsec = (long)(t_ns % 1000000000)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
-    }
 }
 
 void ufm_period_wait(ufm_period_t *p, ufm_cycle_info_t *info)
 {
     int64_t next = p->cycle + 1;
     int64_t release = p->start_ns + next * p->period_ns;
-    int64_t now = ufm_mono_ns();
+    int64_t now = ufm_clock_now(p->clock);
     int32_t skipped = 0;
     if (now - release > p->period_ns) {
         /* Too late for `next` and at least one more release: resume at the latest past one. */
@@ -119,9 +99,9 @@ void ufm_period_wait(ufm_period_t *p, ufm_cycle_info_t *info)
         next = latest;
         release = p->start_ns + next * p->period_ns;
     }
-    sleep_until(release);
-    p->wake_ns = ufm_mono_ns();
-    p->wake_cpu_ns = thread_cpu_ns();
+    ufm_clock_sleep_until(p->clock, release);
+    p->wake_ns = ufm_clock_now(p->clock);
+    p->wake_cpu_ns = ufm_clock_cpu(p->clock);
     p->cycle = next;
     p->skipped_total += skipped;
     info->cycle = next;
@@ -135,9 +115,9 @@ void ufm_period_wait(ufm_period_t *p, ufm_cycle_info_t *info)
 
 void ufm_period_end(ufm_period_t *p, ufm_cycle_info_t *info)
 {
-    int64_t end = ufm_mono_ns();
+    int64_t end = ufm_clock_now(p->clock);
     info->exec_ns = end - p->wake_ns;
-    info->exec_cpu_ns = thread_cpu_ns() - p->wake_cpu_ns;
+    info->exec_cpu_ns = ufm_clock_cpu(p->clock) - p->wake_cpu_ns;
     if (end > info->deadline_ns + p->period_ns) {
         if (info->exec_cpu_ns > p->period_ns) {
             info->miss = UFM_MISS_EXEC;

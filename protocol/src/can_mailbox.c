@@ -100,18 +100,15 @@ uint64_t ufm_can_mailbox_repeated(const ufm_can_mailbox_t *mb)
     return n;
 }
 
-int ufm_can_mailbox_drain(ufm_can_mailbox_t *mb, ufm_can_bus_t *bus, int64_t timeout_ns,
-                          int64_t seen_ns[UFM_MSG_COUNT])
+int ufm_can_mailbox_drain(ufm_can_mailbox_t *mb, ufm_can_bus_t *bus, ufm_clock_t *clock,
+                          int64_t timeout_ns, int64_t seen_ns[UFM_MSG_COUNT])
 {
     int n = 0;
     ufm_can_frame_t f;
     while (ufm_can_bus_recv(bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
         const int slot = ufm_can_mailbox_put(mb, &f);
-        if (slot >= 0) {
-            struct timespec ts;
-            clock_gettime(CLOCK_MONOTONIC, &ts);
-            seen_ns[slot] = (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
-        }
+        if (slot >= 0)
+            seen_ns[slot] = ufm_clock_now(clock);
         ++n;
     }
     return n;

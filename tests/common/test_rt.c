@@ -1,7 +1,8 @@
-/* Behaviour (never absolute latency) of the periodic schedule and the SPSC ring: a stall of 3.5
- * periods is one miss caused by execution and two skipped releases, exactly; the loop stays
- * phase-locked; the ring hands over a million records in order across threads and counts what
- * it refuses when full. */
+/* Behaviour (never absolute latency) of the periodic schedule, on a virtual clock: a stall of 3.5
+ * periods is one miss caused by execution and two skipped releases, a late wake-up or a
+ * preemption is the OS's miss, exactly; the loop stays phase-locked; on the real clock only what
+ * no stall of the machine can change. The SPSC ring hands over a million records in order across
+ * threads and counts what it refuses when full. */
 #define _GNU_SOURCE
 #include <check.h>
 #include <pthread.h>
@@ -14,49 +15,37 @@
 #include "ufm/rt.h"
 #include "ufm_check.h"
 
-/* Burn CPU until t: a stall of our own execution (a sleep would be the OS's, not ours). */
-static void busy_until(int64_t t)
-{
-    while (ufm_mono_ns() < t) {
-    }
-}
+/* The schedule on a virtual clock (ufm/clock.h): the loop's own code takes no time, a stall is
+ * ufm_clock_busy, the host's preemptions are scheduled on the clock - every figure exact. */
+enum { P = 1000000, T0 = 1000000000 };
 
-static void sleep_until(int64_t t)
+static void vperiod(ufm_vclock_t *vc, ufm_period_t *p)
 {
-    struct timespec ts = {.tv_sec = (time_t)(t / 1000000000), .tv_nsec = (long)(t % 1000000000)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) != 0) {
-    }
+    ufm_vclock_init(vc, T0);
+    ufm_period_init(p, &vc->base, P, T0 + P);
 }
 
 START_TEST(test_stall_is_counted_and_skipped)
 {
-    /* 20 ms periods: the counts below hold unless the OS wakes us more than 10 ms late. */
-    const int64_t P = 20000000;
+    ufm_vclock_t vc;
     ufm_period_t p;
-    ufm_period_init(&p, P, ufm_mono_ns() + P);
+    vperiod(&vc, &p);
     ufm_cycle_info_t c;
-    int64_t cycles[8];
-    int32_t skipped[8];
-    ufm_miss_cause_t miss[8];
+    const int64_t want_cycles[8] = {0, 1, 2, 5, 6, 7, 8, 9};
     for (int i = 0; i < 8; ++i) {
         ufm_period_wait(&p, &c);
-        if (i == 2)
-            busy_until(c.deadline_ns + 7 * P / 2); /* the injected stall */
-        ufm_period_end(&p, &c);
-        cycles[i] = c.cycle;
-        skipped[i] = c.skipped;
-        miss[i] = c.miss;
+        ck_assert_int_eq(c.cycle, want_cycles[i]);
         ck_assert_int_eq(c.deadline_ns, p.start_ns + c.cycle * P); /* phase-locked */
-        ck_assert_int_ge(c.latency_ns, 0);
+        /* The cycle after the stall wakes at once, 0.5 periods into release 5. */
+        ck_assert_int_eq(c.latency_ns, i == 3 ? P / 2 : 0);
+        ck_assert_int_eq(c.skipped, i == 3 ? 2 : 0);
+        if (i == 2)
+            ufm_clock_busy(&vc.base, 7 * P / 2); /* the injected stall */
+        ufm_period_end(&p, &c);
+        ck_assert_int_eq(c.exec_ns, i == 2 ? 7 * P / 2 : 0);
+        ck_assert_int_eq(c.exec_cpu_ns, i == 2 ? 7 * P / 2 : 0);
+        ck_assert_int_eq(c.miss, i == 2 ? UFM_MISS_EXEC : UFM_MISS_NONE);
     }
-    const int64_t want_cycles[8] = {0, 1, 2, 5, 6, 7, 8, 9};
-    for (int i = 0; i < 8; ++i)
-        ck_assert_int_eq(cycles[i], want_cycles[i]);
-    ck_assert_int_eq(miss[2], UFM_MISS_EXEC);
-    ck_assert_int_eq(skipped[3], 2);
-    for (int i = 0; i < 8; ++i)
-        if (i != 2)
-            ck_assert_int_eq(miss[i], UFM_MISS_NONE);
     ck_assert_int_eq(p.misses_exec, 1);
     ck_assert_int_eq(p.misses_wakeup, 0);
     ck_assert_int_eq(p.skipped_total, 2);
@@ -65,23 +54,95 @@ END_TEST
 
 START_TEST(test_late_wakeup_is_not_blamed_on_exec)
 {
-    /* A cycle that starts 0.9 periods late and works 0.2 periods overruns by the OS's fault. */
-    const int64_t P = 20000000;
+    /* Off the CPU from release 1 for 0.9 periods, then 0.2 periods of work: the OS's miss. */
+    ufm_vclock_t vc;
     ufm_period_t p;
-    ufm_period_init(&p, P, ufm_mono_ns() + P);
+    vperiod(&vc, &p);
+    ck_assert_int_eq(ufm_vclock_preempt(&vc, T0 + 2 * P, 9 * P / 10), 0);
     ufm_cycle_info_t c;
     ufm_period_wait(&p, &c);
     ufm_period_end(&p, &c);
-    sleep_until(p.start_ns + P + 9 * P / 10); /* we come back to wait 0.9 P after release 1 */
-    ufm_period_wait(&p, &c);                  /* release 1 is past, not by a full period */
+    ufm_period_wait(&p, &c);
     ck_assert_int_eq(c.cycle, 1);
     ck_assert_int_eq(c.skipped, 0);
-    ck_assert_int_ge(c.latency_ns, 9 * P / 10);
-    busy_until(p.wake_ns + P / 5);
+    ck_assert_int_eq(c.latency_ns, 9 * P / 10);
+    ufm_clock_busy(&vc.base, P / 5);
     ufm_period_end(&p, &c);
     ck_assert_int_eq(c.miss, UFM_MISS_WAKEUP);
     ck_assert_int_eq(p.misses_wakeup, 1);
     ck_assert_int_eq(p.misses_exec, 0);
+    ufm_period_wait(&p, &c); /* release 2 was 0.1 periods ago: run it, late, skip nothing */
+    ck_assert_int_eq(c.cycle, 2);
+    ck_assert_int_eq(c.latency_ns, P / 10);
+    ck_assert_int_eq(c.skipped, 0);
+}
+END_TEST
+
+START_TEST(test_preemption_is_not_blamed_on_exec)
+{
+    /* Preempted inside the cycle's work for 1.5 periods: the wall time is long, the CPU time
+     * short, the miss the OS's. */
+    ufm_vclock_t vc;
+    ufm_period_t p;
+    vperiod(&vc, &p);
+    ck_assert_int_eq(ufm_vclock_preempt(&vc, T0 + P + P / 10, 3 * P / 2), 0);
+    ufm_cycle_info_t c;
+    ufm_period_wait(&p, &c);
+    ufm_clock_busy(&vc.base, P / 5);
+    ufm_period_end(&p, &c);
+    ck_assert_int_eq(c.miss, UFM_MISS_WAKEUP);
+    ck_assert_int_eq(c.exec_ns, P / 5 + 3 * P / 2);
+    ck_assert_int_eq(c.exec_cpu_ns, P / 5);
+    ufm_period_wait(&p, &c); /* now 1.7 periods after release 0: release 1 runs 0.7 late */
+    ck_assert_int_eq(c.cycle, 1);
+    ck_assert_int_eq(c.latency_ns, 7 * P / 10);
+}
+END_TEST
+
+START_TEST(test_vclock_preemptions)
+{
+    ufm_vclock_t vc;
+    ufm_vclock_init(&vc, 0);
+    ck_assert_int_eq(ufm_vclock_preempt(&vc, 100, 50), 0);
+    ck_assert_int_eq(ufm_vclock_preempt(&vc, 20, 10), 0);       /* kept sorted */
+    ck_assert_int_eq(ufm_vclock_preempt(&vc, 120, 10), -1);     /* overlaps [100, 150) */
+    ck_assert_int_eq(ufm_vclock_preempt(&vc, 95, 10), -1);
+    ck_assert_int_eq(ufm_vclock_preempt(&vc, 150, 0), -1);      /* empty */
+    ck_assert_int_eq(ufm_vclock_wake(&vc, 110), 150);
+    ck_assert_int_eq(ufm_vclock_wake(&vc, 99), 99);
+    ufm_clock_busy(&vc.base, 30); /* 0..20 work, 20..30 preempted, 30..40 work */
+    ck_assert_int_eq(ufm_clock_now(&vc.base), 40);
+    ck_assert_int_eq(ufm_clock_cpu(&vc.base), 30);
+    ufm_clock_sleep_until(&vc.base, 30); /* past: returns at once */
+    ck_assert_int_eq(ufm_clock_now(&vc.base), 40);
+    ufm_clock_busy(&vc.base, 100); /* 40..100 work, 100..150 preempted, 150..190 work */
+    ck_assert_int_eq(ufm_clock_now(&vc.base), 190);
+    ck_assert_int_eq(ufm_clock_cpu(&vc.base), 130);
+}
+END_TEST
+
+/* The real clock: only what no stall of the machine can change - a busy wait of 3.5 periods ends
+ * after the next release (a miss, of whichever cause) and the releases it overran are skipped,
+ * not run late; the deadlines stay phase-locked. */
+START_TEST(test_real_clock_stall)
+{
+    const int64_t RP = 2000000;
+    ufm_clock_t *clk = ufm_clock_real();
+    ufm_period_t p;
+    ufm_period_init(&p, clk, RP, ufm_clock_now(clk) + RP);
+    ufm_cycle_info_t c;
+    ufm_period_wait(&p, &c);
+    ufm_clock_busy(clk, 7 * RP / 2);
+    ufm_period_end(&p, &c);
+    ck_assert_int_ne(c.miss, UFM_MISS_NONE);
+    ck_assert_int_ge(c.exec_ns, 7 * RP / 2);
+    const int64_t stalled = c.cycle;
+    ufm_period_wait(&p, &c);
+    ck_assert_int_ge(c.skipped, 2);
+    ck_assert_int_eq(c.cycle, stalled + 1 + c.skipped);
+    ck_assert_int_eq(c.deadline_ns, p.start_ns + c.cycle * RP);
+    ck_assert_int_ge(c.latency_ns, 0);
+    ufm_period_end(&p, &c);
 }
 END_TEST
 
@@ -100,22 +161,6 @@ static void *producer(void *arg)
     }
     return NULL;
 }
-
-START_TEST(test_preemption_is_not_blamed_on_exec)
-{
-    /* A cycle that sleeps (as if preempted) for 1.5 periods used almost no CPU: the OS's miss. */
-    const int64_t P = 20000000;
-    ufm_period_t p;
-    ufm_period_init(&p, P, ufm_mono_ns() + P);
-    ufm_cycle_info_t c;
-    ufm_period_wait(&p, &c);
-    sleep_until(c.deadline_ns + 3 * P / 2);
-    ufm_period_end(&p, &c);
-    ck_assert_int_eq(c.miss, UFM_MISS_WAKEUP);
-    ck_assert_int_ge(c.exec_ns, P);
-    ck_assert_int_lt(c.exec_cpu_ns, P / 2);
-}
-END_TEST
 
 START_TEST(test_ring_threads_in_order)
 {
@@ -166,6 +211,8 @@ int main(void)
     tcase_add_test(tc, test_stall_is_counted_and_skipped);
     tcase_add_test(tc, test_late_wakeup_is_not_blamed_on_exec);
     tcase_add_test(tc, test_preemption_is_not_blamed_on_exec);
+    tcase_add_test(tc, test_vclock_preemptions);
+    tcase_add_test(tc, test_real_clock_stall);
     tcase_add_test(tc, test_ring_threads_in_order);
     tcase_add_test(tc, test_ring_full_counts_drops);
     suite_add_tcase(su, tc);

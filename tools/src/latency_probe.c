@@ -60,7 +60,7 @@ static void *run(void *arg)
     if (!p->rt_ok)
         return NULL; /* a probe under the default scheduler would measure itself */
     ufm_period_t per;
-    ufm_period_init(&per, p->period_ns, ufm_mono_ns() + p->period_ns);
+    ufm_period_init(&per, ufm_clock_real(), p->period_ns, ufm_mono_ns() + p->period_ns);
     while (!stop && (p->end_ns == 0 || ufm_mono_ns() < p->end_ns)) {
         ufm_cycle_info_t ci;
         ufm_period_wait(&per, &ci);

@@ -7,6 +7,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "ufm/clock.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -16,10 +18,6 @@ int64_t ufm_mono_ns(void);
 
 /** CLOCK_REALTIME now [ns] (the clock CAN receive timestamps use). */
 int64_t ufm_real_ns(void);
-
-/** Spin for @p ns nanoseconds of the monotonic clock (the stall test hooks of both processes:
- *  busy inside the loop, as an overrun of its work would be). */
-void ufm_busy_wait_ns(int64_t ns);
 
 /** What to ask of the scheduler for the calling thread. */
 typedef struct {
@@ -44,13 +42,14 @@ typedef enum {
     UFM_MISS_EXEC = 2    /**< our own execution took longer than a period */
 } ufm_miss_cause_t;
 
-/** A fixed-rate schedule on absolute CLOCK_MONOTONIC deadlines start + k * period. */
+/** A fixed-rate schedule on absolute deadlines start + k * period of its clock. */
 typedef struct {
+    ufm_clock_t *clock;    /**< the real clock in the processes, a virtual one in tests */
     int64_t period_ns;
     int64_t start_ns;
     int64_t cycle;         /**< index of the current cycle */
     int64_t wake_ns;       /**< when the current cycle woke */
-    int64_t wake_cpu_ns;   /**< the thread's CPU time then (CLOCK_THREAD_CPUTIME_ID) */
+    int64_t wake_cpu_ns;   /**< the thread's CPU time then (ufm_clock_cpu) */
     int64_t misses_wakeup; /**< running counts by cause */
     int64_t misses_exec;
     int64_t skipped_total; /**< periods skipped by the skip policy */
@@ -67,8 +66,8 @@ typedef struct {
     ufm_miss_cause_t miss;
 } ufm_cycle_info_t;
 
-/** Start a schedule whose first release is @p start_ns (e.g. ufm_mono_ns() + period). */
-void ufm_period_init(ufm_period_t *p, int64_t period_ns, int64_t start_ns);
+/** Start a schedule on @p clock whose first release is @p start_ns (e.g. now + period). */
+void ufm_period_init(ufm_period_t *p, ufm_clock_t *clock, int64_t period_ns, int64_t start_ns);
 
 /**
  * Sleep until the next release and fill @p info's cycle, deadline, latency and skipped.

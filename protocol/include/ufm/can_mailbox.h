@@ -10,6 +10,7 @@
 
 #include "ufm/can_bus.h"
 #include "ufm/can_protocol.h"
+#include "ufm/clock.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -63,12 +64,12 @@ uint64_t ufm_can_mailbox_late(const ufm_can_mailbox_t *mb);
 
 /**
  * Everything @p bus has now into @p mb, waiting at most @p timeout_ns for the first frame.
- * @p seen_ns[s] gets the CLOCK_MONOTONIC time slot s last took a frame: the watchdogs' clock
- * (the frames' own stamps are CLOCK_REALTIME, which a clock step would move). Returns the
+ * @p seen_ns[s] gets the time on @p clock (the loop's) slot s last took a frame: the watchdogs'
+ * clock (the frames' own stamps are CLOCK_REALTIME, which a clock step would move). Returns the
  * frames read.
  */
-int ufm_can_mailbox_drain(ufm_can_mailbox_t *mb, ufm_can_bus_t *bus, int64_t timeout_ns,
-                          int64_t seen_ns[UFM_MSG_COUNT]);
+int ufm_can_mailbox_drain(ufm_can_mailbox_t *mb, ufm_can_bus_t *bus, ufm_clock_t *clock,
+                          int64_t timeout_ns, int64_t seen_ns[UFM_MSG_COUNT]);
 
 #ifdef __cplusplus
 }
