@@ -2,6 +2,7 @@
 #include "ufm/can_bus.h"
 
 #include "can_fault_impl.h"
+#include "can_mem_impl.h"
 
 #include <arpa/inet.h>
 #include <errno.h>
@@ -28,7 +29,7 @@
 #define UFM_LB_VERSION 1
 #define UFM_LB_SIZE 28
 
-typedef enum { BUS_SOCKETCAN, BUS_LOOPBACK, BUS_FAULT } bus_kind_t;
+typedef enum { BUS_SOCKETCAN, BUS_LOOPBACK, BUS_FAULT, BUS_MEM } bus_kind_t;
 
 struct ufm_can_bus {
     bus_kind_t kind;
@@ -45,6 +46,8 @@ struct ufm_can_bus {
     size_t n_filter;
     /* fault: every call goes to can_fault.c, which wraps an inner transport */
     ufm_can_fault_t *fault;
+    /* mem: every call goes to can_mem.c, this handle's port on an in-memory wire */
+    ufm_can_mem_port_t *mem;
 };
 
 const char *ufm_bus_strerror(ufm_bus_status_t st)
@@ -248,18 +251,39 @@ void ufm_can_bus_close(ufm_can_bus_t *bus)
     if (bus->fd >= 0)
         close(bus->fd);
     ufm_can_fault_close_(bus->fault);
+    ufm_can_mem_close_(bus->mem);
     free(bus);
 }
 
-int ufm_can_bus_fd(const ufm_can_bus_t *bus) { return bus->fault ? ufm_can_fault_fd_(bus->fault) : bus->fd; }
+ufm_can_bus_t *ufm_can_bus_wrap_mem_(ufm_can_mem_port_t *p)
+{
+    ufm_can_bus_t *b = calloc(1, sizeof *b);
+    if (b) {
+        b->kind = BUS_MEM;
+        b->fd = -1;
+        b->mem = p;
+    }
+    return b;
+}
+
+int ufm_can_bus_fd(const ufm_can_bus_t *bus)
+{
+    if (bus->mem)
+        return -1; /* nothing to poll: frames are there or not at the handle's virtual time */
+    return bus->fault ? ufm_can_fault_fd_(bus->fault) : bus->fd;
+}
 
 const char *ufm_can_bus_name(const ufm_can_bus_t *bus)
 {
+    if (bus->mem)
+        return ufm_can_mem_name_(bus->mem);
     return bus->fault ? ufm_can_fault_name_(bus->fault) : bus->name;
 }
 
 ufm_can_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus)
 {
+    if (bus->mem)
+        return ufm_can_mem_bus_stats_(bus->mem);
     return bus->fault ? ufm_can_fault_bus_stats_(bus->fault) : bus->stats;
 }
 
@@ -269,6 +293,8 @@ ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f)
 {
     if (bus->fault)
         return ufm_can_fault_send_(bus->fault, f);
+    if (bus->mem)
+        return ufm_can_mem_send_(bus->mem, f);
     if (f->dlc > 8 || f->id > CAN_SFF_MASK) {
         bus->stats.tx_failed++;
         return UFM_BUS_E_FRAME;
@@ -416,6 +442,8 @@ ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_
 {
     if (bus->fault)
         return ufm_can_fault_recv_(bus->fault, f, timeout_ns);
+    if (bus->mem)
+        return ufm_can_mem_recv_(bus->mem, f, timeout_ns);
     const int64_t deadline = timeout_ns > 0 ? mono_ns() + timeout_ns : 0;
     for (;;) {
         /* Drain what is already queued first: skipped datagrams must not cost a poll each. */
