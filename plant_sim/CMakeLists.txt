@@ -34,10 +34,16 @@ target_link_libraries(ufm_plant PUBLIC ufm_plant_bullet ufm_model ufm_common PRI
 ufm_target_defaults(ufm_plant)
 set_target_properties(ufm_plant PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-# The plant process: transport and time around ufm_plant.
+# The node: an exchange period of the plant process on a given bus, telemetry and clock.
+add_library(ufm_plant_node STATIC app/plant_node.cpp)
+ufm_target_defaults(ufm_plant_node)
+target_include_directories(ufm_plant_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app)
+target_link_libraries(ufm_plant_node PUBLIC ufm_plant ufm_protocol ufm_telemetry)
+
+# The plant process: command line, real clock and transport around the node.
 add_executable(ufm_plant_sim app/plant_main.cpp)
 ufm_target_defaults(ufm_plant_sim)
-target_link_libraries(ufm_plant_sim PRIVATE ufm_plant ufm_protocol ufm_telemetry)
+target_link_libraries(ufm_plant_sim PRIVATE ufm_plant_node)
 set_target_properties(ufm_plant_sim PROPERTIES OUTPUT_NAME ufm_plant)
 
 # The open-loop runner: torque history in, state history out (CSV), to study the models alone.

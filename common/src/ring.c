@@ -31,6 +31,13 @@ int ufm_ring_push(ufm_ring_t *r, const void *rec, size_t len)
     return 1;
 }
 
+int ufm_ring_full(const ufm_ring_t *r)
+{
+    ufm_ring_t *m = (ufm_ring_t *)r;
+    return atomic_load_explicit(&m->head, memory_order_relaxed) -
+               atomic_load_explicit(&m->tail, memory_order_acquire) >= r->n_slots;
+}
+
 int ufm_ring_pop(ufm_ring_t *r, void *out)
 {
     size_t tail = atomic_load_explicit(&r->tail, memory_order_relaxed);

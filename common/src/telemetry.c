@@ -3,6 +3,7 @@
 
 #include <lcm/lcm.h>
 #include <pthread.h>
+#include <sched.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -43,6 +44,7 @@ struct ufm_tel {
     char node[NODE_LEN];
     char timing_channel[32];
     int64_t seq[5];          /* per record kind: producer side only */
+    int wait_when_full;      /* producer side only: ufm_tel_wait_when_full */
     uint64_t reported_drops; /* producer side only */
     _Atomic uint64_t published, publish_errors;
     unsigned char enc[4096]; /* consumer side only */
@@ -162,6 +164,8 @@ void ufm_tel_stop(ufm_tel_t *t)
     free(t);
 }
 
+void ufm_tel_wait_when_full(ufm_tel_t *t, int on) { t->wait_when_full = on; }
+
 static ufm_header_t *header_of(rec_t *r)
 {
     switch (r->kind) {
@@ -178,6 +182,8 @@ static int push(ufm_tel_t *t, rec_t *r)
 {
     ufm_header_t *h = header_of(r);
     h->seq = t->seq[r->kind]++;
+    while (t->wait_when_full && ufm_ring_full(&t->ring))
+        sched_yield();
     int ok = ufm_ring_push(&t->ring, r, sizeof *r);
     /* Say once there is room again that records were lost, so the log explains its gaps. */
     uint64_t dropped = ufm_ring_dropped(&t->ring);

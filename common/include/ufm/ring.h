@@ -31,6 +31,9 @@ int ufm_ring_init(ufm_ring_t *r, void *buf, size_t slot_size, size_t n_slots);
 /** Producer: copy @p len <= slot_size bytes in. Returns 1, or 0 if full (counted in dropped). */
 int ufm_ring_push(ufm_ring_t *r, const void *rec, size_t len);
 
+/** Producer: 1 if a push now would be refused. */
+int ufm_ring_full(const ufm_ring_t *r);
+
 /** Consumer: copy the oldest record out into @p out (slot_size bytes). Returns 1, or 0 if empty. */
 int ufm_ring_pop(ufm_ring_t *r, void *out);
 

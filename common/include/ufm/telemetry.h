@@ -41,6 +41,12 @@ typedef struct ufm_tel ufm_tel_t;
 ufm_tel_t *ufm_tel_start(const char *node, const char *lcm_url, size_t n_slots, char *err,
                          size_t err_len);
 
+/**
+ * Offline runs only (virtual time, where the loop is not real-time and may outrun the
+ * publisher): with @p on, a push waits for room instead of refusing the record, so the log has
+ * every record whatever the machine's speed. Off by default: a real-time loop never waits.
+ */
+void ufm_tel_wait_when_full(ufm_tel_t *t, int on);
 /** Publish what is still queued, stop the thread, free everything. NULL is fine. */
 void ufm_tel_stop(ufm_tel_t *t);
 

@@ -1,0 +1,561 @@
+/* The controller node (ctl_node.h): the mode machine, the watchdogs, the deadline policy and the
+ * plant's echo around the per-cycle computation (ctl_core.h).
+ *
+ * Safe state: zero torque with mode SAFE in the command frame, on which the plant engages its
+ * joint brakes. It is entered when the joint frames stop for sensor_timeout, when the law reports
+ * an error (a non-finite value never reaches the bus), on repeated deadline misses, or when a
+ * stall of the loop outlasted sensor_timeout; it is left after recover_frames consecutive good
+ * sensor frames once our commands reach the plant again, with the law re-initialised.
+ */
+#define _GNU_SOURCE
+#include "ctl_node.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ctl_core.h"
+#include "ufm/amm.h"
+#include "ufm/can_mailbox.h"
+#include "ufm/can_watch.h"
+#include "ufm/rt.h"
+
+/* Periods by which late joint frames can bunch up: a sample's counter may run this far ahead of
+ * the cycles since the one before (the receiver's window for late frames). */
+#define UFM_SAMPLE_GAP_SLACK UFM_CAN_SEQ_LATE_WINDOW
+
+typedef enum { MODE_INIT = 0, MODE_RUN = 1, MODE_SAFE = 2 } mode_t_;
+
+struct ufm_ctl_node {
+    ufm_ctl_node_opts_t opt;
+    ufm_clock_t *clock;       /* the loop's time: real in the process, virtual in tests */
+    ufm_period_t per;         /* the real-time schedule on it */
+    long long cycle;          /* index of the next cycle */
+    int64_t period;           /* [ns] */
+    ufm_ctl_config_t cfg;
+    ufm_ctl_core_t core;      /* the per-cycle computation, shared with tools/closedloop */
+    ufm_can_bus_t *bus;
+    ufm_can_mailbox_t mb;
+    ufm_tel_t *tel;
+    mode_t_ mode;
+    int good_frames;          /* consecutive fresh sensor sets while SAFE */
+    int64_t seen_ns[UFM_MSG_COUNT]; /* the watchdog's clock: ufm_can_mailbox_drain */
+    int consecutive_misses;
+    int have_clock;           /* a PlantStatus has given the mission clock */
+    double clock_t0;          /* its sim_time [s] ... */
+    long long clock_cycle0;   /* ... received in this cycle */
+    uint8_t tx_counter, status_counter;
+    int64_t t0_ns;            /* monotonic time of cycle 0 */
+    int64_t events[32];
+    ufm_can_watch_t watch;    /* frame and bus faults -> events with counts */
+    double t_run;             /* mission time of the current cycle [s]: the plant's sim_time from
+                                 its last status frame plus the cycles since, dt each. The
+                                 reference and the carrier model run on it, so they follow the
+                                 plant (the world) through skipped releases, the safe state and
+                                 a restart of either process */
+    ufm_can_frame_t last_torque; /* for lockstep re-sends */
+    long stalls_done;            /* test hook bookkeeping */
+    unsigned stale;              /* UFM_CTL_CORE_*_STALE of the last computed cycle */
+    int innovation_run;          /* consecutive fresh cycles with |theta - x1_hat| > innovation_max */
+    int have_last_torque;
+    int plant_released;          /* a status of ours in RUN has said: brakes off */
+    long long n_sent;            /* torque commands sent */
+    long long sent_at[16];       /* index (of n_sent) of the last command sent with each counter */
+    long long run_from;          /* index of the first command of the law's current run */
+    long long sample_index;      /* joint samples, counted by their rolling counter */
+    uint8_t sample_counter;      /* the last one's counter */
+    int sample_gap;              /* periods from the one before to the newest one */
+    long long sample_cycle;      /* the cycle the newest one came in */
+    int have_sample;
+    uint8_t last_echo;           /* the plant's echo in the last fresh joint frame ... */
+    int echo_moves;              /* ... and the fresh frames in a row in which it moved on */
+};
+
+typedef struct ufm_ctl_node proc_t;
+
+/* Header time of telemetry: the clock in real time; in lockstep the simulated time, so that a
+ * rerun with the same seed publishes bit-identical messages. */
+static int64_t stamp(const proc_t *p)
+{
+    return p->opt.lockstep ? llround(p->t_run * 1e9) : ufm_clock_now(p->clock);
+}
+
+static void event(proc_t *p, int8_t sev, int32_t code, double value, const char *text)
+{
+    int64_t n = ++p->events[code & 31];
+    /* Printed by the telemetry thread, never here: the control path does no blocking I/O. */
+    ufm_tel_event(p->tel, stamp(p), p->t_run, sev, code, n, value, text);
+}
+
+static void send_torque(proc_t *p, const double tau[2], uint8_t mode, uint8_t counter)
+{
+    p->have_last_torque = 1;
+    ufm_msg_torque_t m = {{tau[0], tau[1]}, mode};
+    ufm_can_frame_t f;
+    ufm_can_status_t st = ufm_can_encode_torque(&m, counter, &f);
+    if (st != UFM_CAN_OK && st != UFM_CAN_CLAMPED) {
+        /* Only a non-finite torque gets here; the law's guard should have caught it. */
+        const double zero[2] = {0.0, 0.0};
+        m = (ufm_msg_torque_t){{zero[0], zero[1]}, UFM_TORQUE_MODE_SAFE};
+        ufm_can_encode_torque(&m, counter, &f);
+    }
+    p->last_torque = f;
+    p->sent_at[counter & 0x0F] = p->n_sent++;
+    ufm_can_bus_send(p->bus, &f);
+}
+
+/* The plant's echo in a fresh joint frame (the counter of the command it applied over the period
+ * before the sample) for the law: how many commands before our last one it was (-1 when it was
+ * never sent or is too old to tell), and
+ * the sample's index minus the command's (ufm_ctl_input_t.echo_shift). A plant that held a
+ * command for 16 periods or more would alias; its watchdog brakes at 20 ms. */
+static void echo(const proc_t *p, int *lag, long long *shift)
+{
+    *lag = -1;
+    *shift = 0;
+    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
+        return;
+    long long at = p->sent_at[p->mb.joints.applied & 0x0F];
+    if (!p->cfg.proc.torque_echo || at < 0 || p->n_sent - 1 - at >= UFM_CTL_LAG_MAX)
+        return;
+    /* One sent before the run (zero torque, mode SAFE): the plant applied none of the law's
+     * commands yet - the one before the run's first, as far as the law can tell */
+    if (at < p->run_from)
+        at = p->run_from - 1;
+    *lag = (int)(p->n_sent - 1 - at);
+    *shift = p->sample_index - at;
+}
+
+static void enter_safe(proc_t *p, int32_t code, const char *why)
+{
+    if (p->mode != MODE_SAFE) {
+        p->mode = MODE_SAFE;
+        p->good_frames = 0;
+        p->plant_released = 0; /* it brakes now; its next "brakes off" follows our recovery */
+        event(p, UFM_EVENT_T_SEV_ERROR, code, 0.0, why);
+        event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_SAFE_ENTERED, 0.0, "safe state: zero torque, plant brakes");
+    }
+}
+
+static void publish_state(proc_t *p, const double tau_sent[2], int64_t t_mono)
+{
+    ufm_ctrl_state_t m;
+    memset(&m, 0, sizeof m);
+    m.header.t_mono_ns = t_mono;
+    m.header.t_sim = p->t_run;
+    m.law = (int8_t)p->cfg.ctl.law;
+    m.mode = (int8_t)p->mode;
+    m.fast_enabled = (int8_t)p->cfg.ctl.fast.enabled;
+    m.sensors_stale = (int8_t)(p->mode == MODE_RUN ? p->stale : 0);
+    m.cmd_lag = (int8_t)(p->mode == MODE_RUN ? p->core.out.lag : -1);
+    const ufm_ctl_output_t *o = &p->core.out;
+    for (int j = 0; j < 2; ++j) {
+        m.saturated |= (int8_t)(o->sat[j] ? 1 << j : 0);
+        m.theta_ref[j] = o->ref.theta[j];
+        m.dtheta_ref[j] = o->ref.dtheta[j];
+        m.ddtheta_ref[j] = o->ref.ddtheta[j];
+        m.theta_meas[j] = p->mb.joints.theta[j];
+        m.e[j] = o->e[j];
+        m.de[j] = o->edot[j];
+        m.s[j] = o->s[j];
+        m.K1[j] = o->K1[j];
+        m.K2[j] = o->K2[j];
+        m.w[j] = o->w[j];
+        m.x1_hat[j] = o->x1_hat[j];
+        m.x2_hat[j] = o->x2_hat[j];
+        m.x3_hat[j] = o->x3_hat[j];
+        m.s_f[j] = o->s_f[j];
+        m.zeta_hat[j][0] = o->zeta1_hat[j];
+        m.zeta_hat[j][1] = o->zeta2_hat[j];
+        m.zeta_hat[j][2] = o->zeta3_hat[j];
+        m.tau_slow[j] = o->tau_slow[j];
+        m.tau_fast[j] = o->tau_fast[j];
+        m.tau_cmd[j] = tau_sent[j];
+    }
+    ufm_ctl_core_q(&p->core, p->mb.strain.strain, m.q_meas);
+    ufm_ctl_fk(p->cfg.ctl.ref.y_joint1, p->cfg.arm.l1, p->cfg.arm.l2, o->ref.theta, m.ee_ref);
+    ufm_tel_ctrl_state(p->tel, &m);
+}
+
+static void publish_bus_stats(proc_t *p, int64_t t_mono)
+{
+    ufm_can_bus_stats_t bs = ufm_can_bus_stats(p->bus);
+    ufm_tel_can_stats(p->tel, t_mono, p->t_run, ufm_can_bus_name(p->bus), &bs, &p->mb);
+}
+
+/* One control computation on the latest sensor values; returns the torque to send. A sensor
+ * whose frame did not come this cycle (lost, or late in real time) is marked stale: the
+ * observers predict through it rather than correct towards an old value. */
+static void control(proc_t *p, double tau[2], uint8_t *mode)
+{
+    tau[0] = tau[1] = 0.0;
+    *mode = UFM_TORQUE_MODE_SAFE;
+    if (p->mode != MODE_RUN)
+        return;
+    unsigned stale = ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) ? 0u : UFM_CTL_CORE_THETA_STALE) |
+                     ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) ? 0u : UFM_CTL_CORE_Q_STALE);
+    if (!p->cfg.proc.predict_stale)
+        stale = 0;
+    p->stale = stale;
+    /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
+    const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
+    if (p->core.n_steps == 0)
+        p->run_from = p->n_sent; /* this cycle's command is the run's first */
+    int lag;
+    long long shift;
+    echo(p, &lag, &shift);
+    ufm_ctl_core_applied(&p->core, lag, shift);
+    if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS))
+        ufm_ctl_core_gap(&p->core, p->sample_gap);
+    ufm_ctl_status_t st =
+        ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, tau);
+    if (st != UFM_CTL_OK) {
+        char why[128];
+        snprintf(why, sizeof why, "control law: %s", ufm_ctl_strerror(st));
+        enter_safe(p, UFM_EVENT_T_EV_NONFINITE, why);
+        tau[0] = tau[1] = 0.0;
+        return;
+    }
+    /* The law tracks x1_hat (e_from_x1_hat): if the observer runs away from the encoders - a
+     * model that does not fit the plant, say - the law can look converged while the arm is
+     * not. Innovation = the fresh measurement against the observer's prior for its time. */
+    if (!(stale & UFM_CTL_CORE_THETA_STALE)) {
+        const ufm_ctl_output_t *o = &p->core.out;
+        const double d = fmax(fabs(p->mb.joints.theta[0] - o->x1_hat_s[0]), fabs(p->mb.joints.theta[1] - o->x1_hat_s[1]));
+        p->innovation_run = d > p->cfg.proc.innovation_max ? p->innovation_run + 1 : 0;
+        if (p->innovation_run >= p->cfg.proc.innovation_cycles) {
+            char why[128];
+            snprintf(why, sizeof why, "observer %.3f rad from the encoders for %d cycles (bound %.3f): estimate diverged",
+                     d, p->innovation_run, p->cfg.proc.innovation_max);
+            p->innovation_run = 0;
+            enter_safe(p, UFM_EVENT_T_EV_ESTIMATE, why);
+            tau[0] = tau[1] = 0.0;
+            return;
+        }
+    }
+    *mode = UFM_TORQUE_MODE_RUN;
+}
+
+/* The mission clock: the plant's time, from its status frames (every 100 periods; CRC'd), advanced
+ * by dt per cycle in between. A status is always adopted: small differences are the two loops'
+ * skipped releases; one that differs by more than a status interval means the plant's time jumped
+ * - a restarted plant starts again at 0 - and is said. */
+static void mission_clock(proc_t *p, long long cycle)
+{
+    const double dt = p->cfg.ctl.dt;
+    double was = 0.0;
+    int jumped = 0;
+    if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_PLANT_STATUS)) {
+        const double t = p->mb.plant_status.sim_time;
+        was = (double)(cycle - p->clock_cycle0) * dt + p->clock_t0;
+        jumped = p->have_clock && fabs(t - was) > 100.0 * dt;
+        p->have_clock = 1;
+        p->clock_t0 = t;
+        p->clock_cycle0 = cycle;
+    }
+    p->t_run = p->have_clock ? p->clock_t0 + (double)(cycle - p->clock_cycle0) * dt : 0.0;
+    if (jumped) {
+        char why[128];
+        snprintf(why, sizeof why, "plant time jumped from %.3f to %.3f s%s", was, p->t_run,
+                 p->t_run < was ? ": plant restarted" : "");
+        event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_PEER_BACK, p->t_run - was, why);
+    }
+}
+
+/* The plant's brakes, from its status (sent when they change and every 100 periods). Having said
+ * "brakes off" while we run, a "brakes on" means its command watchdog held the arm - our torque
+ * frames stopped reaching it - while our observers predicted motion under that torque: the
+ * estimate no longer applies (measured without this: EV_ESTIMATE 0.1 s later, 0.119 rad). The
+ * statuses from before our first command reached it say "brakes on" too; they do not count. */
+static void watch_plant(proc_t *p)
+{
+    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_PLANT_STATUS)) || p->mode != MODE_RUN)
+        return;
+    const int braked = p->mb.plant_status.state != UFM_NODE_RUN;
+    if (braked && p->plant_released)
+        enter_safe(p, UFM_EVENT_T_EV_PLANT_BRAKED, "the plant put its brakes on by itself (command watchdog)");
+    else
+        p->plant_released = !braked;
+}
+
+/* Our commands reach the plant: its echo moved on with each of the last two fresh samples (we
+ * send one every cycle, the safe ones too). A held echo says they do not; its 4-bit value alone
+ * cannot tell a command 16 periods old from a new one. */
+static int commands_arrive(const proc_t *p) { return p->echo_moves >= 2; }
+
+/* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:
+ * releases this loop missed before this cycle (real time). */
+static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
+{
+    int64_t age = p->seen_ns[UFM_MSG_JOINTS] ? now - p->seen_ns[UFM_MSG_JOINTS] : INT64_MAX;
+    int stale = p->opt.lockstep ? !fresh_set : age > (int64_t)(p->cfg.proc.sensor_timeout * 1e9);
+    switch (p->mode) {
+    case MODE_INIT:
+        if (!stale && p->mb.t_ns[UFM_MSG_STRAIN] && p->have_clock) {
+            p->mode = MODE_RUN;
+            event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STARTED, 0.0, "first sensor frames: running");
+        }
+        break;
+    case MODE_RUN:
+        /* Away longer than the sensor watchdog allows - the machine stalled this process: the
+         * plant's command watchdog (same span) has put the brakes on meanwhile, so predicting
+         * the arm through the gap under the held torque would follow an arm that did not move
+         * (innovation 0.11-0.16 rad after 30 ms). Safe state; the usual recovery re-primes. */
+        if ((double)(skipped + 1) * p->cfg.ctl.dt > p->cfg.proc.sensor_timeout) {
+            char why[128];
+            snprintf(why, sizeof why, "control loop stalled: %d releases skipped (%.1f ms), beyond sensor_timeout",
+                     skipped, (double)(skipped + 1) * p->cfg.ctl.dt * 1e3);
+            enter_safe(p, UFM_EVENT_T_EV_DEADLINE_MISS, why);
+        } else if (stale) {
+            char why[96];
+            snprintf(why, sizeof why, "no joint frame for %.1f ms: sensor timeout", (double)age * 1e-6);
+            enter_safe(p, UFM_EVENT_T_EV_SENSOR_TIMEOUT, why);
+        }
+        break;
+    case MODE_SAFE:
+        p->good_frames = (!stale && fresh_set) ? p->good_frames + 1 : 0;
+        /* ... and only once our commands reach the plant again. Recovering while they were
+         * still lost (plant_braked: a burst on the plant's side outlasting our sensor watchdog)
+         * had the law and the observer run 9 ms against a braked arm, and the observer 1 rad/s
+         * off when the brakes let go. */
+        if (p->good_frames >= p->cfg.proc.recover_frames && commands_arrive(p)) {
+            ufm_ctl_core_restart(&p->core); /* observers re-primed from the next measurement */
+            p->mode = MODE_RUN;
+            event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_LEFT, 0.0, "sensors back: running again");
+        }
+        break;
+    }
+}
+
+/* Every faulty frame the node saw since the last report of its kind, as events with counts. */
+static void report_faults(proc_t *p)
+{
+    const ufm_can_bus_stats_t bs = ufm_can_bus_stats(p->bus);
+    ufm_tel_report_faults(p->tel, &p->watch, &p->mb, &bs, stamp(p), p->t_run);
+}
+
+static void heartbeat(proc_t *p, long long cycle)
+{
+    if (cycle % 100 != 0)
+        return;
+    ufm_msg_ctrl_status_t s = {(uint8_t)(p->mode == MODE_SAFE ? UFM_NODE_SAFE : p->mode == MODE_RUN ? UFM_NODE_RUN : UFM_NODE_INIT),
+                               (uint8_t)p->cfg.ctl.law, 0, 0, (uint32_t)cycle};
+    ufm_can_frame_t f;
+    ufm_can_encode_ctrl_status(&s, p->status_counter++, &f);
+    ufm_can_bus_send(p->bus, &f);
+}
+
+static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_info_t *ci, int64_t period,
+                           int32_t injected_ns)
+{
+    ufm_loop_timing_t lt;
+    memset(&lt, 0, sizeof lt);
+    lt.header.t_mono_ns = ci->deadline_ns;
+    lt.header.t_sim = p->t_run;
+    lt.cycle = ci->cycle;
+    lt.period_ns = (int32_t)period;
+    lt.wakeup_latency_ns = (int32_t)ci->latency_ns;
+    lt.exec_ns = (int32_t)ci->exec_ns;
+    lt.skipped = ci->skipped;
+    lt.miss_cause = (int8_t)ci->miss;
+    lt.misses_wakeup = per->misses_wakeup;
+    lt.misses_exec = per->misses_exec;
+    lt.injected_stall_ns = injected_ns;
+    ufm_tel_timing(p->tel, &lt);
+}
+
+/* Lockstep: wait for the plant's next sensor set (joints and strain with one counter), answering
+ * a repeated set again. Its give-up is wall time: lockstep is paced by the peer, not a clock.
+ * Returns 1 with a set, 0 without. */
+static int wait_sensor_set(proc_t *p, volatile sig_atomic_t *stop)
+{
+    p->mb.fresh = 0;
+    const int64_t deadline = ufm_mono_ns() + 2000000000LL;
+    uint64_t repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
+    while (!*stop && ufm_mono_ns() < deadline) {
+        ufm_can_mailbox_drain(&p->mb, p->bus, p->clock, 50000000, p->seen_ns);
+        if (p->mb.seq[UFM_MSG_JOINTS].repeated != repeats && p->have_last_torque) {
+            /* The plant says the last set again: our answer was lost. Answer again. */
+            repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
+            ufm_can_bus_send(p->bus, &p->last_torque);
+        }
+        if ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) &&
+            p->mb.counter[UFM_MSG_JOINTS] == p->mb.counter[UFM_MSG_STRAIN])
+            return 1;
+    }
+    return 0;
+}
+
+/* A fresh joint sample, counted by its rolling counter (a lost sample still counts): periods
+ * since the sample before - the counters' difference, taken modulo 16 as near the cycles since
+ * as it comes. One the cycles cannot explain, late frames bunching up included, is a wrong
+ * counter (a sender's fault): the cycles count then, or every later echo would be taken for a
+ * delay that changed. */
+static void count_sample(proc_t *p, long long cycle)
+{
+    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
+        return;
+    const uint8_t c = p->mb.counter[UFM_MSG_JOINTS];
+    const long long since = p->have_sample ? cycle - p->sample_cycle : 1;
+    long long gap = (c - p->sample_counter) & 0x0F;
+    while (gap + 8 < since)
+        gap += 16;
+    if (gap == 0 || llabs(gap - since) > UFM_SAMPLE_GAP_SLACK)
+        gap = since < 1 ? 1 : since;
+    if (gap > UFM_CTL_MAX_SKIP)
+        gap = UFM_CTL_MAX_SKIP;
+    p->sample_gap = (int)gap;
+    p->sample_index += gap;
+    p->sample_cycle = cycle;
+    p->have_sample = 1;
+    p->sample_counter = c;
+    p->echo_moves = p->mb.joints.applied != p->last_echo ? p->echo_moves + 1 : 0;
+    p->last_echo = p->mb.joints.applied;
+}
+
+/* The stall test hook: busy inside the control path, as an overrun would be. Counted in stalls,
+ * not cycle numbers: the skip policy jumps over cycle indices. Returns the stall [ns]. */
+static int32_t stall_hook(proc_t *p, long long cycle)
+{
+    if (p->opt.stall_cycle < 0 || cycle < p->opt.stall_cycle || p->stalls_done >= p->opt.stall_count)
+        return 0;
+    const int32_t ns = (int32_t)llround(p->opt.stall_periods * p->cfg.ctl.dt * 1e9);
+    ufm_clock_busy(p->clock, ns);
+    p->stalls_done++;
+    return ns;
+}
+
+/* The deadline policy after the cycle's work (real time): a miss is an event; max_misses in a
+ * row force the safe state. */
+static void deadline(proc_t *p, ufm_cycle_info_t *ci)
+{
+    ufm_period_end(&p->per, ci);
+    if (ci->miss == UFM_MISS_NONE) {
+        p->consecutive_misses = 0;
+        return;
+    }
+    char why[96];
+    snprintf(why, sizeof why, "deadline miss at cycle %lld (%s, exec %.3f ms)", (long long)ci->cycle,
+             ci->miss == UFM_MISS_EXEC ? "execution" : "late wake-up", (double)ci->exec_ns * 1e-6);
+    event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_DEADLINE_MISS, (double)ci->exec_ns, why);
+    if (++p->consecutive_misses >= p->opt.max_misses)
+        enter_safe(p, UFM_EVENT_T_EV_DEADLINE_MISS, "repeated deadline misses");
+}
+
+void ufm_ctl_node_opts_default(ufm_ctl_node_opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->stall_cycle = -1;
+    o->duration = -1.0;
+    o->max_misses = 10;
+}
+
+ufm_ctl_node_t *ufm_ctl_node_create(const ufm_ctl_config_t *cfg, const ufm_ctl_node_opts_t *o,
+                                    ufm_can_bus_t *bus, ufm_tel_t *tel, ufm_clock_t *clock,
+                                    char *err, size_t err_len)
+{
+    proc_t *p = calloc(1, sizeof *p);
+    if (!p) {
+        snprintf(err, err_len, "controller node: out of memory");
+        return NULL;
+    }
+    p->opt = *o;
+    p->cfg = *cfg;
+    p->bus = bus;
+    p->tel = tel;
+    p->clock = clock;
+    if (ufm_ctl_core_init(&p->core, &p->cfg, err, err_len) != 0) {
+        free(p);
+        return NULL;
+    }
+    for (int i = 0; i < 16; ++i)
+        p->sent_at[i] = -1;
+    ufm_can_mailbox_init(&p->mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN) |
+                                     UFM_MSG_BIT(UFM_MSG_CARRIER_POSE) | UFM_MSG_BIT(UFM_MSG_CARRIER_RATE) |
+                                     UFM_MSG_BIT(UFM_MSG_PLANT_STATUS));
+    ufm_can_watch_init(&p->watch, 100000000); /* at most 10 reports of a kind a second */
+    p->period = (int64_t)llround(1e9 * p->cfg.ctl.dt);
+    ufm_ctl_node_start(p, ufm_clock_now(clock) + p->period);
+    return p;
+}
+
+void ufm_ctl_node_start(ufm_ctl_node_t *p, int64_t start_ns)
+{
+    ufm_period_init(&p->per, p->clock, p->period, start_ns);
+    p->t0_ns = start_ns;
+}
+
+int64_t ufm_ctl_node_next_release(const ufm_ctl_node_t *p)
+{
+    return p->per.start_ns + (p->per.cycle + 1) * p->per.period_ns;
+}
+
+ufm_node_status_t ufm_ctl_node_cycle(ufm_ctl_node_t *p, volatile sig_atomic_t *stop)
+{
+    ufm_cycle_info_t ci = {0};
+    int fresh_set;
+    uint8_t counter;
+    long long cycle = p->cycle;
+    if (p->opt.lockstep) {
+        if (!wait_sensor_set(p, stop)) {
+            if (!*stop)
+                event(p, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_PEER_LOST, 2.0,
+                      "lockstep: no sensor set from the plant for 2 s; stopping");
+            return UFM_NODE_LOST;
+        }
+        fresh_set = 1;
+        ci.cycle = cycle;
+        ci.deadline_ns = ufm_mono_ns();
+        p->per.wake_ns = ci.deadline_ns;
+        counter = p->mb.counter[UFM_MSG_JOINTS];
+    } else {
+        ufm_period_wait(&p->per, &ci);
+        cycle = ci.cycle;
+        p->mb.fresh = 0;
+        ufm_can_mailbox_drain(&p->mb, p->bus, p->clock, 0, p->seen_ns);
+        fresh_set = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) != 0;
+        counter = p->tx_counter++;
+    }
+    count_sample(p, cycle);
+    mission_clock(p, cycle);
+    supervise(p, fresh_set, p->opt.lockstep ? 0 : ci.skipped, ufm_clock_now(p->clock));
+    watch_plant(p);
+    report_faults(p);
+    const int32_t injected_ns = stall_hook(p, cycle);
+    double tau[2];
+    uint8_t mode;
+    if (!p->opt.lockstep)
+        ufm_ctl_core_skipped(&p->core, ci.skipped);
+    control(p, tau, &mode);
+    send_torque(p, tau, mode, counter);
+    heartbeat(p, cycle);
+    if (p->opt.lockstep) {
+        ci.exec_ns = ufm_mono_ns() - p->per.wake_ns;
+    } else {
+        deadline(p, &ci);
+        publish_timing(p, &p->per, &ci, p->period, injected_ns); /* wall-clock timing: real time only */
+    }
+    publish_state(p, tau, p->opt.lockstep ? stamp(p) : ci.deadline_ns);
+    if (cycle % 1000 == 0)
+        publish_bus_stats(p, stamp(p));
+    p->cycle = cycle + 1;
+    /* The periods up to the end of this one have been answered: the plant's duration is covered. */
+    const double duration = p->opt.duration > 0 ? p->opt.duration : p->cfg.scenario.duration;
+    return p->have_clock && p->t_run + 1.5 * p->cfg.ctl.dt >= duration ? UFM_NODE_DONE : UFM_NODE_GO;
+}
+
+void ufm_ctl_node_finish(ufm_ctl_node_t *p, int by_signal)
+{
+    const double zero[2] = {0.0, 0.0};
+    /* A new counter, so that the plant takes it as the command it is and not as a repeat. */
+    send_torque(p, zero, UFM_TORQUE_MODE_SAFE,
+                p->opt.lockstep ? (uint8_t)(p->mb.counter[UFM_MSG_JOINTS] + 1) : p->tx_counter++);
+    p->watch.min_interval_ns = 0; /* the last counts, whatever the time since the previous ones */
+    report_faults(p);
+    event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STOPPED, p->t_run,
+          by_signal ? "controller stopped by a signal" : "controller finished");
+    publish_bus_stats(p, stamp(p));
+}
+
+void ufm_ctl_node_destroy(ufm_ctl_node_t *p) { free(p); }
