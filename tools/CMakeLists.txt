@@ -15,6 +15,12 @@ add_executable(closedloop src/closedloop.cpp)
 ufm_target_defaults(closedloop)
 target_link_libraries(closedloop PRIVATE ufm_ctl_core ufm_plant)
 
+# Both nodes on virtual clocks and an in-memory bus: the deadline and fault policy, exactly.
+add_executable(vstack src/vstack.c)
+ufm_target_defaults(vstack)
+target_link_libraries(vstack PRIVATE ufm_ctl_node ufm_plant_node)
+set_target_properties(vstack PROPERTIES LINKER_LANGUAGE CXX)
+
 # Loop timing beside cyclictest, idle and under load, at 1 and 2 kHz (about 3 minutes).
 ufm_add_bench_command(${PROJECT_SOURCE_DIR}/tools/timing --bench --seconds 20 --build-dir ${CMAKE_BINARY_DIR}
                       --out ${CMAKE_BINARY_DIR}/timing)

@@ -30,8 +30,10 @@ def _types():
     return ctrl_state_t, plant_truth_t, loop_timing_t, event_t, bus_stats_t
 
 
-def read_log(path: str) -> dict:
-    """All messages of the log, decoded, by channel, plus sequence gaps per channel."""
+def read_log(path) -> dict:
+    """All messages of the log, decoded, by channel, plus sequence gaps per channel. PATH may be a
+    list of logs (tools/vstack writes one per node and start): their messages are merged in the
+    order of their header times, and each log's sequence numbers are checked on their own."""
     import lcm
 
     ctrl_state_t, plant_truth_t, loop_timing_t, event_t, bus_stats_t = _types()
@@ -40,25 +42,36 @@ def read_log(path: str) -> dict:
         "UFM_TIMING_CTRL": loop_timing_t, "UFM_TIMING_PLANT": loop_timing_t, "UFM_EVENTS": event_t,
         "UFM_BUS_STATS": bus_stats_t,
     }
+    paths = [path] if isinstance(path, (str, pathlib.Path)) else list(path)
     out = {ch: [] for ch in decoders}
     gaps = {ch: 0 for ch in decoders}
-    last = {}
-    for ev in lcm.EventLog(path, "r"):
-        dec = decoders.get(ev.channel)
-        if dec is None:
-            continue
-        m = dec.decode(ev.data)
-        seq = m.header.seq
-        # Sequence numbers are per publisher: events come from both nodes on one channel.
-        key = (ev.channel, getattr(m, "node", ""))
-        if key in last and seq != last[key] + 1:
-            gaps[ev.channel] += max(0, seq - last[key] - 1)
-        elif key not in last and seq != 0:
-            gaps[ev.channel] += seq  # the first messages of this publisher are missing
-        last[key] = seq
-        out[ev.channel].append(m)
+    for p in paths:
+        last = {}
+        for ev in lcm.EventLog(str(p), "r"):
+            dec = decoders.get(ev.channel)
+            if dec is None:
+                continue
+            m = dec.decode(ev.data)
+            seq = m.header.seq
+            # Sequence numbers are per publisher: events come from both nodes on one channel.
+            key = (ev.channel, getattr(m, "node", ""))
+            if key in last and seq != last[key] + 1:
+                gaps[ev.channel] += max(0, seq - last[key] - 1)
+            elif key not in last and seq != 0:
+                gaps[ev.channel] += seq  # the first messages of this publisher are missing
+            last[key] = seq
+            out[ev.channel].append(m)
+    if len(paths) > 1:
+        for ch in decoders:
+            out[ch].sort(key=lambda m: m.header.t_mono_ns)  # stable: a node's own order is kept
     out["gaps"] = gaps
     return out
+
+
+def vstack_logs(run_dir) -> list:
+    """The telemetry logs of a tools/vstack run, in the order the nodes started."""
+    d = pathlib.Path(run_dir)
+    return sorted(d.glob("*.lcmlog"), key=lambda p: (p.name.split(".")[0], len(p.suffixes), p.name))
 
 
 def series(log: dict) -> dict:
@@ -126,6 +139,31 @@ def metrics(s: dict, window_start: float, duration: float) -> dict:
 EV_SAFE_ENTERED = 3
 EV_DEADLINE_MISS = 5
 MISS_WAKEUP = 1  # ufm_miss_t: woke so late that the work spilled past the next deadline
+
+
+def decode_bus_log(dbc: str, bus_log) -> tuple:
+    """(t, name, signals) of every frame of a candump-format log (can_record's, candump -L's),
+    decoded with the DBC by cantools, and the number of lines that did not decode."""
+    import re
+
+    import cantools
+
+    db = cantools.database.load_file(dbc)
+    pat = re.compile(r"^\((\d+\.\d+)\) \S+ ([0-9A-F]{3})#([0-9A-F]*)$")
+    out, undecoded = [], 0
+    for line in pathlib.Path(bus_log).read_text().splitlines():
+        m = pat.match(line)
+        if not m:
+            undecoded += 1
+            continue
+        try:
+            msg = db.get_message_by_frame_id(int(m.group(2), 16))
+            out.append((float(m.group(1)), msg.name, msg.decode(bytes.fromhex(m.group(3)), decode_choices=False)))
+        except (KeyError, ValueError, cantools.database.errors.DecodeError) as e:  # unknown id, length
+            undecoded += 1
+            if undecoded <= 3:
+                print(f"not decoded: {line}: {e}")
+    return out, undecoded
 
 
 def safe_entries(log: dict, watchdog: float = 0.02) -> list:

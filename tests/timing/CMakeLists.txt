@@ -1,4 +1,11 @@
-# Deadline policy by injection: both processes in real time with a stall hook in the controller.
+# The deadline and fault policy in virtual time (tools/vstack): exact events at exact cycles for
+# stalls, late wake-ups, stalls of the machine, a bus outage and a killed and restarted peer.
+ufm_command_test(NAME timing_policy_virtual
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_policy.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/policy
+  LABELS timing faults TIMEOUT 300
+  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+
+# The same stall hooks in real time: only what a stall of the machine cannot break is asserted.
 ufm_command_test(NAME timing_stall_injection
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_stall.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/stall
   LABELS timing faults NETNS TIMEOUT 300)

@@ -1,0 +1,491 @@
+/* vstack: the controller node and the plant node in real-time mode, in one process, on virtual
+ * clocks and an in-memory CAN bus (ufm/clock.h, ufm/can_mem.h): the deadline policy, the
+ * watchdogs, the brakes, the echo, an interface outage and a dead or restarted peer run exactly
+ * as in the two processes, and the same flags give the same events at the same cycles on every
+ * run, whatever the machine does meanwhile.
+ *
+ *   vstack --config FILE --out DIR [--model amm|bullet] [--law NAME] [--duration S]
+ *          [--controller-duration S] [--max-misses N] [--phase-us U] [--plant-start S]
+ *          [--inject-stall C:P[:N]]            controller: from cycle C, N cycles busy P periods
+ *          [--plant-stall S:P[:N[:E]]]         plant: from step S, N stalls of P periods, every E
+ *          [--preempt NODE:AT:MS]...           NODE (controller|plant|both) off the CPU at AT s for MS ms
+ *          [--outage AT:S]...                  the bus down at AT s for S seconds
+ *          [--kill NODE:AT[:RESTART]]...       NODE killed (no last frames) at AT s, started again at RESTART s
+ *
+ * Times AT are seconds from the controller's start on the virtual clocks; the plant starts
+ * --plant-start seconds after it (0.2 s, as tools/run_stack.py starts the processes), and the
+ * controller's releases lie --phase-us after the plant's. Each node's telemetry
+ * goes to DIR/<node>.lcmlog (a restarted node's to DIR/<node>.<n>.lcmlog) through LCM's file
+ * provider, every record kept; the last line on stdout is a JSON summary.
+ *
+ * Scheduling: each node's cycle runs whole, at its wake-up; the node that wakes first runs next
+ * (the plant first on a tie). A frame carries its sender's time and reaches the other node only
+ * once that node's clock has passed it, so causality holds though the cycles run one by one.
+ */
+#define _GNU_SOURCE
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "ctl_config.h"
+#include "ctl_node.h"
+#include "plant_node.h"
+#include "ufm/can_mem.h"
+#include "ufm/clock.h"
+#include "ufm/telemetry.h"
+
+#define T0_NS 1000000000LL /* the virtual clocks start at 1 s: 0 means "never" to the watchdogs */
+#define MAX_EVENTS 16
+
+enum { CTL = 0, PLANT = 1, N_NODES = 2 };
+static const char *const node_name[N_NODES] = {"controller", "plant"};
+
+typedef struct {
+    int node;          /* CTL, PLANT, or N_NODES for both */
+    double at, len;    /* [s] */
+    double restart;    /* kill: [s], < 0 none */
+} timed_t;
+
+typedef struct {
+    const char *config, *out;
+    int model, law;
+    double duration, ctl_duration;
+    int max_misses;
+    double phase_us;
+    double plant_start;  /* [s] after the controller, as tools/run_stack.py starts them */
+    ufm_ctl_node_opts_t ctl;
+    ufm_plant_node_opts_t plant;
+    timed_t preempt[MAX_EVENTS], outage[MAX_EVENTS], kill[MAX_EVENTS];
+    int n_preempt, n_outage, n_kill;
+} opts_t;
+
+typedef struct {
+    ufm_vclock_t vc;
+    ufm_can_bus_t *bus;
+    ufm_tel_t *tel;
+    ufm_ctl_node_t *ctl;
+    ufm_plant_node_t *plant;
+    int alive, done, incarnation;
+    long long cycles;
+} slot_t;
+
+static void usage(FILE *to)
+{
+    fprintf(to, "usage: vstack --config FILE --out DIR [--model amm|bullet] [--law NAME] [--duration S]\n"
+                "              [--controller-duration S] [--max-misses N] [--phase-us U] [--plant-start S]\n"
+                "              [--inject-stall C:P[:N]] [--plant-stall S:P[:N[:E]]]\n"
+                "              [--preempt controller|plant|both:AT:MS]... [--outage AT:S]...\n"
+                "              [--kill controller|plant:AT[:RESTART]]...\n");
+}
+
+static int parse_node(const char *s, size_t n, int both_ok)
+{
+    if (n == 10 && strncmp(s, "controller", n) == 0)
+        return CTL;
+    if (n == 5 && strncmp(s, "plant", n) == 0)
+        return PLANT;
+    if (both_ok && n == 4 && strncmp(s, "both", n) == 0)
+        return N_NODES;
+    return -1;
+}
+
+/* "NODE:A:B[:C]" or "A:B" into t; -1 with a message. */
+static int parse_timed(const char *flag, const char *arg, int with_node, int both_ok, timed_t *t)
+{
+    const char *rest = arg;
+    t->node = N_NODES;
+    t->restart = -1.0;
+    if (with_node) {
+        const char *colon = strchr(arg, ':');
+        t->node = colon ? parse_node(arg, (size_t)(colon - arg), both_ok) : -1;
+        if (t->node < 0) {
+            fprintf(stderr, "vstack: %s '%s': name the node (controller, plant%s) first\n", flag, arg,
+                    both_ok ? " or both" : "");
+            return -1;
+        }
+        rest = colon + 1;
+    }
+    char tail = 0;
+    int n = sscanf(rest, "%lf:%lf%c", &t->at, &t->len, &tail);
+    const int kill = strcmp(flag, "--kill") == 0;
+    if (kill) {
+        n = sscanf(rest, "%lf%c%lf%c", &t->at, &tail, &t->restart, &tail);
+        if (n == 1 || (n == 3 && t->restart > t->at))
+            return t->at >= 0 ? 0 : -1;
+        fprintf(stderr, "vstack: --kill needs NODE:AT[:RESTART] with RESTART > AT, got '%s'\n", arg);
+        return -1;
+    }
+    if (n != 2 || !(t->at >= 0) || !(t->len > 0) || !isfinite(t->at) || !isfinite(t->len)) {
+        fprintf(stderr, "vstack: %s needs %sAT:LENGTH with AT >= 0 and LENGTH > 0, got '%s'\n", flag,
+                with_node ? "NODE:" : "", arg);
+        return -1;
+    }
+    return 0;
+}
+
+static int parse_positive(const char *flag, const char *arg, double *v)
+{
+    char *end = NULL;
+    *v = strtod(arg, &end);
+    if (!*arg || *end || !(*v > 0) || !isfinite(*v)) {
+        fprintf(stderr, "vstack: %s needs a number > 0, got '%s'\n", flag, arg);
+        return -1;
+    }
+    return 0;
+}
+
+static int parse_cli(int argc, char **argv, opts_t *o)
+{
+    memset(o, 0, sizeof *o);
+    o->model = o->law = -1;
+    o->max_misses = 10;
+    o->phase_us = 300.0;
+    o->plant_start = 0.2;
+    ufm_ctl_node_opts_default(&o->ctl);
+    ufm_plant_node_opts_default(&o->plant);
+    static const struct option opts[] = {
+        {"config", required_argument, 0, 'c'},      {"out", required_argument, 0, 'o'},
+        {"model", required_argument, 0, 'M'},       {"law", required_argument, 0, 'w'},
+        {"duration", required_argument, 0, 'd'},    {"controller-duration", required_argument, 0, 'D'},
+        {"max-misses", required_argument, 0, 'm'},  {"phase-us", required_argument, 0, 'p'},
+        {"inject-stall", required_argument, 0, 's'}, {"plant-stall", required_argument, 0, 'S'},
+        {"preempt", required_argument, 0, 'P'},     {"outage", required_argument, 0, 'O'},
+        {"kill", required_argument, 0, 'k'},        {"plant-start", required_argument, 0, 'T'},
+        {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    for (int c; (c = getopt_long(argc, argv, "h", opts, NULL)) != -1;) {
+        char tail = 0;
+        switch (c) {
+        case 'c': o->config = optarg; break;
+        case 'o': o->out = optarg; break;
+        case 'M':
+            if (ufm_plant_model_parse(optarg, &o->model) != 0) {
+                fprintf(stderr, "vstack: --model '%s': use bullet or amm\n", optarg);
+                return 2;
+            }
+            break;
+        case 'w':
+            if ((o->law = ufm_ctl_law_parse(optarg)) < 0) {
+                fprintf(stderr, "vstack: --law '%s': use ANFSMC, NFTSMC, IFTSMC or NFSMC\n", optarg);
+                return 2;
+            }
+            break;
+        case 'd':
+            if (parse_positive("--duration", optarg, &o->duration))
+                return 2;
+            break;
+        case 'D':
+            if (parse_positive("--controller-duration", optarg, &o->ctl_duration))
+                return 2;
+            break;
+        case 'm':
+            o->max_misses = atoi(optarg);
+            if (o->max_misses < 1) {
+                fprintf(stderr, "vstack: --max-misses needs a positive integer\n");
+                return 2;
+            }
+            break;
+        case 'p':
+            if (sscanf(optarg, "%lf%c", &o->phase_us, &tail) != 1 || !(o->phase_us >= 0)) {
+                fprintf(stderr, "vstack: --phase-us needs microseconds >= 0\n");
+                return 2;
+            }
+            break;
+        case 'T':
+            if (sscanf(optarg, "%lf%c", &o->plant_start, &tail) != 1 || !(o->plant_start >= 0)) {
+                fprintf(stderr, "vstack: --plant-start needs seconds >= 0\n");
+                return 2;
+            }
+            break;
+        case 's':
+            o->ctl.stall_count = 1;
+            if (sscanf(optarg, "%ld:%lf:%ld%c", &o->ctl.stall_cycle, &o->ctl.stall_periods, &o->ctl.stall_count,
+                       &tail) < 2 || o->ctl.stall_cycle < 0 || !(o->ctl.stall_periods > 0) || o->ctl.stall_count < 1) {
+                fprintf(stderr, "vstack: --inject-stall needs CYCLE:PERIODS[:COUNT], got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        case 'S': {
+            const int n = sscanf(optarg, "%lld:%lf:%lld:%lld%c", &o->plant.stall_step, &o->plant.stall_periods,
+                                 &o->plant.stall_count, &o->plant.stall_every, &tail);
+            if (n < 2 || n > 4 || o->plant.stall_step < 0 || !(o->plant.stall_periods > 0) ||
+                o->plant.stall_count < 1 || o->plant.stall_every < 1) {
+                fprintf(stderr, "vstack: --plant-stall needs STEP:PERIODS[:COUNT[:EVERY]], got '%s'\n", optarg);
+                return 2;
+            }
+            break;
+        }
+        case 'P':
+        case 'O':
+        case 'k': {
+            int *n = c == 'P' ? &o->n_preempt : c == 'O' ? &o->n_outage : &o->n_kill;
+            timed_t *t = c == 'P' ? o->preempt : c == 'O' ? o->outage : o->kill;
+            const char *flag = c == 'P' ? "--preempt" : c == 'O' ? "--outage" : "--kill";
+            if (*n >= MAX_EVENTS) {
+                fprintf(stderr, "vstack: at most %d of %s\n", MAX_EVENTS, flag);
+                return 2;
+            }
+            if (parse_timed(flag, optarg, c != 'O', c == 'P', &t[*n]))
+                return 2;
+            if (c == 'P')
+                t[*n].len *= 1e-3;
+            ++*n;
+            break;
+        }
+        case 'h': usage(stdout); return 1;
+        default: usage(stderr); return 2;
+        }
+    }
+    if (optind != argc) {
+        fprintf(stderr, "vstack: unexpected argument '%s'\n", argv[optind]);
+        return 2;
+    }
+    if (!o->config || !o->out) {
+        fprintf(stderr, "vstack: --config FILE and --out DIR are required\n");
+        usage(stderr);
+        return 2;
+    }
+    o->ctl.max_misses = o->max_misses;
+    o->ctl.duration = o->ctl_duration > 0 ? o->ctl_duration : o->duration > 0 ? o->duration : -1.0;
+    o->plant.duration = o->duration > 0 ? o->duration : -1.0;
+    return 0;
+}
+
+static int64_t ns_of(double s) { return T0_NS + (int64_t)llround(s * 1e9); }
+
+typedef struct {
+    const opts_t *o;
+    ufm_ctl_config_t ctl_cfg;
+    ufm_plant_config_t plant_cfg;
+    ufm_plant_process_t plant_proc;
+    ufm_can_mem_t *wire;
+    slot_t slot[N_NODES];
+    int64_t period_ns;
+} vstack_t;
+
+/* Start node i (again) at its clock's present time: bus handle, telemetry file, node. */
+static int start_node(vstack_t *s, int i, char *err, size_t len)
+{
+    slot_t *sl = &s->slot[i];
+    static const uint32_t ctl_ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
+                                       UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};
+    static const uint32_t plant_ids[] = {UFM_CAN_ID_TORQUE_CMD, UFM_CAN_ID_CTRL_STATUS};
+    if (ufm_can_bus_open_mem(s->wire, &sl->vc.base, "mem0", i == CTL ? ctl_ids : plant_ids,
+                             i == CTL ? 5 : 2, &sl->bus, err, len) != UFM_BUS_OK)
+        return -1;
+    char url[4200];
+    if (sl->incarnation == 0)
+        snprintf(url, sizeof url, "file://%s/%s.lcmlog?mode=w", s->o->out, node_name[i]);
+    else
+        snprintf(url, sizeof url, "file://%s/%s.%d.lcmlog?mode=w", s->o->out, node_name[i], sl->incarnation);
+    const int slots = i == CTL ? s->ctl_cfg.proc.telemetry_slots : s->plant_proc.telemetry_slots;
+    sl->tel = ufm_tel_start(node_name[i], url, (size_t)slots, err, len);
+    if (!sl->tel)
+        return -1;
+    ufm_tel_wait_when_full(sl->tel, 1);
+    const int64_t now = ufm_clock_now(&sl->vc.base);
+    if (i == CTL) {
+        sl->ctl = ufm_ctl_node_create(&s->ctl_cfg, &s->o->ctl, sl->bus, sl->tel, &sl->vc.base, err, len);
+        if (!sl->ctl)
+            return -1;
+        ufm_ctl_node_start(sl->ctl, now + s->period_ns + (int64_t)llround(s->o->phase_us * 1e3));
+    } else {
+        sl->plant = ufm_plant_node_create(&s->plant_cfg, &s->plant_proc, &s->o->plant, sl->bus, sl->tel,
+                                          &sl->vc.base, err, len);
+        if (!sl->plant)
+            return -1;
+        ufm_plant_node_start(sl->plant, now + s->period_ns);
+    }
+    sl->alive = 1;
+    sl->incarnation++;
+    return 0;
+}
+
+/* Node i ends: finished (its last frames and events), or killed (nothing more). */
+static void stop_node(vstack_t *s, int i, int killed, int failed)
+{
+    slot_t *sl = &s->slot[i];
+    if (!sl->alive)
+        return;
+    if (i == CTL) {
+        if (!killed)
+            ufm_ctl_node_finish(sl->ctl, 0);
+        ufm_ctl_node_destroy(sl->ctl);
+        sl->ctl = NULL;
+    } else {
+        if (!killed)
+            ufm_plant_node_finish(sl->plant, failed);
+        ufm_plant_node_destroy(sl->plant);
+        sl->plant = NULL;
+    }
+    ufm_tel_stop(sl->tel);
+    sl->tel = NULL;
+    ufm_can_bus_close(sl->bus);
+    sl->bus = NULL;
+    sl->alive = 0;
+}
+
+static int64_t next_wake(const slot_t *sl, int i)
+{
+    const int64_t rel = i == CTL ? ufm_ctl_node_next_release(sl->ctl) : ufm_plant_node_next_release(sl->plant);
+    return ufm_vclock_wake(&sl->vc, rel);
+}
+
+/* The kill or restart of node i due at or before t, if any: its time, or INT64_MAX. */
+static int64_t next_kill(const vstack_t *s, int i, int *restart, int *k_out)
+{
+    int64_t best = INT64_MAX;
+    if (s->slot[i].incarnation == 0 && !s->slot[i].done) { /* the first start */
+        *restart = 1;
+        *k_out = -1;
+        return i == PLANT ? ns_of(s->o->plant_start) : T0_NS;
+    }
+    for (int k = 0; k < s->o->n_kill; ++k) {
+        const timed_t *t = &s->o->kill[k];
+        if (t->node != i)
+            continue;
+        const int64_t at = ns_of(t->at), re = t->restart >= 0 ? ns_of(t->restart) : INT64_MAX;
+        if (s->slot[i].alive && at >= s->slot[i].vc.now_ns && at < best) {
+            best = at;
+            *restart = 0;
+            *k_out = k;
+        } else if (!s->slot[i].alive && !s->slot[i].done && re < best && re >= s->slot[i].vc.now_ns) {
+            best = re;
+            *restart = 1;
+            *k_out = k;
+        }
+    }
+    return best;
+}
+
+static int run(vstack_t *s, char *err, size_t len)
+{
+    const opts_t *o = s->o;
+    for (int k = 0; k < o->n_outage; ++k)
+        if (ufm_can_mem_outage(s->wire, ns_of(o->outage[k].at), ns_of(o->outage[k].at + o->outage[k].len)) != 0) {
+            snprintf(err, len, "--outage %g:%g overlaps another", o->outage[k].at, o->outage[k].len);
+            return -1;
+        }
+    for (int i = 0; i < N_NODES; ++i) {
+        ufm_vclock_init(&s->slot[i].vc, T0_NS);
+        for (int k = 0; k < o->n_preempt; ++k)
+            if ((o->preempt[k].node == i || o->preempt[k].node == N_NODES) &&
+                ufm_vclock_preempt(&s->slot[i].vc, ns_of(o->preempt[k].at), (int64_t)llround(o->preempt[k].len * 1e9))) {
+                snprintf(err, len, "--preempt at %g s overlaps another of the %s (or more than %d)", o->preempt[k].at,
+                         node_name[i], UFM_VCLOCK_MAX_PREEMPT);
+                return -1;
+            }
+    }
+    /* However the nodes fare, the run ends a second of virtual time after the plant's duration. */
+    const double plant_s = o->plant.duration > 0 ? o->plant.duration : s->plant_cfg.scenario.duration;
+    const int64_t t_end = ns_of(o->plant_start + plant_s + 1.0);
+    volatile sig_atomic_t stop = 0;
+    for (;;) {
+        int who = -1;
+        int64_t when = INT64_MAX;
+        for (int i = PLANT; i >= CTL; --i) /* the plant first on a tie */
+            if (s->slot[i].alive && next_wake(&s->slot[i], i) < when) {
+                when = next_wake(&s->slot[i], i);
+                who = i;
+            }
+        /* A kill or restart due before the next wake-up happens first. */
+        for (int i = 0; i < N_NODES; ++i) {
+            int restart = 0, k = -1;
+            const int64_t at = next_kill(s, i, &restart, &k);
+            if (at <= when && at < t_end) {
+                s->slot[i].vc.now_ns = at;
+                if (restart) {
+                    if (start_node(s, i, err, len))
+                        return -1;
+                } else {
+                    stop_node(s, i, 1, 0);
+                    if (k >= 0 && o->kill[k].restart < 0)
+                        s->slot[i].done = 1;
+                }
+                who = -2;
+                break;
+            }
+        }
+        if (who == -2)
+            continue;
+        if (who < 0 && (s->slot[CTL].incarnation == 0 || s->slot[PLANT].incarnation == 0))
+            continue;
+        if (who < 0 || when >= t_end)
+            break;
+        slot_t *sl = &s->slot[who];
+        sl->cycles++;
+        if (who == CTL) {
+            if (ufm_ctl_node_cycle(sl->ctl, &stop) != UFM_NODE_GO) {
+                stop_node(s, CTL, 0, 0);
+                sl->done = 1;
+            }
+        } else {
+            const ufm_plant_status_t st = ufm_plant_node_cycle(sl->plant, &stop);
+            if (st != UFM_PLANT_GO) {
+                stop_node(s, PLANT, 0, st == UFM_PLANT_ERROR);
+                sl->done = 1;
+            }
+        }
+    }
+    for (int i = 0; i < N_NODES; ++i)
+        stop_node(s, i, 0, 0);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    static opts_t o;
+    int r = parse_cli(argc, argv, &o);
+    if (r)
+        return r == 1 ? 0 : 2;
+    static vstack_t s;
+    s.o = &o;
+    char err[512];
+    if (ufm_ctl_config_load(o.config, &s.ctl_cfg, err, sizeof err) != UFM_CFG_OK ||
+        ufm_plant_config_load(o.config, &s.plant_cfg, err, sizeof err) != UFM_CFG_OK ||
+        ufm_plant_process_load(o.config, &s.plant_proc, err, sizeof err) != UFM_CFG_OK) {
+        fprintf(stderr, "vstack: %s\n", err);
+        return 2;
+    }
+    if (o.law >= 0) {
+        s.ctl_cfg.ctl.law = o.law;
+        if (ufm_ctl_params_validate(&s.ctl_cfg.ctl, err, sizeof err) != UFM_CTL_OK) {
+            fprintf(stderr, "vstack: --law: %s\n", err);
+            return 2;
+        }
+    }
+    if (o.model >= 0)
+        s.plant_cfg.plant.model = o.model;
+    if (fabs(s.ctl_cfg.ctl.dt * s.plant_proc.rate_hz - 1.0) > 1e-9) {
+        fprintf(stderr, "vstack: the controller's dt and the plant's rate_hz differ in %s\n", o.config);
+        return 2;
+    }
+    s.period_ns = (int64_t)llround(s.ctl_cfg.ctl.dt * 1e9);
+    if (mkdir(o.out, 0755) != 0 && errno != EEXIST) {
+        fprintf(stderr, "vstack: cannot make %s: %s\n", o.out, strerror(errno));
+        return 2;
+    }
+    static char out_abs[4096];
+    if (!realpath(o.out, out_abs)) {
+        fprintf(stderr, "vstack: %s: %s\n", o.out, strerror(errno));
+        return 2;
+    }
+    o.out = out_abs; /* LCM's file provider takes an absolute path */
+    s.wire = ufm_can_mem_create(4096, err, sizeof err);
+    if (!s.wire || run(&s, err, sizeof err) != 0) {
+        fprintf(stderr, "vstack: %s\n", err);
+        for (int i = 0; i < N_NODES; ++i)
+            stop_node(&s, i, 1, 0);
+        ufm_can_mem_destroy(s.wire);
+        return 1;
+    }
+    ufm_can_mem_destroy(s.wire);
+    printf("{\"vstack\": \"%s\", \"controller_cycles\": %lld, \"plant_cycles\": %lld, \"controller_starts\": %d, "
+           "\"plant_starts\": %d}\n",
+           o.out, s.slot[CTL].cycles, s.slot[PLANT].cycles, s.slot[CTL].incarnation, s.slot[PLANT].incarnation);
+    return 0;
+}
