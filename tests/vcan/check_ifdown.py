@@ -9,29 +9,29 @@ lockstep   vcan0 down for 0.5 s (< the 2 s give-up) from t_sim = 1 s: both exit 
            equal metrics, bit-identical controller state and plant truth, the same events apart
            from the fault reports (lockstep is deterministic; a re-sent sensor set is the same
            frames, sensor errors included).
-real time  vcan0 down for 1 s (10x the 0.1 s watchdogs): the controller logs EV_SENSOR_TIMEOUT
-           and EV_SAFE_ENTERED in the outage and EV_SAFE_LEFT after it, the plant
-           EV_COMMAND_TIMEOUT in it (brakes on: mode SAFE, zero torque, joints held) and brakes
-           off after it; no other watchdog trip before the run's end unless its sender had really
-           fallen silent (TCG can stop the whole VM for longer than a watchdog); both exit 0; no non-finite
-           value in any controller state or plant truth message, every torque command on the bus
-           (can_record's log, decoded with protocol/ufm.dbc) within the limit; can_record records on
-           across the outage; no telemetry gaps; both nodes counted refused frames; and tracking
-           recovers: the true joint error against the reference stays below 0.05 rad from 0.5 s
-           after the controller left its safe state to its end.
+real time  vcan0 down for 1 s (10x the 0.1 s watchdogs), asserted as far as no stall of the VM
+           can change it: both exit 0; no telemetry gaps; every controller state and plant truth
+           finite; the controller's EV_SENSOR_TIMEOUT and safe state in the outage and its
+           EV_SAFE_LEFT after it; the plant's EV_COMMAND_TIMEOUT in it (brakes on: mode SAFE, zero
+           torque, joints held) and its brakes off after the up, after the controller's; both
+           nodes counted refused frames; every frame on the bus (can_record's log, decoded with
+           protocol/ufm.dbc) decodes, every torque command within the limit, none during the
+           outage, can_record records on after it. Printed as measured, not asserted (TCG can stop
+           the whole VM for longer than a watchdog): that each watchdog tripped exactly once and
+           nowhere else, each safe entry's cause, how soon the recovery came, and the tracking
+           error after it - tests/timing/check_policy.py asserts those exactly in virtual time.
 """
 import configparser
 import json
 import math
 import pathlib
-import re
 import sys
 
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
-from analyze import read_log, safe_entries  # noqa: E402
+from analyze import decode_bus_log, read_log, safe_entries  # noqa: E402
 from checks import report  # noqa: E402
 
 TRACK_BOUND = 0.05   # [rad] true joint error after recovery (the robustness test allows 0.1)
@@ -171,30 +171,14 @@ def check_lockstep(work, checks):
                    bool(same) and all(same.values())))
 
 
-def decode_bus(dbc: str, bus_log: pathlib.Path):
-    """(t, name, signals) of every frame can_record logged, decoded by cantools."""
-    import cantools
-
-    db = cantools.database.load_file(dbc)
-    pat = re.compile(r"^\((\d+\.\d+)\) \S+ ([0-9A-F]{3})#([0-9A-F]*)$")
-    out, undecoded = [], 0
-    for line in bus_log.read_text().splitlines():
-        m = pat.match(line)
-        if not m:
-            undecoded += 1
-            continue
-        try:
-            msg = db.get_message_by_frame_id(int(m.group(2), 16))
-            out.append((float(m.group(1)), msg.name, msg.decode(bytes.fromhex(m.group(3)), decode_choices=False)))
-        except (KeyError, ValueError, cantools.database.errors.DecodeError) as e:  # unknown id, length
-            undecoded += 1
-            if undecoded <= 3:
-                print(f"not decoded: {line}: {e}")
-    return out, undecoded
-
-
 def check_realtime(dbc, work, checks):
+    """The outage in real time under TCG: what its 1 s against 0.1 s watchdogs makes certain is
+    asserted; what a stall of the VM can change (how many trips, where, how soon the recovery, the
+    tracking after it) is printed as measured. tests/timing/check_policy.py asserts all of it
+    exactly in virtual time (its outage case)."""
     from ufm import event_t, plant_truth_t
+
+    measured = []
 
     d, run, lg, evs = load_run(work, "rt_down")
     flap = load_flap(work, "rt_down")
@@ -244,20 +228,22 @@ def check_realtime(dbc, work, checks):
     st_stray = stray(st, "plant", sensor_timeout)
     checks.append((f"real time: the controller's EV_SENSOR_TIMEOUT in the outage, "
                    f"{in_out[0] - down1 if in_out else float('nan'):.3f} s after the down (sensor_timeout "
-                   f"{sensor_timeout} s); no other but for a silent plant ({len(st) - len(in_out)} other, "
-                   f"{len(st_stray)} unexplained)", len(in_out) == 1 and not st_stray))
+                   f"{sensor_timeout} s)", len(in_out) >= 1))
+    measured.append((f"exactly one in the outage, none outside but for a silent plant ({len(in_out)} in, "
+                     f"{len(st) - len(in_out)} other, {len(st_stray)} unexplained)", len(in_out) == 1 and not st_stray))
     # A stall of a loop beyond the watchdog trips it by design: such an entry is printed, not failed.
     stalls = [x for x in safe_entries(lg, sensor_timeout) if x["explained"]]
     for x in stalls:
         print(f"  safe state after a {x['stall_ms']:.1f} ms stall of a loop: {x['cause'][1]}")
-    checks.append((f"real time: each EV_SAFE_ENTERED of the controller comes with its sensor timeout "
+    measured.append((f"each EV_SAFE_ENTERED of the controller comes with its sensor timeout "
                    f"({len(se)} for {len(st)}) or after a stall of the machine ({len(stalls)})",
                    len(se) <= len(st) + len(stalls) and
                    all(any(abs(a - b) < 1e-3 for b in st) or any(abs(a - x["t_mono_ns"] * 1e-9) < 1e-3 for x in stalls)
                        for a in se)))
     left = [t for t in sl if t > up0]
     checks.append((f"real time: the controller's EV_SAFE_LEFT after the up, "
-                   f"{left[0] - up0 if left else float('nan'):.3f} s later", bool(left) and left[0] < up1 + 2.0))
+                   f"{left[0] - up0 if left else float('nan'):.3f} s later", bool(left)))
+    measured.append((f"the controller left its safe state within 2 s of the up", bool(left) and left[0] < up1 + 2.0))
     pc, pl, ps = (times("plant", event_t.EV_COMMAND_TIMEOUT), times("plant", event_t.EV_SAFE_LEFT),
                   times("plant", event_t.EV_SAFE_ENTERED))
     pc_out = [t for t in pc if down0 < t < up1]
@@ -265,8 +251,9 @@ def check_realtime(dbc, work, checks):
     pc_stray = stray(pc, "controller", torque_timeout)
     checks.append((f"real time: the plant's EV_COMMAND_TIMEOUT (brakes on) in the outage, "
                    f"{pc_out[0] - down1 if pc_out else float('nan'):.3f} s after the down (torque_timeout "
-                   f"{torque_timeout} s); no other before the run's end but for a silent controller "
-                   f"({len(pc_stray)} unexplained)", len(pc_out) == 1 and not pc_stray))
+                   f"{torque_timeout} s)", len(pc_out) >= 1))
+    measured.append((f"exactly one command timeout in the outage, none other before the run's end but for a silent "
+                     f"controller ({len(pc_out)} in, {len(pc_stray)} unexplained)", len(pc_out) == 1 and not pc_stray))
     pl_after = [t for t in pl if t > up0]
     checks.append((f"real time: the plant leaves its safe state after the up, "
                    f"{pl_after[0] - up0 if pl_after else float('nan'):.3f} s later, after the controller",
@@ -275,7 +262,7 @@ def check_realtime(dbc, work, checks):
     # plant's own command timeout (which it reports as a safe entry too).
     ps_stray = [t for t in ps if not any(0 <= t - b < 0.5 for b in se) and not any(abs(t - c) < 1e-3 for c in pc)
                 and t <= c_end]
-    checks.append((f"real time: the plant braked only after the controller went safe or on its timeout "
+    measured.append((f"the plant braked only after the controller went safe or on its timeout "
                    f"({[round(t - down1, 3) for t in ps]}, {len(ps_stray)} not)", not ps_stray))
     # The plant's safe torque: brakes on, zero torque, joints held, from the timeout until the bus is
     # back. (A truth message carries its period's deadline, which precedes the period's event.)
@@ -310,7 +297,7 @@ def check_realtime(dbc, work, checks):
     span = float(tc[after][-1] - tc[after][0]) if after.any() else 0.0
     print(f"real time: max |theta - theta_ref| {e_before:.4f} rad from 1 s after the start to the down, "
           f"{e_after:.4f} rad over the {span:.2f} s from {SETTLE} s after the recovery to the end")
-    checks.append((f"real time: tracking recovers: joint error < {TRACK_BOUND} rad from {SETTLE} s after "
+    measured.append((f"tracking recovers: joint error < {TRACK_BOUND} rad from {SETTLE} s after "
                    f"EV_SAFE_LEFT ({e_after:.4f} rad over {span:.2f} s; before the outage {e_before:.4f})",
                    span > 0.3 and e_after < TRACK_BOUND))
     # The bus, as can_record saw it: no torque command with a non-finite value, nothing during the
@@ -319,7 +306,7 @@ def check_realtime(dbc, work, checks):
     if not bus_log.exists():
         checks.append(("real time: can_record's bus log came back", False))
         return
-    frames, undecoded = decode_bus(dbc, bus_log)
+    frames, undecoded = decode_bus_log(dbc, bus_log)
     # A fixed-point signal cannot carry a NaN: one that slipped through the encoder would arrive
     # as some torque beyond the actuator limit, or the mode would not say SAFE.
     cfg = configparser.ConfigParser(inline_comment_prefixes=(";",))
@@ -338,6 +325,8 @@ def check_realtime(dbc, work, checks):
                    f"({len(torque)} checked, {len(bad)} not)", bool(torque) and not bad))
     checks.append((f"real time: nothing on the bus during the outage ({during}), can_record records on "
                    f"after it ({after_up} frames)", during == 0 and after_up > 100))
+    for desc, ok in measured:
+        print(f"measured ({'yes' if ok else 'no'}): real time: {desc}")
 
 
 def main() -> int:
