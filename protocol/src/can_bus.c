@@ -244,6 +244,23 @@ ufm_bus_status_t ufm_can_bus_open(const char *spec, const uint32_t *ids, size_t 
     return UFM_BUS_OK;
 }
 
+ufm_bus_status_t ufm_can_bus_wrap_fault(const char *params, ufm_clock_t *clock, ufm_can_bus_t **bus,
+                                        char *err, size_t err_len)
+{
+    ufm_can_bus_t *b = calloc(1, sizeof *b);
+    if (!b)
+        return say(err, err_len, UFM_BUS_E_SYS, "out of memory");
+    b->fd = -1;
+    b->kind = BUS_FAULT;
+    ufm_bus_status_t st = ufm_can_fault_wrap_(params, *bus, clock, &b->fault, err, err_len);
+    if (st != UFM_BUS_OK) {
+        free(b);
+        return st;
+    }
+    *bus = b;
+    return UFM_BUS_OK;
+}
+
 void ufm_can_bus_close(ufm_can_bus_t *bus)
 {
     if (!bus)

@@ -41,6 +41,7 @@ typedef struct {
 struct ufm_can_fault {
     params_t p;
     ufm_can_bus_t *inner;
+    ufm_clock_t *clock; /* NULL: the real clocks, a timer and epoll; else this (virtual) clock */
     int epfd, tfd;
     int64_t armed; /* expiry the timer is set to (-1: disarmed) */
     char name[96];
@@ -62,6 +63,11 @@ static int64_t now_ns(clockid_t c)
     clock_gettime(c, &ts);
     return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
+
+/* The handle's monotonic time, and the time frames are stamped in (the same on a given clock:
+ * the in-memory transport stamps frames with its clock). */
+static int64_t mono_of(const ufm_can_fault_t *fl) { return fl->clock ? ufm_clock_now(fl->clock) : now_ns(CLOCK_MONOTONIC); }
+static int64_t real_of(const ufm_can_fault_t *fl) { return fl->clock ? ufm_clock_now(fl->clock) : now_ns(CLOCK_REALTIME); }
 
 /* splitmix64: small, fast, and the same sequence everywhere for a seed. */
 static uint64_t rnd(ufm_can_fault_t *fl)
@@ -182,6 +188,36 @@ static ufm_bus_status_t parse_params(char *s, params_t *p, char *err, size_t len
     return UFM_BUS_OK;
 }
 
+/* A fault state with the parameters in "key=value,..." (params), around no transport yet. */
+static ufm_bus_status_t fault_new(const char *params, ufm_can_fault_t **out, char *err, size_t err_len)
+{
+    ufm_can_fault_t *fl = calloc(1, sizeof *fl);
+    if (!fl) {
+        snprintf(err, err_len, "fault: out of memory");
+        return UFM_BUS_E_SYS;
+    }
+    fl->epfd = fl->tfd = -1;
+    fl->armed = -1;
+    fl->p.burst = 1;
+    fl->p.hold_ns = 10000000;
+    fl->p.seed = 1;
+    char buf[256];
+    if (strlen(params) >= sizeof buf) {
+        snprintf(err, err_len, "fault: parameter list longer than %zu characters", sizeof buf - 1);
+        free(fl);
+        return UFM_BUS_E_SPEC;
+    }
+    snprintf(buf, sizeof buf, "%s", params);
+    ufm_bus_status_t st = parse_params(buf, &fl->p, err, err_len);
+    if (st != UFM_BUS_OK) {
+        free(fl);
+        return st;
+    }
+    fl->rng = fl->p.seed;
+    *out = fl;
+    return UFM_BUS_OK;
+}
+
 ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size_t n_ids,
                                      ufm_can_fault_t **out, char *err, size_t err_len)
 {
@@ -205,19 +241,11 @@ ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size
     }
     memcpy(params, args, plen);
     params[plen] = '\0';
-    ufm_can_fault_t *fl = calloc(1, sizeof *fl);
-    if (!fl) {
-        snprintf(err, err_len, "fault: out of memory");
-        return UFM_BUS_E_SYS;
-    }
-    fl->epfd = fl->tfd = -1;
-    fl->armed = -1;
-    fl->p.burst = 1;
-    fl->p.hold_ns = 10000000;
-    fl->p.seed = 1;
-    ufm_bus_status_t st = parse_params(params, &fl->p, err, err_len);
-    if (st == UFM_BUS_OK)
-        st = ufm_can_bus_open(colon + 1, ids, n_ids, &fl->inner, err, err_len);
+    ufm_can_fault_t *fl;
+    ufm_bus_status_t st = fault_new(params, &fl, err, err_len);
+    if (st != UFM_BUS_OK)
+        return st;
+    st = ufm_can_bus_open(colon + 1, ids, n_ids, &fl->inner, err, err_len);
     if (st == UFM_BUS_OK) {
         fl->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
         fl->epfd = epoll_create1(EPOLL_CLOEXEC);
@@ -233,8 +261,27 @@ ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size
         ufm_can_fault_close_(fl);
         return st;
     }
-    fl->rng = fl->p.seed;
     snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
+    *out = fl;
+    return UFM_BUS_OK;
+}
+
+ufm_bus_status_t ufm_can_fault_wrap_(const char *params, ufm_can_bus_t *inner, ufm_clock_t *clock,
+                                     ufm_can_fault_t **out, char *err, size_t err_len)
+{
+    char dummy[8];
+    if (!err || !err_len) {
+        err = dummy;
+        err_len = sizeof dummy;
+    }
+    *out = NULL;
+    ufm_can_fault_t *fl;
+    ufm_bus_status_t st = fault_new(params, &fl, err, err_len);
+    if (st != UFM_BUS_OK)
+        return st;
+    fl->inner = inner;
+    fl->clock = clock;
+    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(inner));
     *out = fl;
     return UFM_BUS_OK;
 }
@@ -414,10 +461,10 @@ static void arm_timer(ufm_can_fault_t *fl)
         t = fl->held_deadline;
     if (t >= 0 && t < 1)
         t = 1; /* 0 would disarm it; any past time fires at once */
-    if (t == fl->armed)
-        return;
+    if (fl->tfd < 0 || t == fl->armed)
+        return; /* no timer on a given clock: nothing polls it */
     if (t >= 0 && fl->armed >= 0) {
-        const int64_t now = now_ns(CLOCK_MONOTONIC);
+        const int64_t now = mono_of(fl);
         if (t <= now && fl->armed <= now)
             return;
     }
@@ -433,9 +480,9 @@ static void arm_timer(ufm_can_fault_t *fl)
 
 ufm_bus_status_t ufm_can_fault_recv_(ufm_can_fault_t *fl, ufm_can_frame_t *f, int64_t timeout_ns)
 {
-    const int64_t deadline = timeout_ns > 0 ? now_ns(CLOCK_MONOTONIC) + timeout_ns : 0;
+    const int64_t deadline = timeout_ns > 0 ? mono_of(fl) + timeout_ns : 0;
     for (;;) {
-        int64_t mono = now_ns(CLOCK_MONOTONIC);
+        int64_t mono = mono_of(fl);
         if (fl->have_held && mono >= fl->held_deadline)
             push_held(fl); /* no successor came in time: released in place */
         /* Read everything the inner transport has now, while the queue has room. */
@@ -452,9 +499,9 @@ ufm_bus_status_t ufm_can_fault_recv_(ufm_can_fault_t *fl, ufm_can_frame_t *f, in
                 arm_timer(fl);
                 return st;
             }
-            take(fl, g, now_ns(CLOCK_MONOTONIC), now_ns(CLOCK_REALTIME));
+            take(fl, g, mono_of(fl), real_of(fl));
         }
-        mono = now_ns(CLOCK_MONOTONIC);
+        mono = mono_of(fl);
         if (fl->len > 0 && fl->q[fl->head].due <= mono) {
             *f = fl->q[fl->head].f;
             fl->head = (fl->head + 1) & (QCAP - 1);
@@ -463,7 +510,8 @@ ufm_bus_status_t ufm_can_fault_recv_(ufm_can_fault_t *fl, ufm_can_frame_t *f, in
             arm_timer(fl);
             return UFM_BUS_OK;
         }
-        if (timeout_ns == 0 || (timeout_ns > 0 && mono >= deadline)) {
+        /* On a given clock nothing arrives while the caller waits (it is the one that moves). */
+        if (timeout_ns == 0 || (timeout_ns > 0 && mono >= deadline) || fl->clock) {
             arm_timer(fl);
             return UFM_BUS_TIMEOUT;
         }

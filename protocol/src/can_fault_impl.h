@@ -5,11 +5,15 @@
 
 #include "ufm/can_bus.h"
 #include "ufm/can_fault.h"
+#include "ufm/clock.h"
 
 typedef struct ufm_can_fault ufm_can_fault_t;
 
 /** Parse "<params>:<inner spec>" (the part after "fault:"), open the inner transport. */
 ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size_t n_ids,
+                                     ufm_can_fault_t **out, char *err, size_t err_len);
+/** Around the open handle @p inner (owned from now on), on @p clock: no timer, no descriptor. */
+ufm_bus_status_t ufm_can_fault_wrap_(const char *params, ufm_can_bus_t *inner, ufm_clock_t *clock,
                                      ufm_can_fault_t **out, char *err, size_t err_len);
 void ufm_can_fault_close_(ufm_can_fault_t *fl);
 int ufm_can_fault_fd_(const ufm_can_fault_t *fl);

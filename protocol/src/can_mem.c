@@ -186,7 +186,11 @@ ufm_bus_status_t ufm_can_mem_send_(ufm_can_mem_port_t *p, const ufm_can_frame_t 
     }
     ufm_can_mem_t *w = p->wire;
     const int64_t t = ufm_clock_now(p->clock);
-    if (outage_at(w, t) >= 0) {
+    const int down = outage_at(w, t);
+    if (down >= 0) {
+        /* The kernel's write reads the socket's pending error too (can_ifdown_probe): a send
+         * in the outage takes the down the receive would have reported. */
+        p->down_seen |= 1u << down;
         p->stats.tx_failed++;
         p->stats.tx_down++;
         return UFM_BUS_E_DOWN;

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ufm/can_fault.h"
 #include "ufm/can_mem.h"
 #include "ufm_check.h"
 
@@ -370,10 +371,10 @@ START_TEST(test_outage)
     cb.now_ns = 2000;
     recv_is(b, 0x100, 4, 2000);
     recv_nothing(b);
-    /* a's own receive reports the outage too (its refused sends do not count for it), once */
-    ck_assert_int_eq(ufm_can_bus_recv(a, &f, 0), UFM_BUS_E_DOWN);
+    /* a's refused sends took the down, as a SocketCAN write takes the pending ENETDOWN: its
+     * receive does not report it again */
     recv_nothing(a);
-    stats_are(a, 3, 2, 2, 0, 0, 1);
+    stats_are(a, 3, 2, 2, 0, 0, 0);
     stats_are(b, 0, 0, 0, 3, 0, 1);
     /* a handle opened after the first outage ended never hears of it; the second one it does */
     ufm_vclock_t cc, cd;
@@ -623,6 +624,63 @@ static uint64_t run_loops(void)
     return digest;
 }
 
+/* The fault transport around a mem handle, on the receiver's virtual clock: a delay is exact in
+ * virtual time, a receive never waits, and the same seed draws the same faults. */
+START_TEST(test_fault_over_mem)
+{
+    ufm_can_mem_t *w = wire(64);
+    ufm_vclock_t ca, cb;
+    ufm_vclock_init(&ca, 1000000);
+    ufm_vclock_init(&cb, 1000000);
+    ufm_can_bus_t *a = node(w, &ca, "a", NULL, 0);
+    ufm_can_bus_t *b = node(w, &cb, "b", NULL, 0);
+    char err[128] = "";
+    ck_assert_int_eq(ufm_can_bus_wrap_fault("bogus=1", &cb.base, &b, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_ptr_nonnull(strstr(err, "bogus"));
+    ck_assert_int_eq(ufm_can_bus_wrap_fault("delay_ms=2", &cb.base, &b, err, sizeof err), UFM_BUS_OK);
+    ck_assert_int_eq(ufm_can_bus_fd(b), -1);
+    send_ok(a, 0x100, 1); /* at 1 ms */
+    ca.now_ns = 1500000;
+    send_ok(a, 0x100, 2);
+    ufm_can_frame_t f;
+    cb.now_ns = 2999999;
+    ck_assert_int_eq(ufm_can_bus_recv(b, &f, 1000000000), UFM_BUS_TIMEOUT); /* due at 3 ms: no wait */
+    ck_assert_int_eq(cb.now_ns, 2999999);
+    cb.now_ns = 3000000;
+    recv_is(b, 0x100, 1, 3000000); /* its stamp moves by the delay */
+    recv_nothing(b);
+    cb.now_ns = 3500000;
+    recv_is(b, 0x100, 2, 3500000);
+    ufm_can_fault_stats_t fs;
+    ck_assert_int_eq(ufm_can_fault_stats(b, &fs), 0);
+    ck_assert_uint_eq(fs.in, 2);
+    ck_assert_uint_eq(fs.out, 2);
+    ck_assert_uint_eq(fs.delayed, 2);
+    ufm_can_bus_close(b);
+    /* the same seed, the same frames: the same losses */
+    uint64_t lost[2];
+    for (int k = 0; k < 2; ++k) {
+        b = node(w, &cb, "b", NULL, 0);
+        ck_assert_int_eq(ufm_can_bus_wrap_fault("loss=0.3,seed=5", &cb.base, &b, err, sizeof err), UFM_BUS_OK);
+        for (int i = 0; i < 40; ++i)
+            send_ok(a, 0x100, (uint8_t)i);
+        cb.now_ns = ca.now_ns;
+        int got = 0;
+        while (ufm_can_bus_recv(b, &f, 0) == UFM_BUS_OK)
+            ++got;
+        ck_assert_int_eq(ufm_can_fault_stats(b, &fs), 0);
+        ck_assert_uint_eq(fs.in, 40);
+        ck_assert_uint_eq(fs.lost + (uint64_t)got, 40);
+        lost[k] = fs.lost;
+        ufm_can_bus_close(b);
+    }
+    ck_assert_uint_gt(lost[0], 0);
+    ck_assert_uint_eq(lost[0], lost[1]);
+    ufm_can_bus_close(a);
+    ufm_can_mem_destroy(w);
+}
+END_TEST
+
 START_TEST(test_stepped_loops_deterministic)
 {
     ck_assert_uint_eq(run_loops(), run_loops());
@@ -644,6 +702,7 @@ int main(void)
     tcase_add_test(tc, test_late_open_and_close);
     tcase_add_test(tc, test_open_errors);
     tcase_add_test(tc, test_stepped_loops_deterministic);
+    tcase_add_test(tc, test_fault_over_mem);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }

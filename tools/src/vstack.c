@@ -11,6 +11,8 @@
  *          [--preempt NODE:AT:MS]...           NODE (controller|plant|both) off the CPU at AT s for MS ms
  *          [--outage AT:S]...                  the bus down at AT s for S seconds
  *          [--kill NODE:AT[:RESTART]]...       NODE killed (no last frames) at AT s, started again at RESTART s
+ *          [--controller-faults K=V,...] [--plant-faults K=V,...]   faults on that node's receive
+ *                                              (the parameters of a fault: spec, ufm/can_fault.h)
  *
  * Times AT are seconds from the controller's start on the virtual clocks; the plant starts
  * --plant-start seconds after it (0.2 s, as tools/run_stack.py starts the processes), and the
@@ -34,6 +36,7 @@
 #include "ctl_config.h"
 #include "ctl_node.h"
 #include "plant_node.h"
+#include "ufm/can_fault.h"
 #include "ufm/can_mem.h"
 #include "ufm/clock.h"
 #include "ufm/telemetry.h"
@@ -57,6 +60,7 @@ typedef struct {
     int max_misses;
     double phase_us;
     double plant_start;  /* [s] after the controller, as tools/run_stack.py starts them */
+    const char *faults[2]; /* fault parameters on each node's receive (ufm/can_fault.h), or NULL */
     ufm_ctl_node_opts_t ctl;
     ufm_plant_node_opts_t plant;
     timed_t preempt[MAX_EVENTS], outage[MAX_EVENTS], kill[MAX_EVENTS];
@@ -79,7 +83,8 @@ static void usage(FILE *to)
                 "              [--controller-duration S] [--max-misses N] [--phase-us U] [--plant-start S]\n"
                 "              [--inject-stall C:P[:N]] [--plant-stall S:P[:N[:E]]]\n"
                 "              [--preempt controller|plant|both:AT:MS]... [--outage AT:S]...\n"
-                "              [--kill controller|plant:AT[:RESTART]]...\n");
+                "              [--kill controller|plant:AT[:RESTART]]...\n"
+                "              [--controller-faults K=V,...] [--plant-faults K=V,...]\n");
 }
 
 static int parse_node(const char *s, size_t n, int both_ok)
@@ -155,6 +160,7 @@ static int parse_cli(int argc, char **argv, opts_t *o)
         {"inject-stall", required_argument, 0, 's'}, {"plant-stall", required_argument, 0, 'S'},
         {"preempt", required_argument, 0, 'P'},     {"outage", required_argument, 0, 'O'},
         {"kill", required_argument, 0, 'k'},        {"plant-start", required_argument, 0, 'T'},
+        {"controller-faults", required_argument, 0, 'F'}, {"plant-faults", required_argument, 0, 'G'},
         {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     for (int c; (c = getopt_long(argc, argv, "h", opts, NULL)) != -1;) {
@@ -195,6 +201,8 @@ static int parse_cli(int argc, char **argv, opts_t *o)
                 return 2;
             }
             break;
+        case 'F': o->faults[CTL] = optarg; break;
+        case 'G': o->faults[PLANT] = optarg; break;
         case 'T':
             if (sscanf(optarg, "%lf%c", &o->plant_start, &tail) != 1 || !(o->plant_start >= 0)) {
                 fprintf(stderr, "vstack: --plant-start needs seconds >= 0\n");
@@ -276,6 +284,8 @@ static int start_node(vstack_t *s, int i, char *err, size_t len)
     static const uint32_t plant_ids[] = {UFM_CAN_ID_TORQUE_CMD, UFM_CAN_ID_CTRL_STATUS};
     if (ufm_can_bus_open_mem(s->wire, &sl->vc.base, "mem0", i == CTL ? ctl_ids : plant_ids,
                              i == CTL ? 5 : 2, &sl->bus, err, len) != UFM_BUS_OK)
+        return -1;
+    if (s->o->faults[i] && ufm_can_bus_wrap_fault(s->o->faults[i], &sl->vc.base, &sl->bus, err, len) != UFM_BUS_OK)
         return -1;
     char url[4200];
     if (sl->incarnation == 0)

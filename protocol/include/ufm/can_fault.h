@@ -47,6 +47,7 @@
 #include <stdint.h>
 
 #include "ufm/can_bus.h"
+#include "ufm/clock.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -67,6 +68,16 @@ typedef struct {
     uint64_t flood;             /**< flood frames inserted */
     uint64_t queue_full;        /**< times the queue was too full to read the inner transport */
 } ufm_can_fault_stats_t;
+
+/**
+ * Wrap the open handle @p *bus (any transport; owned by the wrapper from now on) in the faults
+ * @p params ("key=value,..." as in a fault: spec, "" for none), on @p clock: the virtual-time
+ * harness's way to fault a node's in-memory bus. Delays and the reorder time-out then run on that
+ * clock, the handle has no descriptor (ufm_can_bus_fd is -1) and a receive never waits. On
+ * failure @p *bus is left as it was, with the reason in @p err.
+ */
+ufm_bus_status_t ufm_can_bus_wrap_fault(const char *params, ufm_clock_t *clock, ufm_can_bus_t **bus,
+                                        char *err, size_t err_len);
 
 /**
  * The fault counters of @p bus into @p out. Returns 0, or -1 (and *out zeroed) if @p bus is not

@@ -82,13 +82,14 @@ ufm_bus_status_t ufm_can_bus_open_mem(ufm_can_mem_t *w, ufm_clock_t *clock, cons
  *
  * ufm_can_bus_send: a malformed frame (dlc > 8 or id > 0x7FF) -> UFM_BUS_E_FRAME, tx_failed++.
  *   t inside an outage [t_down, t_up) -> UFM_BUS_E_DOWN, tx_failed++ and tx_down++, the frame is
- *   dropped. Otherwise tx++ and a copy stamped t_ns = t is queued at every other open handle
+ *   dropped, and the outage counts as reported to this handle (a SocketCAN write takes the
+ *   socket's pending ENETDOWN, as tests/vcan/can_ifdown_probe.c finds). Otherwise tx++ and a copy stamped t_ns = t is queued at every other open handle
  *   whose filter passes the id, after every frame queued there with stamp <= t (the queue stays
  *   sorted by stamp, stable for equal stamps); UFM_BUS_OK even if some receiver's queue was full.
  *
  * ufm_can_bus_recv: first, if t has reached the start of an outage this handle has not reported
  *   yet (t >= t_down), it is reported: UFM_BUS_E_DOWN, rx_down++ (once per outage and handle,
- *   the earliest first, whether or not the handle's own sends saw it). Then, if the queue's head
+ *   the earliest first, unless a send of the handle's saw it first). Then, if the queue's head
  *   has stamp <= t it is popped into *f (f->t_ns = its stamp), rx++, UFM_BUS_OK; frames queued
  *   before an outage are delivered normally, during and after it. Otherwise UFM_BUS_TIMEOUT at
  *   once, WHATEVER @p timeout_ns (even < 0): in virtual time nothing can arrive while the caller
