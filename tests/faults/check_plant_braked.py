@@ -1,14 +1,17 @@
 """Torque commands stop reaching the plant while the controller runs (bursts of 40 lost frames
 on the plant's receive side only; its sensor frames still reach the controller), in real time on
-the loopback bus with the AMM plant, in a private network namespace. Checked:
+the loopback bus with the AMM plant, in a private network namespace. Asserted, as no stall of the
+machine can change it:
   - the plant's command watchdog puts the brakes on (at least once, else the run proves nothing);
-  - the controller learns of it from the plant's status (sent when the brakes change) within
-    5 ms of each, and enters its safe state for it (EV_PLANT_BRAKED), not later for a diverged
-    estimate (EV_ESTIMATE: the observers had predicted motion under torque the plant never got);
-  - every safe state is left again, the plant releases its brakes after the controller's
-    recovery, joint error after 1 s below 0.05 rad, no telemetry gaps, both exit 0.
-The same run with the old controller (no status watch) entered its safe state 0.1 s later by
-EV_ESTIMATE (0.119 rad).      check_plant_braked.py BUILD_DIR OUT_DIR
+  - the controller learns of it from the plant's status (sent when the brakes change) and enters
+    its safe state for it (EV_PLANT_BRAKED);
+  - every safe state is left again (but in the run's last 0.5 s), no telemetry gaps, all finite,
+    the run exits 0.
+Printed as measured (the host's scheduling decides them): that the controller was told of each
+braking within 5 ms, no diverged estimate (EV_ESTIMATE: the observers had predicted motion under
+torque the plant never got), the joint error after 1 s. tests/timing/check_policy.py runs the same
+faults in virtual time and asserts them exactly (its plant_braked case).
+      check_plant_braked.py BUILD_DIR OUT_DIR
 """
 import pathlib
 import subprocess
@@ -51,14 +54,22 @@ def main() -> int:
     print(f"plant command timeouts {len(braked)}, controller told {len(told)}, lags "
           f"{[None if x is None else round(x * 1e-6, 2) for x in lags]} ms; E_XY {m['E_XY']:.4f} m, "
           f"max |e| after 1 s {err:.4f} rad, gaps {lg['gaps']}")
+    for desc, ok in (
+            (f"the controller was told each time within 5 ms ({[None if x is None else round(x * 1e-6, 2) for x in lags]} ms)",
+             all(x is not None and x <= 5_000_000 for x in lags) and len(told) == len(braked)),
+            ("no diverged estimate", not any(e.code == EV_ESTIMATE for e in ctl)),
+            (f"joint error after 1 s below 0.05 rad ({err:.4f})", err < 0.05)):
+        print(f"measured ({'yes' if ok else 'no'}): {desc}")
+    end = lg["UFM_CTRL_STATE"][-1].header.t_mono_ns
+    entries = [e.header.t_mono_ns for e in ctl if e.code == EV_SAFE_ENTERED and e.header.t_mono_ns < end - 5e8]
+    exits = [e.header.t_mono_ns for e in ctl if e.code == EV_SAFE_LEFT]
     checks = [
         ("run exits 0", r.returncode == 0),
         (f"the plant braked on its command watchdog ({len(braked)} times)", len(braked) >= 1),
-        (f"the controller was told each time within 5 ms ({[None if x is None else round(x * 1e-6, 2) for x in lags]} ms)",
-         all(x is not None and x <= 5_000_000 for x in lags) and len(told) == len(braked)),
-        ("no diverged estimate", not any(e.code == EV_ESTIMATE for e in ctl)),
-        (f"every safe state of the controller left ({left} of {entered})", entered >= 1 and left == entered),
-        (f"joint error after 1 s below 0.05 rad ({err:.4f})", err < 0.05),
+        (f"the controller was told by the plant's status ({len(told)} times) and entered its safe state",
+         len(told) >= 1 and entered >= 1),
+        (f"every safe state of the controller left ({left} of {entered})",
+         all(any(x > t for x in exits) for t in entries)),
         ("finite", m["finite"]),
         ("no telemetry gaps", sum(lg["gaps"].values()) == 0),
     ]

@@ -1,8 +1,9 @@
 # The deadline and fault policy in virtual time (tools/vstack): exact events at exact cycles for
 # stalls, late wake-ups, stalls of the machine, a bus outage and a killed and restarted peer.
+# Label faults only: nothing in it depends on the host's timing, so the sanitizer run has it too.
 ufm_command_test(NAME timing_policy_virtual
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_policy.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/policy
-  LABELS timing faults TIMEOUT 300
+  LABELS faults TIMEOUT 300
   ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
 
 # The same stall hooks in real time: only what a stall of the machine cannot break is asserted.

@@ -26,15 +26,19 @@ T0 + 1.3 ms + k ms, the plant's step s at T0 + 201 ms + s ms; sensor_timeout = t
              stall ("28 releases skipped"); the plant's watchdog does not trip (the command that
              waited for it is there when it wakes); both recover.
   outage     the bus down for 1 s: both nodes say EV_BUS_ERROR, the controller's sensor timeout
-             and the plant's command timeout each once, 20.3 and 22 ms into it (the plant's receive
-             is told of the down first and takes the command queued before it a period later);
-             the plant in SAFE with zero
+             and the plant's command timeout each once, 20.3 and 21 ms into it (21 ms after the
+             last frame each took); the plant in SAFE with zero
              torque and the joints held through it; after the up the controller leaves its safe
              state, then the plant its brakes; tracking recovers; no other trip.
   kill_plant the plant killed at 1.0 s and started again at 1.5 s: the controller's sensor timeout
              21 ms after the plant's last sensor set, the plant's time jump seen (EV_PEER_BACK), recovery.
   kill_ctl   the controller killed at 1.0 s and started again at 1.5 s: the plant's command
-             watchdog 21 ms after the kill (brakes on), off again once the new controller runs.
+             watchdog 21 ms after the kill (brakes on, joints held), off again once the new
+             controller runs, which never enters its safe state.
+  braked     bursts of 40 lost commands at the plant (check_plant_braked.py's faults): each
+             braking of its command watchdog told to the controller by the plant's status in the
+             controller's next cycle (1.3 ms later), its safe state for it (EV_PLANT_BRAKED), no
+             diverged estimate, every safe state left, tracking after 1 s below 0.05 rad.
 Every run: both nodes end normally, no telemetry gap, every value finite; and one run repeated
 gives the same bytes.
 """
@@ -283,11 +287,11 @@ def check_outage(build, out, checks):
     # The last joint frame before the down: the plant's step at 1499 ms, taken at 1499.3 ms.
     checks.append((f"outage: one sensor timeout, 20.3 ms into it ({[at_ms(e) for e in to]})",
                    [at_ms(e) for e in to] == [1520.3]))
-    # The last command, sent at 1499.3 ms: the plant's receive at 1500 ms says "down" first and
-    # its drain stops there; the next one takes the command at 1501 ms.
-    checks.append((f"outage: one command timeout, 22 ms into it ({[at_ms(e) for e in ct]})",
-                   [at_ms(e) for e in ct] == [1522.0]))
-    held = [m for m in lg["UFM_PLANT_TRUTH"] if (1522 * MS + T0) < m.header.t_mono_ns < (up * MS + T0)]
+    # The last command, sent at 1499.3 ms: at 1500 ms the plant's sensor frames are refused (the
+    # send takes the down, as on SocketCAN), its drain then takes the command queued before it.
+    checks.append((f"outage: one command timeout, 21 ms into it ({[at_ms(e) for e in ct]})",
+                   [at_ms(e) for e in ct] == [1521.0]))
+    held = [m for m in lg["UFM_PLANT_TRUTH"] if (1521 * MS + T0) < m.header.t_mono_ns < (up * MS + T0)]
     th = np.array([m.theta for m in held])
     tau = max(abs(x) for m in held for x in m.tau_applied)
     modes = {m.mode for m in held}
@@ -323,6 +327,14 @@ def check_kill(build, out, checks):
         left = [e for e in events(lg, "controller", EV_SAFE_LEFT) if e.header.t_mono_ns > T0 + 1500 * MS]
         checks.append((f"kill_plant: two plant starts ({summary.get('plant_starts')}), the controller runs again "
                        f"({[at_ms(e) for e in left]})", len(starts) == 2 and len(left) == 1))
+        # recover_frames = 10 fresh sets of the new plant: its first at 1501 ms, the tenth at 1510.
+        checks.append((f"kill_plant: ... after recover_frames of the new plant's sets, at 1510.3 ms",
+                       [at_ms(e) for e in left] == [1510.3]))
+        safe = [m for m in lg["UFM_CTRL_STATE"] if m.mode == 2]
+        checks.append((f"kill_plant: every one of the {len(safe)} cycles in SAFE commands zero torque",
+                       safe and all(m.tau_cmd[0] == 0.0 and m.tau_cmd[1] == 0.0 for m in safe)))
+        e = late_error(lg, 1.0)
+        checks.append((f"kill_plant: the new plant's run tracked from 1 s of its time ({e:.5f} rad)", e < TRACK))
     rc, lg, summary, d = vrun(build, out, "kill_ctl", "--kill", "controller:1.0:1.5")
     if common("kill_ctl", rc, lg, checks):
         trip = events(lg, "plant", EV_COMMAND_TIMEOUT)
@@ -333,7 +345,37 @@ def check_kill(build, out, checks):
         off = [e for e in events(lg, "plant", EV_SAFE_LEFT) if e.header.t_mono_ns > T0 + 1500 * MS]
         checks.append((f"kill_ctl: the new controller starts and the plant lets go again "
                        f"({[at_ms(e) for e in starts]}, {[at_ms(e) for e in off]})",
-                       len(starts) == 2 and len(off) == 1))
+                       len(starts) == 2 and len(off) == 1 and off[0].header.t_mono_ns > starts[1].header.t_mono_ns))
+        checks.append(("kill_ctl: the new controller never enters its safe state",
+                       not [e for e in events(lg, "controller", EV_SAFE_ENTERED)]))
+        held = [m for m in lg["UFM_PLANT_TRUTH"] if trip and off and
+                trip[0].header.t_mono_ns < m.header.t_mono_ns < off[0].header.t_mono_ns]
+        th = np.array([m.theta for m in held]) if held else np.zeros((1, 2))
+        checks.append((f"kill_ctl: braked in all {len(held)} periods until then, zero torque, joints still "
+                       f"({np.abs(th - th[0]).max():.1e} rad)",
+                       len(held) > 400 and all(m.mode == plant_truth_t.MODE_SAFE and m.tau_applied == (0.0, 0.0)
+                                               for m in held) and np.abs(th - th[0]).max() < 1e-9))
+
+
+def check_braked(build, out, checks):
+    rc, lg, _, _ = vrun(build, out, "braked", "--plant-faults", "loss=0.0005,burst=40,seed=3")
+    if not common("braked", rc, lg, checks):
+        return
+    end = max(e.header.t_mono_ns for e in events(lg, "controller"))
+    trips = [e.header.t_mono_ns for e in events(lg, "plant", EV_COMMAND_TIMEOUT) if e.header.t_mono_ns < end - 5 * MS]
+    told = [e.header.t_mono_ns for e in events(lg, "controller", EV_PLANT_BRAKED)]
+    print(f"braked: the plant braked at {[(t - T0) / MS for t in trips]} ms, the controller told at "
+          f"{[(t - T0) / MS for t in told]} ms")
+    # The plant brakes in its period at t and says so in the status of its next period (t + 1 ms),
+    # which the controller reads in its cycle 0.3 ms after that.
+    checks.append((f"braked: the plant braked ({len(trips)} times), each told to the controller 1.3 ms later",
+                   trips and [t + 1.3 * MS for t in trips] == told))
+    entered, left = events(lg, "controller", EV_SAFE_ENTERED), events(lg, "controller", EV_SAFE_LEFT)
+    checks.append((f"braked: a safe state for each, each left ({len(entered)}, {len(left)})",
+                   len(entered) == len(trips) == len(left)))
+    checks.append(("braked: no diverged estimate", not events(lg, "controller", EV_ESTIMATE)))
+    e = late_error(lg, 1.0)
+    checks.append((f"braked: tracking after 1 s ({e:.5f} rad, bound {TRACK})", e < TRACK))
 
 
 def digest(d):
@@ -358,6 +400,7 @@ def main() -> int:
     check_late(build, out, checks)
     check_outage(build, out, checks)
     check_kill(build, out, checks)
+    check_braked(build, out, checks)
     a = digest(out / "beyond")
     vrun(build, out, "beyond", "--inject-stall", "1000:30")
     b = digest(out / "beyond")
