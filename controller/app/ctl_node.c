@@ -366,12 +366,15 @@ static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_i
 }
 
 /* Lockstep: wait for the plant's next sensor set (joints and strain with one counter), answering
- * a repeated set again. Its give-up is wall time: lockstep is paced by the peer, not a clock.
+ * a repeated set again. Its give-up is wall time (lockstep is paced by the peer, not a clock):
+ * UFM_LOCKSTEP_GIVE_UP_S between sets, UFM_LOCKSTEP_START_S for the first, which waits for the
+ * plant's process to start (seconds on a loaded machine or in an emulated VM).
  * Returns 1 with a set, 0 without. */
 static int wait_sensor_set(proc_t *p, volatile sig_atomic_t *stop)
 {
     p->mb.fresh = 0;
-    const int64_t deadline = ufm_mono_ns() + 2000000000LL;
+    const int64_t wait_s = p->have_sample ? UFM_LOCKSTEP_GIVE_UP_S : UFM_LOCKSTEP_START_S;
+    const int64_t deadline = ufm_mono_ns() + wait_s * 1000000000LL;
     uint64_t repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
     while (!*stop && ufm_mono_ns() < deadline) {
         ufm_can_mailbox_drain(&p->mb, p->bus, p->clock, 50000000, p->seen_ns);
@@ -500,8 +503,9 @@ ufm_node_status_t ufm_ctl_node_cycle(ufm_ctl_node_t *p, volatile sig_atomic_t *s
     if (p->opt.lockstep) {
         if (!wait_sensor_set(p, stop)) {
             if (!*stop)
-                event(p, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_PEER_LOST, 2.0,
-                      "lockstep: no sensor set from the plant for 2 s; stopping");
+                event(p, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_PEER_LOST, p->have_sample ? UFM_LOCKSTEP_GIVE_UP_S : UFM_LOCKSTEP_START_S,
+                      p->have_sample ? "lockstep: no sensor set from the plant for 2 s; stopping"
+                                     : "lockstep: no sensor set from the plant within 30 s of the start; stopping");
             return UFM_NODE_LOST;
         }
         fresh_set = 1;

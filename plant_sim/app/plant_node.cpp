@@ -240,7 +240,8 @@ int advance(Plant *p, double dt)
 // as the whole chain allows, and the logger is part of the chain: a bare lcm-logger drops
 // messages at 2-4x real time on two busy cores (its LCM subscription queue holds 30), so the
 // exchange can be paced to [plant_process] lockstep_max_rtf times real time (0: unpaced). Its
-// give-up is wall time: lockstep is paced by the peer, not a clock.
+// give-up is wall time (lockstep is paced by the peer, not a clock): UFM_LOCKSTEP_GIVE_UP_S for
+// a command, UFM_LOCKSTEP_START_S for the first (the controller's process may be slow to start).
 ufm_plant_status_t lockstep_step(Plant *p, volatile sig_atomic_t *stop)
 {
     const double pace = p->proc.lockstep_max_rtf > 0 ? p->dt / p->proc.lockstep_max_rtf : 0.0;
@@ -252,7 +253,8 @@ ufm_plant_status_t lockstep_step(Plant *p, volatile sig_atomic_t *stop)
     }
     send_sensors(p);
     const uint8_t want = p->set_counter;
-    const int64_t deadline = ufm_mono_ns() + 2000000000LL;
+    const bool first = p->mb.t_ns[UFM_MSG_TORQUE] == 0;
+    const int64_t deadline = ufm_mono_ns() + (first ? UFM_LOCKSTEP_START_S : UFM_LOCKSTEP_GIVE_UP_S) * 1000000000LL;
     int64_t resend = ufm_mono_ns() + 100000000LL;
     int got = 0;
     while (!got && !*stop && ufm_mono_ns() < deadline) {
@@ -271,7 +273,8 @@ ufm_plant_status_t lockstep_step(Plant *p, volatile sig_atomic_t *stop)
     if (!got) {
         if (!*stop)
             event(p, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_COMMAND_TIMEOUT,
-                  "lockstep: no torque command for 2 s; brakes on, stopping");
+                  first ? "lockstep: no torque command within 30 s of the start; brakes on, stopping"
+                        : "lockstep: no torque command for 2 s; brakes on, stopping");
         p->brakes = 1;
         return UFM_PLANT_ERROR;
     }

@@ -88,6 +88,13 @@ ufm_can_status_t ufm_can_decode_plant_status(const ufm_can_frame_t *f, ufm_msg_p
  *  2; a real burst of 16 - 3 = 13 to 15 lost frames then costs at most 3 more refused frames. */
 #define UFM_CAN_SEQ_LATE_WINDOW 3
 
+/** Lockstep (a sensor set, then the torque command answering its counter): a node gives its peer
+ *  up after this many seconds of wall time without its next frame, and after UFM_LOCKSTEP_START_S
+ *  without its first (the peer's process may take seconds to start on a loaded machine or in an
+ *  emulated VM). */
+#define UFM_LOCKSTEP_GIVE_UP_S 2
+#define UFM_LOCKSTEP_START_S 30
+
 /** Rolling-counter bookkeeping for one received message stream. */
 typedef struct {
     int have;          /**< 0 until the first frame */
