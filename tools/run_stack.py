@@ -69,8 +69,13 @@ def stop(proc, sig=signal.SIGINT, wait=5.0):
         proc.wait()
 
 
+def _interrupted(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM ends a run as Ctrl-C does (a script's background job ignores SIGINT)
+
+
 def main(argv=None) -> int:
     a = parse_args(sys.argv[1:] if argv is None else argv)
+    signal.signal(signal.SIGTERM, _interrupted)
     build = pathlib.Path(a.build_dir).resolve()
     ctl_bin = build / "controller" / "app" / "ufm_controller"
     plant_bin = build / "plant_sim" / "ufm_plant"
@@ -159,8 +164,9 @@ def main(argv=None) -> int:
                 break
             time.sleep(0.05)
     except KeyboardInterrupt:
-        stop(plant)
+        # The controller first: its last command is SAFE, on which the plant brakes.
         stop(ctl)
+        stop(plant)
         rc_plant, rc_ctl = plant.poll(), ctl.poll()
     wall = time.monotonic() - t0
     time.sleep(0.5)  # let the logger drain

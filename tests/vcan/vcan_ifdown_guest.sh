@@ -92,13 +92,23 @@ stack ls_down --lockstep --no-rt --no-record --model amm --config "$work/lockste
 flap_wait ls_down
 
 say "3. real time at 200 Hz over vcan0, down for 1 s, 1.5 s after the controller started"
-# The controller stops after 3.5 s of run time, which stands still while it is safe; the plant
-# runs 6.2 s, so that the controller ends first and the run's end is not a second outage. Deadline
-# misses are TCG's, not the bus's: the controller's trip on 10 in a row is out of the way, so that
-# the watchdogs are what the outage trips. SCHED_FIFO as configured (root may), and can_record.
-flap rt_down --after-start 1.5 --down 1.0 --timeout 120
-stack rt_down --config "$work/realtime.ini" --law NFTSMC --duration 6 --timeout 60 \
-  --controller-arg=--duration --controller-arg=3.5 --controller-arg=--max-misses --controller-arg=1000000
+# The run lasts until this script stops it: 3 s after vcan0 is up again, however late the flap
+# came (under TCG on a loaded host the SCHED_FIFO loops can starve ifflap.py for seconds), so the
+# outage always lies inside the run. Deadline misses are TCG's, not the bus's: the controller's
+# trip on 10 in a row is out of the way, so that the watchdogs are what the outage trips.
+# SCHED_FIFO as configured (root may), and can_record.
+flap rt_down --after-start 1.5 --down 1.0 --timeout 200
+rc=0
+"$python" "$root/tools/run_stack.py" --can socketcan:vcan0 --build-dir "$build" --quiet \
+  --out "$scratch/rt_down" --config "$work/realtime.ini" --law NFTSMC --duration 600 --timeout 240 \
+  --controller-arg=--max-misses --controller-arg=1000000 &
+stack_pid=$!
 flap_wait rt_down
+sleep 3
+kill -TERM "$stack_pid" 2>/dev/null || true  # run_stack.py: as Ctrl-C, the controller first
+wait "$stack_pid" || rc=$?
+[ "$rc" = 0 ] || say "run_stack rt_down exited $rc (the host checks why)"
+cp -r "$scratch/rt_down" "$work/rt_down"
+is_up || die "vcan0 is down after run rt_down"
 rm -rf "$scratch"
 say "done"
