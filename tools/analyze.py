@@ -12,7 +12,7 @@ Control effort, over the whole run (the reaching phase is where torque peaks):
   dtau_rms             chattering index: RMS change of torque per control step [N m]
 Log integrity: per-channel sequence gaps (must be 0).
 
-    python tools/analyze.py LOG [--window-start 0.3] [--duration 6.283] [--json OUT]
+    python tools/analyze.py LOG|VSTACK_DIR [--window-start 0.3] [--duration 6.283] [--json OUT]
 """
 import argparse
 import json
@@ -202,15 +202,23 @@ def safe_entries(log: dict, watchdog: float = 0.02) -> list:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("log", help="an LCM log, or a CSV written by tools/closedloop")
+    ap.add_argument("log", help="an LCM log, a CSV written by tools/closedloop, or a tools/vstack run's folder")
     ap.add_argument("--window-start", type=float, default=0.3)
     ap.add_argument("--duration", type=float, default=2 * math.pi)
     ap.add_argument("--json", help="write the metrics here as JSON")
     a = ap.parse_args()
-    if not pathlib.Path(a.log).is_file():
+    p = pathlib.Path(a.log)
+    if p.is_dir() and not vstack_logs(p):
+        print(f"analyze: no *.lcmlog in {a.log}", file=sys.stderr)
+        return 2
+    if not p.is_dir() and not p.is_file():
         print(f"analyze: no log file {a.log}", file=sys.stderr)
         return 2
-    if a.log.endswith(".csv"):
+    if p.is_dir():
+        log = read_log(vstack_logs(p))
+        m = metrics(series(log), a.window_start, a.duration)
+        m["seq_gaps"] = log["gaps"]
+    elif a.log.endswith(".csv"):
         m = metrics(series_csv(a.log), a.window_start, a.duration)
     else:
         log = read_log(a.log)
