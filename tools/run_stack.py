@@ -58,7 +58,7 @@ def logger_env(build: pathlib.Path, env: dict) -> dict:
     return dict(env, LD_PRELOAD=str(lib))
 
 
-def stop(proc, sig=signal.SIGINT, wait=5.0):
+def stop(proc, sig=signal.SIGINT, wait=30.0):
     if proc is None or proc.poll() is not None:
         return
     proc.send_signal(sig)
@@ -164,9 +164,16 @@ def main(argv=None) -> int:
                 break
             time.sleep(0.05)
     except KeyboardInterrupt:
-        # The controller first: its last command is SAFE, on which the plant brakes.
-        stop(ctl)
+        # The controller first: its last command is SAFE, on which the plant brakes. Then the plant
+        # at once, so that its loop no longer takes the CPU the controller's telemetry thread needs
+        # to drain (a SCHED_FIFO loop on a loaded machine).
+        ctl.send_signal(signal.SIGINT)
+        try:
+            ctl.wait(1.0)
+        except subprocess.TimeoutExpired:
+            pass
         stop(plant)
+        stop(ctl)
         rc_plant, rc_ctl = plant.poll(), ctl.poll()
     wall = time.monotonic() - t0
     time.sleep(0.5)  # let the logger drain

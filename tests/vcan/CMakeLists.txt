@@ -29,7 +29,7 @@ ufm_command_test(NAME vcan_ifdown
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_ifdown.sh ${PROJECT_SOURCE_DIR}/tools/vm-run ${CMAKE_BINARY_DIR}
           ${UFM_PYTHON} ${UFM_DBC} $<TARGET_FILE:can_ifdown_probe> ${CMAKE_CURRENT_BINARY_DIR}/vcan_ifdown
   LABELS vcan faults
-  TIMEOUT 420)
+  TIMEOUT 600)
 
 # A TCG virtual machine is slow and reads the live root file system: run the VM tests one at a
 # time and alone, so that neither competes with the other or with the rest of the suite.

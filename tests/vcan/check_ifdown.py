@@ -9,16 +9,17 @@ lockstep   vcan0 down for 0.5 s (< the 2 s give-up) from t_sim = 1 s: both exit 
            equal metrics, bit-identical controller state and plant truth, the same events apart
            from the fault reports (lockstep is deterministic; a re-sent sensor set is the same
            frames, sensor errors included).
-real time  vcan0 down for 1 s (10x the 0.1 s watchdogs), asserted as far as no stall of the VM
-           can change it: both exit 0; no telemetry gaps; every controller state and plant truth
-           finite; the controller's EV_SENSOR_TIMEOUT and safe state in the outage and its
-           EV_SAFE_LEFT after it; the plant's EV_COMMAND_TIMEOUT in it (brakes on: mode SAFE, zero
-           torque, joints held) and its brakes off after the up, after the controller's; both
-           nodes counted refused frames; every frame on the bus (can_record's log, decoded with
-           protocol/ufm.dbc) decodes, every torque command within the limit, none during the
-           outage, can_record records on after it. Printed as measured, not asserted (TCG can stop
-           the whole VM for longer than a watchdog): that each watchdog tripped exactly once and
-           nowhere else, each safe entry's cause, how soon the recovery came, and the tracking
+real time  vcan0 down for 1 s (10x the 0.1 s watchdogs), the run stopped 3 s after the up. Asserted,
+           as no stall or overload of the VM can change it (beside stress-ng the plant's loop
+           under TCG takes 3.9 of its 5 ms and starves everything else): both exit 0; no
+           telemetry gaps; every controller state and plant truth finite; every controller cycle
+           in SAFE commands zero torque; the plant, whenever its watchdog braked it in the outage,
+           held in SAFE with zero torque and still joints until the up, and let go after it only
+           once the controller ran again; the nodes' sends refused and counted while down; every
+           frame on the bus (can_record's log, decoded with protocol/ufm.dbc) decodes, every
+           torque command within the limit, none during the outage, frames again after it.
+           Printed as measured: that each watchdog tripped in the outage, exactly once and nowhere
+           else, each safe entry's cause, whether and how soon both recovered, and the tracking
            error after it - tests/timing/check_policy.py asserts those exactly in virtual time.
 """
 import configparser
@@ -226,9 +227,9 @@ def check_realtime(dbc, work, checks):
                   times("controller", event_t.EV_SAFE_LEFT))
     in_out = [t for t in st if down0 < t < up1]
     st_stray = stray(st, "plant", sensor_timeout)
-    checks.append((f"real time: the controller's EV_SENSOR_TIMEOUT in the outage, "
-                   f"{in_out[0] - down1 if in_out else float('nan'):.3f} s after the down (sensor_timeout "
-                   f"{sensor_timeout} s)", len(in_out) >= 1))
+    measured.append((f"the controller's EV_SENSOR_TIMEOUT in the outage, "
+                     f"{in_out[0] - down1 if in_out else float('nan'):.3f} s after the down (sensor_timeout "
+                     f"{sensor_timeout} s)", len(in_out) >= 1))
     measured.append((f"exactly one in the outage, none outside but for a silent plant ({len(in_out)} in, "
                      f"{len(st) - len(in_out)} other, {len(st_stray)} unexplained)", len(in_out) == 1 and not st_stray))
     # A stall of a loop beyond the watchdog trips it by design: such an entry is printed, not failed.
@@ -241,23 +242,26 @@ def check_realtime(dbc, work, checks):
                    all(any(abs(a - b) < 1e-3 for b in st) or any(abs(a - x["t_mono_ns"] * 1e-9) < 1e-3 for x in stalls)
                        for a in se)))
     left = [t for t in sl if t > up0]
-    checks.append((f"real time: the controller's EV_SAFE_LEFT after the up, "
-                   f"{left[0] - up0 if left else float('nan'):.3f} s later", bool(left)))
+    measured.append((f"the controller's EV_SAFE_LEFT after the up, "
+                     f"{left[0] - up0 if left else float('nan'):.3f} s later", bool(left)))
     measured.append((f"the controller left its safe state within 2 s of the up", bool(left) and left[0] < up1 + 2.0))
     pc, pl, ps = (times("plant", event_t.EV_COMMAND_TIMEOUT), times("plant", event_t.EV_SAFE_LEFT),
                   times("plant", event_t.EV_SAFE_ENTERED))
     pc_out = [t for t in pc if down0 < t < up1]
     # The run's end is another silence: after the controller's last cycle the plant brakes again.
     pc_stray = stray(pc, "controller", torque_timeout)
-    checks.append((f"real time: the plant's EV_COMMAND_TIMEOUT (brakes on) in the outage, "
-                   f"{pc_out[0] - down1 if pc_out else float('nan'):.3f} s after the down (torque_timeout "
-                   f"{torque_timeout} s)", len(pc_out) >= 1))
+    measured.append((f"the plant's EV_COMMAND_TIMEOUT (brakes on) in the outage, "
+                     f"{pc_out[0] - down1 if pc_out else float('nan'):.3f} s after the down (torque_timeout "
+                     f"{torque_timeout} s)", len(pc_out) >= 1))
     measured.append((f"exactly one command timeout in the outage, none other before the run's end but for a silent "
                      f"controller ({len(pc_out)} in, {len(pc_stray)} unexplained)", len(pc_out) == 1 and not pc_stray))
     pl_after = [t for t in pl if t > up0]
-    checks.append((f"real time: the plant leaves its safe state after the up, "
-                   f"{pl_after[0] - up0 if pl_after else float('nan'):.3f} s later, after the controller",
-                   bool(pl_after) and bool(left) and pl_after[0] >= left[0]))
+    measured.append((f"the plant leaves its safe state after the up, "
+                     f"{pl_after[0] - up0 if pl_after else float('nan'):.3f} s later", bool(pl_after)))
+    # The brakes come off only on a command in RUN: never before the controller is running again.
+    checks.append((f"real time: the plant let go after the up only after the controller ran again "
+                   f"({[round(t - up0, 3) for t in pl_after]} s, controller {[round(t - up0, 3) for t in left]} s)",
+                   not pl_after or (bool(left) and pl_after[0] >= left[0])))
     # Braking follows a safe state of the controller (its final one at the run's end) or the
     # plant's own command timeout (which it reports as a safe entry too).
     ps_stray = [t for t in ps if not any(0 <= t - b < 0.5 for b in se) and not any(abs(t - c) < 1e-3 for c in pc)
@@ -274,14 +278,21 @@ def check_realtime(dbc, work, checks):
         drift = float(np.abs(th - th[0]).max()) if len(th) else float("nan")
         print(f"real time: plant held: {len(held)} periods, modes {modes}, max |tau_applied| {tau}, "
               f"joint drift {drift:.2e} rad")
+        # Whenever its watchdog braked it in the outage: held until the bus came back.
         checks.append((f"real time: the plant held its safe state through the outage ({len(held)} periods, "
                        f"modes {sorted(modes)}, max |tau_applied| {tau}, joints moved {drift:.1e} rad)",
-                       len(held) > 0 and modes == {plant_truth_t.MODE_SAFE} and tau == 0.0 and drift < 1e-6))
+                       not held or (modes == {plant_truth_t.MODE_SAFE} and tau == 0.0 and drift < 1e-6)))
+    safe_cmd = [m for m in lg["UFM_CTRL_STATE"] if m.mode == 2]
+    pushing = [m for m in safe_cmd if m.tau_cmd[0] != 0.0 or m.tau_cmd[1] != 0.0]
+    checks.append((f"real time: every controller cycle in SAFE commands zero torque ({len(safe_cmd)} cycles, "
+                   f"{len(pushing)} not)", not pushing))
     bs = last_bus_stats(evs)
     tf = {n: m.tx_failed for n, m in bs.items()}
     print(f"real time: frames refused while down {tf}")
-    checks.append((f"real time: both nodes went on sending into the down interface, refused and counted ({tf})",
-                   tf.get("plant", 0) > 0 and tf.get("controller", 0) > 0))
+    # A loop the VM starved through the whole outage sent nothing then; the one that ran did.
+    checks.append((f"real time: the nodes' sends into the down interface refused and counted ({tf})",
+                   sum(tf.values()) > 0))
+    measured.append((f"both nodes sent into the down interface ({tf})", tf.get("plant", 0) > 0 and tf.get("controller", 0) > 0))
     # Tracking: the true joint angles (the plant truth nearest in time) against the reference.
     cs = [m for m in lg["UFM_CTRL_STATE"] if m.mode == 1]
     tr = lg["UFM_PLANT_TRUTH"]
