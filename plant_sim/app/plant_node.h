@@ -71,7 +71,7 @@ int64_t ufm_plant_node_next_release(const ufm_plant_node_t *n);
 typedef enum {
     UFM_PLANT_GO = 0,    /**< call again */
     UFM_PLANT_DONE = 1,  /**< all periods run */
-    UFM_PLANT_ERROR = 2  /**< the model failed, or lockstep had no command for 2 s */
+    UFM_PLANT_ERROR = 2  /**< the model failed, or lockstep gave the controller up */
 } ufm_plant_status_t;
 
 /** One exchange period (real time: wait for its release first). @p stop: set by a signal. */
