@@ -176,7 +176,14 @@ def main(argv=None) -> int:
         stop(ctl)
         rc_plant, rc_ctl = plant.poll(), ctl.poll()
     wall = time.monotonic() - t0
-    time.sleep(0.5)  # let the logger drain
+    # Let the logger drain: until its log stops growing for 0.3 s (on a loaded machine a starved
+    # logger has seconds of messages queued when the nodes stop), at most 10 s.
+    log_path, size, still, t_drain = out / "telemetry.lcmlog", -1, 0.0, time.monotonic()
+    while still < 0.3 and time.monotonic() - t_drain < 10.0:
+        time.sleep(0.1)
+        now = log_path.stat().st_size if log_path.exists() else 0
+        still = still + 0.1 if now == size else 0.0
+        size = now
     stop(procs.get("recorder"))
     stop(procs["logger"])
     for f in files:

@@ -12,7 +12,8 @@ lockstep   vcan0 down for 0.5 s (< the 2 s give-up) from t_sim = 1 s: both exit 
 real time  vcan0 down for 1 s (10x the 0.1 s watchdogs), the run stopped 3 s after the up. Asserted,
            as no stall or overload of the VM can change it (beside stress-ng the plant's loop
            under TCG takes 3.9 of its 5 ms and starves everything else): both exit 0; no
-           telemetry gaps; every controller state and plant truth finite; every controller cycle
+           telemetry gaps, and each node's EV_STOPPED in the log (nothing lost at its end, where a
+           gap cannot show); every controller state and plant truth finite; every controller cycle
            in SAFE commands zero torque; the plant, whenever its watchdog braked it in the outage,
            held in SAFE with zero torque and still joints until the up, and let go after it only
            once the controller ran again; the nodes' sends refused and counted while down; every
@@ -282,6 +283,9 @@ def check_realtime(dbc, work, checks):
         checks.append((f"real time: the plant held its safe state through the outage ({len(held)} periods, "
                        f"modes {sorted(modes)}, max |tau_applied| {tau}, joints moved {drift:.1e} rad)",
                        not held or (modes == {plant_truth_t.MODE_SAFE} and tau == 0.0 and drift < 1e-6)))
+    stopped = {e.node for e in lg["UFM_EVENTS"] if e.code == event_t.EV_STOPPED}
+    checks.append((f"real time: the log holds each node's last event, EV_STOPPED ({sorted(stopped)}): no telemetry "
+                   f"lost at its end, where a gap cannot show", stopped == {"controller", "plant"}))
     safe_cmd = [m for m in lg["UFM_CTRL_STATE"] if m.mode == 2]
     pushing = [m for m in safe_cmd if m.tau_cmd[0] != 0.0 or m.tau_cmd[1] != 0.0]
     checks.append((f"real time: every controller cycle in SAFE commands zero torque ({len(safe_cmd)} cycles, "

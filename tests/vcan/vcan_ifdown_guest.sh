@@ -38,18 +38,19 @@ scratch=$(mktemp -d /tmp/vcan_ifdown.XXXXXX)
 # through outage must not change a bit).
 cp "$root/config/ufm.ini" "$work/lockstep.ini"
 # Real time: TCG runs about 20x slower than the host, too slow for 1 kHz and for the Bullet model
-# (59 ms per 10 ms period). 200 Hz with the AMM keeps up, at a 1 ms step rather than 0.25 ms
-# (which took 3 of every 5 ms; on the host E_XY goes from 6.74 to 6.78 mm). The law is chosen
+# (59 ms per 10 ms period). 200 Hz with the AMM, at a 2.5 ms step: at 1 ms the plant's loop took
+# 3.9 of every 5 ms beside stress-ng and starved lcm-logger and ifflap.py (in virtual time on the
+# host, tools/vstack, NFTSMC's E_XY over 6 s is 0.0116 m at 1 ms, 0.0119 m at 2.5 ms). The law is chosen
 # on the command line: ANFSMC's gains, tuned at 1 kHz, do not track at 200 Hz (E_XY 0.24 m in
 # lockstep on the host, NFTSMC 0.007 m). The watchdogs stay at 20 periods, as 20 ms are at
 # 1 kHz: shorter ones trip on TCG's own stalls (35 ms seen), and 0.1 s is a tenth of the outage.
 # The innovation watch at 0.5 rad: at a 5 ms step the tuned observer's start-up transient alone
 # reaches 0.33 rad (0.013 rad at 1 kHz), which the 0.1 rad bound for 1 kHz takes for divergence.
-sed -e 's/^rate_hz = [^ ;]*/rate_hz = 200/' -e 's/^model = [^ ;]*/model = amm/' -e 's/^dt_amm = [^ ;]*/dt_amm = 1e-3/' \
+sed -e 's/^rate_hz = [^ ;]*/rate_hz = 200/' -e 's/^model = [^ ;]*/model = amm/' -e 's/^dt_amm = [^ ;]*/dt_amm = 2.5e-3/' \
   -e 's/^sensor_timeout = [^ ;]*/sensor_timeout = 0.1/' -e 's/^torque_timeout = [^ ;]*/torque_timeout = 0.1/' \
   -e 's/^innovation_max = [^ ;]*/innovation_max = 0.5/' \
   "$root/config/ufm.ini" > "$work/realtime.ini"
-[ "$(grep -cE '^(rate_hz = 200|model = amm|dt_amm = 1e-3|sensor_timeout = 0.1|torque_timeout = 0.1|innovation_max = 0.5) ' "$work/realtime.ini")" = 6 ] ||
+[ "$(grep -cE '^(rate_hz = 200|model = amm|dt_amm = 2.5e-3|sensor_timeout = 0.1|torque_timeout = 0.1|innovation_max = 0.5) ' "$work/realtime.ini")" = 6 ] ||
   die "realtime.ini: not all of rate_hz, model, dt_amm, sensor_timeout, torque_timeout, innovation_max changed"
 
 # stack NAME ARGS...: one run of the stack over vcan0, its folder copied to WORK/NAME
