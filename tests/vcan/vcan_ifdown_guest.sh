@@ -38,19 +38,20 @@ scratch=$(mktemp -d /tmp/vcan_ifdown.XXXXXX)
 # through outage must not change a bit).
 cp "$root/config/ufm.ini" "$work/lockstep.ini"
 # Real time: TCG runs about 20x slower than the host, too slow for 1 kHz and for the Bullet model
-# (59 ms per 10 ms period). 200 Hz with the AMM, at a 2.5 ms step: at 1 ms the plant's loop took
-# 3.9 of every 5 ms beside stress-ng and starved lcm-logger and ifflap.py (in virtual time on the
-# host, tools/vstack, NFTSMC's E_XY over 6 s is 0.0116 m at 1 ms, 0.0119 m at 2.5 ms). The law is chosen
-# on the command line: ANFSMC's gains, tuned at 1 kHz, do not track at 200 Hz (E_XY 0.24 m in
-# lockstep on the host, NFTSMC 0.007 m). The watchdogs stay at 20 periods, as 20 ms are at
-# 1 kHz: shorter ones trip on TCG's own stalls (35 ms seen), and 0.1 s is a tenth of the outage.
-# The innovation watch at 0.5 rad: at a 5 ms step the tuned observer's start-up transient alone
-# reaches 0.33 rad (0.013 rad at 1 kHz), which the 0.1 rad bound for 1 kHz takes for divergence.
-sed -e 's/^rate_hz = [^ ;]*/rate_hz = 200/' -e 's/^model = [^ ;]*/model = amm/' -e 's/^dt_amm = [^ ;]*/dt_amm = 2.5e-3/' \
+# (59 ms per 10 ms period), and the VM has one CPU for both SCHED_FIFO loops, their telemetry
+# threads, lcm-logger, can_record and ifflap.py. At 200 Hz with a 1 ms AMM step the plant's loop
+# took 3.9 of every 5 ms beside stress-ng; the loops starved the rest (the telemetry rings
+# overflowed, ifflap.py came 20-46 s late). So 100 Hz, with a 5 ms AMM step: two steps a period.
+# The law there, measured in virtual time on the host (tools/vstack, 6 s, a 1 s outage from 2 s):
+# ANFSMC E_XY 0.071 m, NFTSMC 0.29 m, IFTSMC and NFSMC diverge (EV_ESTIMATE); tracking is printed,
+# not asserted, here. The watchdogs at 0.1 s (10 periods): shorter ones trip on TCG's own stalls
+# (35 ms seen), and 0.1 s is a tenth of the outage. The innovation watch at 0.5 rad: at a 10 ms
+# step the tuned observer's start-up transient is far above the 0.1 rad bound for 1 kHz.
+sed -e 's/^rate_hz = [^ ;]*/rate_hz = 100/' -e 's/^model = [^ ;]*/model = amm/' -e 's/^dt_amm = [^ ;]*/dt_amm = 5e-3/' \
   -e 's/^sensor_timeout = [^ ;]*/sensor_timeout = 0.1/' -e 's/^torque_timeout = [^ ;]*/torque_timeout = 0.1/' \
   -e 's/^innovation_max = [^ ;]*/innovation_max = 0.5/' \
   "$root/config/ufm.ini" > "$work/realtime.ini"
-[ "$(grep -cE '^(rate_hz = 200|model = amm|dt_amm = 2.5e-3|sensor_timeout = 0.1|torque_timeout = 0.1|innovation_max = 0.5) ' "$work/realtime.ini")" = 6 ] ||
+[ "$(grep -cE '^(rate_hz = 100|model = amm|dt_amm = 5e-3|sensor_timeout = 0.1|torque_timeout = 0.1|innovation_max = 0.5) ' "$work/realtime.ini")" = 6 ] ||
   die "realtime.ini: not all of rate_hz, model, dt_amm, sensor_timeout, torque_timeout, innovation_max changed"
 
 # stack NAME ARGS...: one run of the stack over vcan0, its folder copied to WORK/NAME
@@ -92,7 +93,7 @@ flap ls_down --at-sim 1.0 --down 0.5 --timeout 240
 stack ls_down --lockstep --no-rt --no-record --model amm --config "$work/lockstep.ini" --duration 1.5 --timeout 240
 flap_wait ls_down
 
-say "3. real time at 200 Hz over vcan0, down for 1 s, 1.5 s after the controller started"
+say "3. real time at 100 Hz over vcan0, down for 1 s, 1.5 s after the controller started"
 # The run lasts until this script stops it: 3 s after vcan0 is up again, however late the flap
 # came (under TCG on a loaded host the SCHED_FIFO loops can starve ifflap.py for seconds), so the
 # outage always lies inside the run. Deadline misses are TCG's, not the bus's: the controller's
@@ -101,7 +102,7 @@ say "3. real time at 200 Hz over vcan0, down for 1 s, 1.5 s after the controller
 flap rt_down --after-start 1.5 --down 1.0 --timeout 200
 rc=0
 "$python" "$root/tools/run_stack.py" --can socketcan:vcan0 --build-dir "$build" --quiet \
-  --out "$scratch/rt_down" --config "$work/realtime.ini" --law NFTSMC --duration 600 --timeout 240 \
+  --out "$scratch/rt_down" --config "$work/realtime.ini" --law ANFSMC --duration 600 --timeout 240 \
   --controller-arg=--max-misses --controller-arg=1000000 &
 stack_pid=$!
 flap_wait rt_down
