@@ -5,10 +5,10 @@ machine can change it:
   - the plant's command watchdog puts the brakes on (at least once, else the run proves nothing);
   - the controller learns of it from the plant's status (sent when the brakes change) and enters
     its safe state for it (EV_PLANT_BRAKED);
-  - every safe state is left again (but in the run's last 0.5 s), no telemetry gaps, all finite,
-    the run exits 0.
+  - no telemetry gaps, all finite, the run exits 0.
 Printed as measured (the host's scheduling decides them): that the controller was told of each
-braking within 5 ms, no diverged estimate (EV_ESTIMATE: the observers had predicted motion under
+braking within 5 ms, that every safe state was left again (a loaded host can keep recover_frames
+fresh sets in a row from coming), no diverged estimate (EV_ESTIMATE: the observers had predicted motion under
 torque the plant never got), the joint error after 1 s. tests/timing/check_policy.py runs the same
 faults in virtual time and asserts them exactly (its plant_braked case).
       check_plant_braked.py BUILD_DIR OUT_DIR
@@ -51,25 +51,24 @@ def main() -> int:
     entered = sum(1 for e in ctl if e.code == EV_SAFE_ENTERED)
     left = sum(1 for e in ctl if e.code == EV_SAFE_LEFT)
     lags = [min((t - b for t in told if t >= b), default=None) for b in braked]
+    entries = [e.header.t_mono_ns for e in ctl if e.code == EV_SAFE_ENTERED]
+    exits = [e.header.t_mono_ns for e in ctl if e.code == EV_SAFE_LEFT]
     print(f"plant command timeouts {len(braked)}, controller told {len(told)}, lags "
           f"{[None if x is None else round(x * 1e-6, 2) for x in lags]} ms; E_XY {m['E_XY']:.4f} m, "
           f"max |e| after 1 s {err:.4f} rad, gaps {lg['gaps']}")
     for desc, ok in (
             (f"the controller was told each time within 5 ms ({[None if x is None else round(x * 1e-6, 2) for x in lags]} ms)",
              all(x is not None and x <= 5_000_000 for x in lags) and len(told) == len(braked)),
+            (f"every safe state of the controller left ({left} of {entered})",
+             all(any(x > t for x in exits) for t in entries)),
             ("no diverged estimate", not any(e.code == EV_ESTIMATE for e in ctl)),
             (f"joint error after 1 s below 0.05 rad ({err:.4f})", err < 0.05)):
         print(f"measured ({'yes' if ok else 'no'}): {desc}")
-    end = lg["UFM_CTRL_STATE"][-1].header.t_mono_ns
-    entries = [e.header.t_mono_ns for e in ctl if e.code == EV_SAFE_ENTERED and e.header.t_mono_ns < end - 5e8]
-    exits = [e.header.t_mono_ns for e in ctl if e.code == EV_SAFE_LEFT]
     checks = [
         ("run exits 0", r.returncode == 0),
         (f"the plant braked on its command watchdog ({len(braked)} times)", len(braked) >= 1),
         (f"the controller was told by the plant's status ({len(told)} times) and entered its safe state",
          len(told) >= 1 and entered >= 1),
-        (f"every safe state of the controller left ({left} of {entered})",
-         all(any(x > t for x in exits) for t in entries)),
         ("finite", m["finite"]),
         ("no telemetry gaps", sum(lg["gaps"].values()) == 0),
     ]

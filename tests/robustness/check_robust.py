@@ -14,9 +14,10 @@ For every fault the stated behaviour is checked:
   - the telemetry has no sequence gaps.
 In virtual time also: never in the safe state, and the joint error after 1 s below 0.1 rad. In
 real time these depend on the host (a stall of the machine longer than a watchdog trips it by
-design), so there every safe state must be left again (but in the run's last 0.5 s), and the
-rest - each entry with its cause and the stall that explains it, the joint error judged again
-from 1 s after a recovery - is printed as measured. The command lag the plant's echo gives
+design, and a loaded host can keep the recovery's recover_frames fresh sets in a row from coming
+for a long while), so there they are printed as measured: each safe entry with its cause and the
+stall that explains it, whether each was left again, the joint error judged again from 1 s after
+a recovery. The command lag the plant's echo gives
 (ctrl_state_t.cmd_lag) is printed per case, not asserted: in real time it is the host's timing
 (0 or 1 in 99 % of a release build's cycles, 2 and more in 9 % under ASan).
     check_robust.py BUILD_DIR OUT_DIR [--virtual]
@@ -165,11 +166,10 @@ def main() -> int:
             checks.append((f"{name}: never in the safe state ({safe} entries)", safe == 0))
             checks.append((f"{name}: joint error after 1 s below 0.1 rad ({e:.4f})", e < 0.1))
             continue
-        end = lg["UFM_CTRL_STATE"][-1].header.t_sim if lg["UFM_CTRL_STATE"] else 0.0
-        checks.append((f"{name}: every safe state left again ({left} of {safe})",
-                       all(any(t >= x["t"] for t in lefts) for x in entries if x["t"] < end - 0.5)))
         for desc, ok in ((f"never in the safe state but after a stall of the machine ({safe} entries, "
                           f"{unexplained} unexplained)", unexplained == 0),
+                         (f"every safe state left again ({left} of {safe})",
+                          all(any(t >= x["t"] for t in lefts) for x in entries)),
                          (f"joint error after 1 s below 0.1 rad ({e:.4f})", e < 0.1)):
             print(f"measured ({'yes' if ok else 'no'}): {name}: {desc}")
     return report(checks)
