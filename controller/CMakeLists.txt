@@ -1,10 +1,9 @@
 # The control library (pure C11: no clocks, no I/O, no allocation) and, later, the fixed-rate
 # controller process that schedules it.
-add_library(ufm_ctl STATIC src/surface.c src/reference.c src/hosm.c src/sta.c src/params.c
-            src/ctl.c)
+add_library(ufm_ctl STATIC src/surface.c src/hosm.c src/sta.c src/params.c src/ctl.c)
 ufm_target_defaults(ufm_ctl)
-target_include_directories(ufm_ctl PUBLIC include ${PROJECT_SOURCE_DIR}/model/include)
-target_link_libraries(ufm_ctl PUBLIC m)
+target_include_directories(ufm_ctl PUBLIC include)
+target_link_libraries(ufm_ctl PUBLIC ufm_model m)
 set_target_properties(ufm_ctl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Step cost per law (tools/bench runs it; never a CTest test).

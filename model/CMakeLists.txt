@@ -1,5 +1,5 @@
 # The shared model library (pure C11, no allocation): one derivation of eq. (19) for the plant's
-# AMM model and the controller's slow terms. The generated code in generated/ comes from
+# AMM model and the controller's slow terms, and the reference trajectory both sides follow. The generated code in generated/ comes from
 # derive/derive_amm.py and is committed; tests/model/test_model_codegen regenerates it into a
 # temporary directory and fails on any difference (the derivation takes about 10 s, too long for
 # every build).
@@ -9,6 +9,7 @@ add_library(ufm_model STATIC
   src/carrier.c
   src/hydro.c
   src/amm.c
+  src/reference.c
   generated/ufm_amm_gen.c)
 target_include_directories(ufm_model PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include

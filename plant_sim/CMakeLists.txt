@@ -30,7 +30,7 @@ ufm_add_bench(bench_plant_rtf)
 # --- The plant as the processes see it (lead): either model + carrier + sensors, one C API. ---
 add_library(ufm_plant STATIC src/plant.cpp src/sensors.c)
 target_include_directories(ufm_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ufm_plant PUBLIC ufm_plant_bullet ufm_model ufm_common PRIVATE ufm_ctl)
+target_link_libraries(ufm_plant PUBLIC ufm_plant_bullet ufm_model ufm_common)
 ufm_target_defaults(ufm_plant)
 set_target_properties(ufm_plant PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

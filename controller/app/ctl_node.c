@@ -174,7 +174,7 @@ static void publish_state(proc_t *p, const double tau_sent[2], int64_t t_mono)
         m.tau_cmd[j] = tau_sent[j];
     }
     ufm_ctl_core_q(&p->core, p->mb.strain.strain, m.q_meas);
-    ufm_ctl_fk(p->cfg.ctl.ref.y_joint1, p->cfg.arm.l1, p->cfg.arm.l2, o->ref.theta, m.ee_ref);
+    ufm_fk(p->cfg.ctl.ref.y_joint1, p->cfg.arm.l1, p->cfg.arm.l2, o->ref.theta, m.ee_ref);
     ufm_tel_ctrl_state(p->tel, &m);
 }
 

@@ -44,7 +44,7 @@ static void bench_params(ufm_ctl_params_t *p, int law)
     p->dt = 1e-3;
     p->tau_max[0] = p->tau_max[1] = 1500.0;
     p->det_tol = 1e-12;
-    p->ref = (ufm_ctl_ref_params_t){0.6, -1.775, 0.6, 0.2, 2.0, PI, 0.975, 1.0, 1.0};
+    p->ref = (ufm_ref_params_t){0.6, -1.775, 0.6, 0.2, 2.0, PI, 0.975, 1.0, 1.0};
     p->anfsmc = (ufm_ctl_anfsmc_params_t){0.1, 1.5, {20, 20}, {10, 10}};
     p->nftsmc = (ufm_ctl_nftsmc_params_t){{5, 5}, {0.1, 0.1}, 2.0, 5.0 / 3.0};
     p->iftsmc = (ufm_ctl_iftsmc_params_t){{5, 5}, {5, 5}, {10, 10}, 1.5, 0.5, 10.0};
@@ -126,8 +126,8 @@ static void rig_init(rig_t *r, int law)
 static void make_input(rig_t *r, long k, ufm_ctl_input_t *in)
 {
     const double t = fmod(k * 1e-3, 2.0 * PI);
-    ufm_ctl_ref_t ref;
-    ufm_ctl_reference(&r->p.ref, t, &ref);
+    ufm_ref_t ref;
+    ufm_reference(&r->p.ref, t, &ref);
     *in = (ufm_ctl_input_t){0};
     in->t = t;
     /* every sample fresh, the plant one period behind as in real time: the law's estimate is

@@ -135,11 +135,11 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
     const ufm_hosm_limits_t lim = {p->obs.x2_max, p->obs.x3_max};
 
     /* ---- stage 2: reference ---- */
-    ufm_ctl_ref_t ref;
+    ufm_ref_t ref;
     if (in->ref)
         ref = *in->ref;
     else
-        ufm_ctl_reference(&p->ref, in->t, &ref);
+        ufm_reference(&p->ref, in->t, &ref);
 
     /* ---- stage 3: estimates (prior of the slow observer, eq. 46) ---- */
     /* The loop has delays on both sides: a sample comes 0-2 periods late, and a command acts

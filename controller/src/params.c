@@ -216,15 +216,15 @@ static int chk_int(sink_t *k, const char *name, int v, int lo, int hi)
     return 0;
 }
 
-static const char *ref_reason(ufm_ctl_ref_status_t r)
+static const char *ref_reason(ufm_ref_status_t r)
 {
     switch (r) {
-    case UFM_CTL_REF_OK: return "ok";
-    case UFM_CTL_REF_BAD_VALUE: return "a value is non-finite, non-positive, or elbow is not +-1";
-    case UFM_CTL_REF_UNREACHABLE: return "part of the circle lies beyond l1 + l2 from joint 1";
-    case UFM_CTL_REF_INNER: return "the circle enters the inner dead zone |l1 - l2|";
-    case UFM_CTL_REF_ENCLOSES: return "the circle encloses joint 1";
-    case UFM_CTL_REF_NEAR_TOUCH: return "the circle nearly touches the workspace boundary";
+    case UFM_REF_OK: return "ok";
+    case UFM_REF_BAD_VALUE: return "a value is non-finite, non-positive, or elbow is not +-1";
+    case UFM_REF_UNREACHABLE: return "part of the circle lies beyond l1 + l2 from joint 1";
+    case UFM_REF_INNER: return "the circle enters the inner dead zone |l1 - l2|";
+    case UFM_REF_ENCLOSES: return "the circle encloses joint 1";
+    case UFM_REF_NEAR_TOUCH: return "the circle nearly touches the workspace boundary";
     }
     return "?";
 }
@@ -255,8 +255,8 @@ ufm_ctl_status_t ufm_ctl_params_validate(const ufm_ctl_params_t *p, char *msg, s
     if (!(p->ref.elbow == 1.0 || p->ref.elbow == -1.0))
         return fail(&k, "controller parameter ref.elbow = %g must be +1 or -1", p->ref.elbow),
                UFM_CTL_E_PARAMS;
-    const ufm_ctl_ref_status_t rs = ufm_ctl_ref_check(&p->ref);
-    if (rs != UFM_CTL_REF_OK)
+    const ufm_ref_status_t rs = ufm_ref_check(&p->ref);
+    if (rs != UFM_REF_OK)
         return fail(&k, "controller parameters ref.*: %s", ref_reason(rs)), UFM_CTL_E_PARAMS;
 
     /* the surface of ANFSMC also serves NFSMC */

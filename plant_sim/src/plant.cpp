@@ -9,7 +9,7 @@
 
 extern "C" {
 #include "ufm/amm.h"
-#include "ufm/ctl/reference.h"
+#include "ufm/reference.h"
 #include "ufm/arm_config.h"
 #include "ufm/plant/bullet_plant.h"
 }
@@ -111,14 +111,14 @@ extern "C" int ufm_plant_initial_pose(const ufm_plant_config_t *c, double theta0
                                       size_t err_len)
 {
     const ufm_scenario_t &s = c->scenario;
-    ufm_ctl_ref_params_t rp = {s.task_y_joint1, s.circle_x, s.circle_y, s.circle_r, s.circle_rate,
+    ufm_ref_params_t rp = {s.task_y_joint1, s.circle_x, s.circle_y, s.circle_r, s.circle_rate,
                                s.circle_phase, c->arm.l1, c->arm.l2, c->elbow};
-    if (ufm_ctl_ref_check(&rp) != UFM_CTL_REF_OK) {
+    if (ufm_ref_check(&rp) != UFM_REF_OK) {
         std::snprintf(err, err_len, "the reference circle of [scenario] is not reachable by the arm");
         return -1;
     }
-    ufm_ctl_ref_t r0;
-    ufm_ctl_reference(&rp, 0.0, &r0);
+    ufm_ref_t r0;
+    ufm_reference(&rp, 0.0, &r0);
     theta0[0] = r0.theta[0] + s.theta0_offset[0];
     theta0[1] = r0.theta[1] + s.theta0_offset[1];
     return 0;

@@ -9,8 +9,6 @@ ufm_check_test(NAME test_ctl_laws SOURCES test_ctl_laws.c LIBS ufm_ctl_test_fixt
                LABELS controller TIMEOUT 300)
 ufm_check_test(NAME test_ctl_numeric SOURCES test_ctl_numeric.c LIBS ufm_ctl_test_fixture
                LABELS controller unit)
-ufm_check_test(NAME test_ctl_reference SOURCES test_ctl_reference.c LIBS ufm_ctl_test_fixture
-               LABELS controller unit)
 ufm_check_test(NAME test_ctl_observer SOURCES test_ctl_observer.c LIBS ufm_ctl
                LABELS controller unit)
 ufm_check_test(NAME test_ctl_sta SOURCES test_ctl_sta.c LIBS ufm_ctl_test_fixture

@@ -15,7 +15,7 @@ void fx_params(ufm_ctl_params_t *p, int law)
     p->dt = 1e-3;
     p->tau_max[0] = p->tau_max[1] = 1500.0;
     p->det_tol = 1e-12;
-    p->ref = (ufm_ctl_ref_params_t){.y_joint1 = 0.6, .cx = -1.775, .cy = 0.6, .radius = 0.2,
+    p->ref = (ufm_ref_params_t){.y_joint1 = 0.6, .cx = -1.775, .cy = 0.6, .radius = 0.2,
                                     .rate = 2.0, .phase = PI, .l1 = 0.975, .l2 = 1.0,
                                     .elbow = 1.0};
     p->anfsmc.sigma = 0.1;
@@ -126,8 +126,8 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
 
     ufm_ctl_state_t x;
     ufm_ctl_init(&p, &x);
-    ufm_ctl_ref_t ref0;
-    ufm_ctl_reference(&p.ref, 0.0, &ref0);
+    ufm_ref_t ref0;
+    ufm_reference(&p.ref, 0.0, &ref0);
     double y[4] = {ref0.theta[0] + PI / 12.0, ref0.theta[1] + PI / 12.0, 0.0, 0.0};
     uint64_t seed = o->seed ? o->seed : 0x9E3779B97F4A7C15ULL;
     uint64_t loss_seed = seed ^ 0xD1B54A32D192ED03ULL;
@@ -222,11 +222,11 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         pending = 0;
         x2n[0] = out.x2_hat_next[0];
         x2n[1] = out.x2_hat_next[1];
-        ufm_ctl_ref_t rt;
-        ufm_ctl_reference(&p.ref, t, &rt);
+        ufm_ref_t rt;
+        ufm_reference(&p.ref, t, &rt);
         double xy[2], xyd[2];
-        ufm_ctl_fk(plant.y_joint1, plant.l1, plant.l2, y, xy);
-        ufm_ctl_fk(plant.y_joint1, plant.l1, plant.l2, rt.theta, xyd);
+        ufm_fk(plant.y_joint1, plant.l1, plant.l2, y, xy);
+        ufm_fk(plant.y_joint1, plant.l1, plant.l2, rt.theta, xyd);
         for (int i = 0; i < 2; ++i) {
             const double ei = y[i] - rt.theta[i];
             if (t >= 0.3)

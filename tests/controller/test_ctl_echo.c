@@ -80,10 +80,10 @@ START_TEST(test_by_hand)
     ufm_slow_terms_t st;
     ufm_ctl_output_t out;
     double th[2];
-    ufm_ctl_ref_t ref;
+    ufm_ref_t ref;
     int k = 0;
     for (; k < 40; ++k) { /* near the reference: the torque is not saturated and changes */
-        ufm_ctl_reference(&p.ref, k * p.dt, &ref);
+        ufm_reference(&p.ref, k * p.dt, &ref);
         th[0] = ref.theta[0] + 0.01 * sin(300.0 * k * p.dt);
         th[1] = ref.theta[1] - 0.01;
         fx_slow_terms(&arm, th, zero, &st);

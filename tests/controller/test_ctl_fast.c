@@ -123,7 +123,7 @@ static fast_run_t run_L(int enabled, int n_modes, double C4, double L)
     ufm_ctl_init(&p, &x);
     ufm_slow_terms_t st;
     build_model(&st);
-    const ufm_ctl_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
     double y[8] = {3.0, 0.3, Q0[0], Q0[1], 0, 0, 0, 0};
     const int sub = 100;
     const double h = p.dt / sub, eps = st.eps;
@@ -241,7 +241,7 @@ START_TEST(test_xi_bar_static)
     p.fast.enabled = 1;
     ufm_ctl_state_t x;
     ufm_ctl_init(&p, &x);
-    const ufm_ctl_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
     ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref};
     in.theta[0] = 3.05;
     in.theta[1] = 0.25;

@@ -2,6 +2,7 @@
 foreach(t modes energy appendix mass statics hydro carrier slow tip)
   ufm_check_test(NAME test_model_${t} SOURCES test_model_${t}.c LIBS ufm_model LABELS plant)
 endforeach()
+ufm_check_test(NAME test_reference SOURCES test_reference.c LIBS ufm_model LABELS unit)
 
 # The committed generated code equals a fresh run of the derivation (about 10 s).
 ufm_command_test(NAME test_model_codegen

@@ -29,7 +29,7 @@
 extern "C" {
 #include "ctl_config.h"
 #include "ctl_core.h"
-#include "ufm/ctl/reference.h"
+#include "ufm/reference.h"
 #include "ufm/plant/plant.h"
 }
 
@@ -323,10 +323,10 @@ int main(int argc, char **argv)
         const ufm_ctl_output_t &o = core.out;
         // The reference at this period's time (the law's own is for the period its torque acts
         // over, which can be later).
-        ufm_ctl_ref_t rt;
-        ufm_ctl_reference(&ccfg.ctl.ref, t, &rt);
+        ufm_ref_t rt;
+        ufm_reference(&ccfg.ctl.ref, t, &rt);
         double ee_ref[2], q_meas[2];
-        ufm_ctl_fk(ccfg.ctl.ref.y_joint1, ccfg.arm.l1, ccfg.arm.l2, rt.theta, ee_ref);
+        ufm_fk(ccfg.ctl.ref.y_joint1, ccfg.arm.l1, ccfg.arm.l2, rt.theta, ee_ref);
         ufm_ctl_core_q(&core, se.strain, q_meas);
         std::fprintf(f, "%.6f,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
                         "%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"

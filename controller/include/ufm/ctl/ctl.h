@@ -19,7 +19,7 @@
 
 #include "ufm/ctl/hosm.h"
 #include "ufm/ctl/params.h"
-#include "ufm/ctl/reference.h"
+#include "ufm/reference.h"
 #include "ufm/ctl/sta.h"
 #include "ufm/slow_terms.h"
 
@@ -71,7 +71,7 @@ typedef struct {
     double q[2];       /**< modal coordinates of link 2 from the strain gauges [m] */
     const ufm_slow_terms_t *slow; /**< model terms at q = 0 (C_r at the rates the caller chose,
                                        normally the previous output's x2_hat) */
-    const ufm_ctl_ref_t *ref;     /**< NULL: computed from p->ref at t; else used as given */
+    const ufm_ref_t *ref;     /**< NULL: computed from p->ref at t; else used as given */
     int theta_stale;   /**< 1: no new encoder sample this period (frame lost or late); theta is
                             the last one. The slow observer then predicts instead of correcting
                             and e is taken from x1_hat: rides through isolated losses */
@@ -139,7 +139,7 @@ typedef struct {
     int sat[2];            /**< 1 where |tau_cmd| exceeded tau_max */
     int aw_w[2];           /**< 1 where the integration of w was frozen (anti-windup) */
     int aw_K1[2];          /**< 1 where growth of K1 was frozen */
-    ufm_ctl_ref_t ref;     /**< reference used */
+    ufm_ref_t ref;     /**< reference used */
     double e[2];           /**< joint error [rad] */
     double edot[2];        /**< joint error rate from x2_hat [rad/s] */
     double s[2];           /**< sliding variable of the selected law */

@@ -12,7 +12,7 @@
 
 #include <stddef.h>
 
-#include "ufm/ctl/reference.h"
+#include "ufm/reference.h"
 #include "ufm/ctl/sta.h"
 
 #ifdef __cplusplus
@@ -86,7 +86,7 @@ typedef struct {
     double dt;                     /**< control period [s], > 0 */
     double tau_max[2];             /**< actuator limit per joint [N m] */
     double det_tol;                /**< relative determinant guard of the 2x2 inverses [-] */
-    ufm_ctl_ref_params_t ref;      /**< reference circle (eq. 80) */
+    ufm_ref_params_t ref;      /**< reference circle (eq. 80) */
     ufm_ctl_anfsmc_params_t anfsmc;
     ufm_ctl_nftsmc_params_t nftsmc;
     ufm_ctl_iftsmc_params_t iftsmc;

@@ -19,8 +19,8 @@
  * (beta is taken in (-pi, pi], giving th1(0) = pi for the paper's circle). Rates and accelerations
  * are analytic.
  */
-#ifndef UFM_CTL_REFERENCE_H
-#define UFM_CTL_REFERENCE_H
+#ifndef UFM_REFERENCE_H
+#define UFM_REFERENCE_H
 
 #ifdef __cplusplus
 extern "C" {
@@ -35,42 +35,42 @@ typedef struct {
     double phase;    /**< angle on the circle at t = 0 [rad] */
     double l1, l2;   /**< link lengths used by the inverse kinematics [m] */
     double elbow;    /**< elbow branch, +1 or -1 (sign of th2 just after a stretched point) */
-} ufm_ctl_ref_params_t;
+} ufm_ref_params_t;
 
 /** Joint-space reference at one instant. */
 typedef struct {
     double theta[2];   /**< th1d, th2d [rad] */
     double dtheta[2];  /**< [rad/s] */
     double ddtheta[2]; /**< [rad/s^2] */
-} ufm_ctl_ref_t;
+} ufm_ref_t;
 
-/** Validation outcome of the reference geometry (see ufm_ctl_ref_check). */
+/** Validation outcome of the reference geometry (see ufm_ref_check). */
 typedef enum {
-    UFM_CTL_REF_OK = 0,
-    UFM_CTL_REF_BAD_VALUE,   /**< non-finite or non-positive length / radius, elbow not +-1 */
-    UFM_CTL_REF_UNREACHABLE, /**< D + R > l1 + l2: part of the circle lies outside the workspace */
-    UFM_CTL_REF_INNER,       /**< |D - R| <= |l1 - l2|: the circle enters the inner dead zone */
-    UFM_CTL_REF_ENCLOSES,    /**< D <= R: the circle winds around joint 1 (th1 unbounded) */
-    UFM_CTL_REF_NEAR_TOUCH   /**< 0 < l1 + l2 - (D + R) < UFM_CTL_REF_NEAR_GAP: the elbow almost
+    UFM_REF_OK = 0,
+    UFM_REF_BAD_VALUE,   /**< non-finite or non-positive length / radius, elbow not +-1 */
+    UFM_REF_UNREACHABLE, /**< D + R > l1 + l2: part of the circle lies outside the workspace */
+    UFM_REF_INNER,       /**< |D - R| <= |l1 - l2|: the circle enters the inner dead zone */
+    UFM_REF_ENCLOSES,    /**< D <= R: the circle winds around joint 1 (th1 unbounded) */
+    UFM_REF_NEAR_TOUCH   /**< 0 < l1 + l2 - (D + R) < UFM_REF_NEAR_GAP: the elbow almost
                                   straightens on one branch, with huge accelerations */
-} ufm_ctl_ref_status_t;
+} ufm_ref_status_t;
 
 /** Gap l1 + l2 - (D + R) under which the circle counts as touching the boundary [m]. */
-#define UFM_CTL_REF_TOUCH_TOL 1e-12
+#define UFM_REF_TOUCH_TOL 1e-12
 /** Smallest accepted gap of a circle strictly inside the workspace [m]. */
-#define UFM_CTL_REF_NEAR_GAP 1e-4
+#define UFM_REF_NEAR_GAP 1e-4
 
-/** Check that the circle is drawable by the closed form. Returns UFM_CTL_REF_OK or the reason. */
-ufm_ctl_ref_status_t ufm_ctl_ref_check(const ufm_ctl_ref_params_t *p);
+/** Check that the circle is drawable by the closed form. Returns UFM_REF_OK or the reason. */
+ufm_ref_status_t ufm_ref_check(const ufm_ref_params_t *p);
 
-/** Reference at time t [s] with analytic derivatives. p must have passed ufm_ctl_ref_check. */
-void ufm_ctl_reference(const ufm_ctl_ref_params_t *p, double t, ufm_ctl_ref_t *ref);
+/** Reference at time t [s] with analytic derivatives. p must have passed ufm_ref_check. */
+void ufm_reference(const ufm_ref_params_t *p, double t, ufm_ref_t *ref);
 
 /**
  * Forward kinematics of the rigid arm in the task frame: tip position xy [m] for joint angles
  * theta [rad], joint 1 at (0, y_joint1), links l1, l2 [m].
  */
-void ufm_ctl_fk(double y_joint1, double l1, double l2, const double theta[2], double xy[2]);
+void ufm_fk(double y_joint1, double l1, double l2, const double theta[2], double xy[2]);
 
 #ifdef __cplusplus
 }

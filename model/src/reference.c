@@ -13,13 +13,13 @@
  *   rho = l1^2 + l2^2 + 2 l1 l2 cos th2 (= r^2),  delta'' = k th2'' + dk/dth2 th2'^2.
  * th2 = 2 asin g: th2' = 2 g' / sqrt(1 - g^2), th2'' = 2 (g'' / sqrt(1 - g^2) + g g'^2 / (1 - g^2)^1.5).
  */
-#include "ufm/ctl/reference.h"
+#include "ufm/reference.h"
 
 #include <math.h>
 
 static const double k_pi = 3.14159265358979323846;
 
-static double beta_of(const ufm_ctl_ref_params_t *p)
+static double beta_of(const ufm_ref_params_t *p)
 {
     double beta = atan2(p->cy - p->y_joint1, p->cx);
     /* (-pi, pi]: a centre straight along -X gives pi whatever the sign of the zero. */
@@ -28,29 +28,29 @@ static double beta_of(const ufm_ctl_ref_params_t *p)
     return beta;
 }
 
-ufm_ctl_ref_status_t ufm_ctl_ref_check(const ufm_ctl_ref_params_t *p)
+ufm_ref_status_t ufm_ref_check(const ufm_ref_params_t *p)
 {
     const double v[] = {p->y_joint1, p->cx, p->cy, p->radius, p->rate, p->phase, p->l1, p->l2};
     for (unsigned i = 0; i < sizeof v / sizeof v[0]; ++i)
         if (!isfinite(v[i]))
-            return UFM_CTL_REF_BAD_VALUE;
+            return UFM_REF_BAD_VALUE;
     if (!(p->radius > 0.0) || !(p->l1 > 0.0) || !(p->l2 > 0.0) ||
         !(p->elbow == 1.0 || p->elbow == -1.0))
-        return UFM_CTL_REF_BAD_VALUE;
+        return UFM_REF_BAD_VALUE;
     const double D = hypot(p->cx, p->cy - p->y_joint1);
     if (!(D > p->radius))
-        return UFM_CTL_REF_ENCLOSES;
+        return UFM_REF_ENCLOSES;
     const double gap = p->l1 + p->l2 - (D + p->radius);
-    if (gap < -UFM_CTL_REF_TOUCH_TOL)
-        return UFM_CTL_REF_UNREACHABLE;
-    if (gap > UFM_CTL_REF_TOUCH_TOL && gap < UFM_CTL_REF_NEAR_GAP)
-        return UFM_CTL_REF_NEAR_TOUCH;
+    if (gap < -UFM_REF_TOUCH_TOL)
+        return UFM_REF_UNREACHABLE;
+    if (gap > UFM_REF_TOUCH_TOL && gap < UFM_REF_NEAR_GAP)
+        return UFM_REF_NEAR_TOUCH;
     if (!(fabs(D - p->radius) > fabs(p->l1 - p->l2)))
-        return UFM_CTL_REF_INNER;
-    return UFM_CTL_REF_OK;
+        return UFM_REF_INNER;
+    return UFM_REF_OK;
 }
 
-void ufm_ctl_reference(const ufm_ctl_ref_params_t *p, double t, ufm_ctl_ref_t *ref)
+void ufm_reference(const ufm_ref_params_t *p, double t, ufm_ref_t *ref)
 {
     const double R = p->radius, w = p->rate, l1 = p->l1, l2 = p->l2;
     const double dx = p->cx, dy = p->cy - p->y_joint1;
@@ -65,7 +65,7 @@ void ufm_ctl_reference(const ufm_ctl_ref_params_t *p, double t, ufm_ctl_ref_t *r
 
     /* g = sin(th2 / 2) and its two time derivatives */
     double g, dg, ddg;
-    if (gap <= UFM_CTL_REF_TOUCH_TOL) {
+    if (gap <= UFM_REF_TOUCH_TOL) {
         /* touching the boundary: the analytic continuation through the stretched points */
         const double b = sqrt(b2);
         g = p->elbow * b * sc;
@@ -110,7 +110,7 @@ void ufm_ctl_reference(const ufm_ctl_ref_params_t *p, double t, ufm_ctl_ref_t *r
     ref->ddtheta[1] = ddth2;
 }
 
-void ufm_ctl_fk(double y_joint1, double l1, double l2, const double theta[2], double xy[2])
+void ufm_fk(double y_joint1, double l1, double l2, const double theta[2], double xy[2])
 {
     const double a = theta[0], b = theta[0] + theta[1];
     xy[0] = l1 * cos(a) + l2 * cos(b);
