@@ -8,9 +8,9 @@ set_target_properties(ufm_clock PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Shared start-up code of both processes: configuration loading and validation.
 add_library(ufm_common STATIC src/config.c src/arm_config.c src/scenario.c src/rt.c src/ring.c)
 ufm_target_defaults(ufm_common)
-target_include_directories(ufm_common PUBLIC include ${PROJECT_SOURCE_DIR}/model/include)
+target_include_directories(ufm_common PUBLIC include)
 find_package(Threads REQUIRED)
-target_link_libraries(ufm_common PUBLIC ufm_clock PkgConfig::INIH m Threads::Threads)
+target_link_libraries(ufm_common PUBLIC ufm_clock ufm_model PkgConfig::INIH m Threads::Threads)
 set_target_properties(ufm_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Telemetry: ring + LCM publisher thread, shared by both processes.

@@ -13,7 +13,7 @@ target_link_libraries(latency_probe PRIVATE ufm_common) # pthreads come with it
 # In-process closed loop (no transport) for sweeps and tuning: the same core as the controller.
 add_executable(closedloop src/closedloop.cpp)
 ufm_target_defaults(closedloop)
-target_link_libraries(closedloop PRIVATE ufm_ctl_core ufm_plant)
+target_link_libraries(closedloop PRIVATE ufm_ctl_config ufm_plant)
 
 # Both nodes on virtual clocks and an in-memory bus: the deadline and fault policy, exactly.
 add_executable(vstack src/vstack.c)

@@ -164,3 +164,12 @@ ufm_cfg_status_t ufm_ctl_config_load(const char *path, ufm_ctl_config_t *c, char
     }
     return UFM_CFG_OK;
 }
+
+void ufm_ctl_core_cfg_of(const ufm_ctl_config_t *c, ufm_ctl_core_cfg_t *out)
+{
+    out->ctl = c->ctl;
+    out->arm = c->arm;
+    out->strain_x[0] = c->strain_x[0];
+    out->strain_x[1] = c->strain_x[1];
+    out->carrier = c->scenario.carrier;
+}

@@ -8,6 +8,7 @@
 #include <stddef.h>
 
 #include "ufm/config.h"
+#include "ufm/ctl/core.h"
 #include "ufm/ctl/ctl.h"
 #include "ufm/params.h"
 #include "ufm/scenario.h"
@@ -38,5 +39,8 @@ ufm_cfg_status_t ufm_ctl_config_load(const char *path, ufm_ctl_config_t *c, char
 
 /** Law by name ("ANFSMC", ...; case-insensitive): its ufm_ctl_law_t, or -1. */
 int ufm_ctl_law_parse(const char *name);
+
+/** The per-cycle core's part of a loaded configuration. */
+void ufm_ctl_core_cfg_of(const ufm_ctl_config_t *c, ufm_ctl_core_cfg_t *out);
 
 #endif

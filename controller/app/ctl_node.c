@@ -1,5 +1,5 @@
 /* The controller node (ctl_node.h): the mode machine, the watchdogs, the deadline policy and the
- * plant's echo around the per-cycle computation (ctl_core.h).
+ * plant's echo (ufm/ctl/echo.h) around the per-cycle computation (ufm/ctl/core.h).
  *
  * Safe state: zero torque with mode SAFE in the command frame, on which the plant engages its
  * joint brakes. It is entered when the joint frames stop for sensor_timeout, when the law reports
@@ -15,10 +15,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "ctl_core.h"
 #include "ufm/amm.h"
 #include "ufm/can_mailbox.h"
 #include "ufm/can_watch.h"
+#include "ufm/ctl/core.h"
+#include "ufm/ctl/echo.h"
 #include "ufm/rt.h"
 
 /* Periods by which late joint frames can bunch up: a sample's counter may run this far ahead of
@@ -60,16 +61,7 @@ struct ufm_ctl_node {
     int innovation_run;          /* consecutive fresh cycles with |theta - x1_hat| > innovation_max */
     int have_last_torque;
     int plant_released;          /* a status of ours in RUN has said: brakes off */
-    long long n_sent;            /* torque commands sent */
-    long long sent_at[16];       /* index (of n_sent) of the last command sent with each counter */
-    long long run_from;          /* index of the first command of the law's current run */
-    long long sample_index;      /* joint samples, counted by their rolling counter */
-    uint8_t sample_counter;      /* the last one's counter */
-    int sample_gap;              /* periods from the one before to the newest one */
-    long long sample_cycle;      /* the cycle the newest one came in */
-    int have_sample;
-    uint8_t last_echo;           /* the plant's echo in the last fresh joint frame ... */
-    int echo_moves;              /* ... and the fresh frames in a row in which it moved on */
+    ufm_echo_t echo;             /* commands sent, samples received: the loop's delays */
 };
 
 typedef struct ufm_ctl_node proc_t;
@@ -101,30 +93,8 @@ static void send_torque(proc_t *p, const double tau[2], uint8_t mode, uint8_t co
         ufm_can_encode_torque(&m, counter, &f);
     }
     p->last_torque = f;
-    p->sent_at[counter & 0x0F] = p->n_sent++;
+    ufm_echo_sent(&p->echo, counter);
     ufm_can_bus_send(p->bus, &f);
-}
-
-/* The plant's echo in a fresh joint frame (the counter of the command it applied over the period
- * before the sample) for the law: how many commands before our last one it was (-1 when it was
- * never sent or is too old to tell), and
- * the sample's index minus the command's (ufm_ctl_input_t.echo_shift). A plant that held a
- * command for 16 periods or more would alias; its watchdog brakes at 20 ms. */
-static void echo(const proc_t *p, int *lag, long long *shift)
-{
-    *lag = -1;
-    *shift = 0;
-    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
-        return;
-    long long at = p->sent_at[p->mb.joints.applied & 0x0F];
-    if (!p->cfg.proc.torque_echo || at < 0 || p->n_sent - 1 - at >= UFM_CTL_LAG_MAX)
-        return;
-    /* One sent before the run (zero torque, mode SAFE): the plant applied none of the law's
-     * commands yet - the one before the run's first, as far as the law can tell */
-    if (at < p->run_from)
-        at = p->run_from - 1;
-    *lag = (int)(p->n_sent - 1 - at);
-    *shift = p->sample_index - at;
 }
 
 static void enter_safe(proc_t *p, int32_t code, const char *why)
@@ -201,15 +171,10 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
     /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
     const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
     if (p->core.n_steps == 0)
-        p->run_from = p->n_sent; /* this cycle's command is the run's first */
-    int lag;
-    long long shift;
-    echo(p, &lag, &shift);
-    ufm_ctl_core_applied(&p->core, lag, shift);
-    if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS))
-        ufm_ctl_core_gap(&p->core, p->sample_gap);
+        ufm_echo_run(&p->echo); /* this cycle's command is the run's first */
+    const ufm_ctl_delay_t delay = ufm_echo_delay(&p->echo);
     ufm_ctl_status_t st =
-        ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, tau);
+        ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, &delay, tau);
     if (st != UFM_CTL_OK) {
         char why[128];
         snprintf(why, sizeof why, "control law: %s", ufm_ctl_strerror(st));
@@ -279,11 +244,6 @@ static void watch_plant(proc_t *p)
         p->plant_released = !braked;
 }
 
-/* Our commands reach the plant: its echo moved on with each of the last two fresh samples (we
- * send one every cycle, the safe ones too). A held echo says they do not; its 4-bit value alone
- * cannot tell a command 16 periods old from a new one. */
-static int commands_arrive(const proc_t *p) { return p->echo_moves >= 2; }
-
 /* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:
  * releases this loop missed before this cycle (real time). */
 static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
@@ -319,7 +279,7 @@ static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
          * still lost (plant_braked: a burst on the plant's side outlasting our sensor watchdog)
          * had the law and the observer run 9 ms against a braked arm, and the observer 1 rad/s
          * off when the brakes let go. */
-        if (p->good_frames >= p->cfg.proc.recover_frames && commands_arrive(p)) {
+        if (p->good_frames >= p->cfg.proc.recover_frames && ufm_echo_commands_arrive(&p->echo)) {
             ufm_ctl_core_restart(&p->core); /* observers re-primed from the next measurement */
             p->mode = MODE_RUN;
             event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_LEFT, 0.0, "sensors back: running again");
@@ -373,7 +333,7 @@ static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_i
 static int wait_sensor_set(proc_t *p, volatile sig_atomic_t *stop)
 {
     p->mb.fresh = 0;
-    const int64_t wait_s = p->have_sample ? UFM_LOCKSTEP_GIVE_UP_S : UFM_LOCKSTEP_START_S;
+    const int64_t wait_s = p->echo.have_sample ? UFM_LOCKSTEP_GIVE_UP_S : UFM_LOCKSTEP_START_S;
     const int64_t deadline = ufm_mono_ns() + wait_s * 1000000000LL;
     uint64_t repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
     while (!*stop && ufm_mono_ns() < deadline) {
@@ -390,31 +350,12 @@ static int wait_sensor_set(proc_t *p, volatile sig_atomic_t *stop)
     return 0;
 }
 
-/* A fresh joint sample, counted by its rolling counter (a lost sample still counts): periods
- * since the sample before - the counters' difference, taken modulo 16 as near the cycles since
- * as it comes. One the cycles cannot explain, late frames bunching up included, is a wrong
- * counter (a sender's fault): the cycles count then, or every later echo would be taken for a
- * delay that changed. */
+/* A fresh joint sample for the echo module: its counter and the command the plant says it
+ * applied over the period before it. */
 static void count_sample(proc_t *p, long long cycle)
 {
-    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)))
-        return;
-    const uint8_t c = p->mb.counter[UFM_MSG_JOINTS];
-    const long long since = p->have_sample ? cycle - p->sample_cycle : 1;
-    long long gap = (c - p->sample_counter) & 0x0F;
-    while (gap + 8 < since)
-        gap += 16;
-    if (gap == 0 || llabs(gap - since) > UFM_SAMPLE_GAP_SLACK)
-        gap = since < 1 ? 1 : since;
-    if (gap > UFM_CTL_MAX_SKIP)
-        gap = UFM_CTL_MAX_SKIP;
-    p->sample_gap = (int)gap;
-    p->sample_index += gap;
-    p->sample_cycle = cycle;
-    p->have_sample = 1;
-    p->sample_counter = c;
-    p->echo_moves = p->mb.joints.applied != p->last_echo ? p->echo_moves + 1 : 0;
-    p->last_echo = p->mb.joints.applied;
+    if (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS))
+        ufm_echo_frame(&p->echo, cycle, p->mb.counter[UFM_MSG_JOINTS], p->mb.joints.applied, UFM_SAMPLE_GAP_SLACK);
 }
 
 /* The stall test hook: busy inside the control path, as an overrun would be. Counted in stalls,
@@ -468,12 +409,13 @@ ufm_ctl_node_t *ufm_ctl_node_create(const ufm_ctl_config_t *cfg, const ufm_ctl_n
     p->bus = bus;
     p->tel = tel;
     p->clock = clock;
-    if (ufm_ctl_core_init(&p->core, &p->cfg, err, err_len) != 0) {
+    ufm_ctl_core_cfg_t cc;
+    ufm_ctl_core_cfg_of(&p->cfg, &cc);
+    if (ufm_ctl_core_init(&p->core, &cc, err, err_len) != 0) {
         free(p);
         return NULL;
     }
-    for (int i = 0; i < 16; ++i)
-        p->sent_at[i] = -1;
+    ufm_echo_init(&p->echo, p->cfg.proc.torque_echo);
     ufm_can_mailbox_init(&p->mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN) |
                                      UFM_MSG_BIT(UFM_MSG_CARRIER_POSE) | UFM_MSG_BIT(UFM_MSG_CARRIER_RATE) |
                                      UFM_MSG_BIT(UFM_MSG_PLANT_STATUS));
@@ -503,8 +445,8 @@ ufm_node_status_t ufm_ctl_node_cycle(ufm_ctl_node_t *p, volatile sig_atomic_t *s
     if (p->opt.lockstep) {
         if (!wait_sensor_set(p, stop)) {
             if (!*stop)
-                event(p, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_PEER_LOST, p->have_sample ? UFM_LOCKSTEP_GIVE_UP_S : UFM_LOCKSTEP_START_S,
-                      p->have_sample ? "lockstep: no sensor set from the plant for 2 s; stopping"
+                event(p, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_PEER_LOST, p->echo.have_sample ? UFM_LOCKSTEP_GIVE_UP_S : UFM_LOCKSTEP_START_S,
+                      p->echo.have_sample ? "lockstep: no sensor set from the plant for 2 s; stopping"
                                      : "lockstep: no sensor set from the plant within 30 s of the start; stopping");
             return UFM_NODE_LOST;
         }
@@ -521,6 +463,7 @@ ufm_node_status_t ufm_ctl_node_cycle(ufm_ctl_node_t *p, volatile sig_atomic_t *s
         fresh_set = (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) != 0;
         counter = p->tx_counter++;
     }
+    ufm_echo_cycle(&p->echo, p->opt.lockstep ? 0 : ci.skipped);
     count_sample(p, cycle);
     mission_clock(p, cycle);
     supervise(p, fresh_set, p->opt.lockstep ? 0 : ci.skipped, ufm_clock_now(p->clock));
@@ -529,8 +472,6 @@ ufm_node_status_t ufm_ctl_node_cycle(ufm_ctl_node_t *p, volatile sig_atomic_t *s
     const int32_t injected_ns = stall_hook(p, cycle);
     double tau[2];
     uint8_t mode;
-    if (!p->opt.lockstep)
-        ufm_ctl_core_skipped(&p->core, ci.skipped);
     control(p, tau, &mode);
     send_torque(p, tau, mode, counter);
     heartbeat(p, cycle);

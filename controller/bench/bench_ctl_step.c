@@ -133,9 +133,9 @@ static void make_input(rig_t *r, long k, ufm_ctl_input_t *in)
     /* every sample fresh, the plant one period behind as in real time: the law's estimate is
      * predicted over one period. Each period a sample comes late adds one model step (two
      * hosm_predict calls), at most UFM_CTL_MAX_SKIP of them. */
-    in->sample_gap = 1;
-    in->applied_lag = 1;
-    in->echo_shift = 2;
+    in->delay.sample_gap = 1;
+    in->delay.applied_lag = 1;
+    in->delay.echo_shift = 2;
     in->theta[0] = ref.theta[0] + e_offset(k, 0, r->p.anfsmc.sigma);
     in->theta[1] = ref.theta[1] + e_offset(k + 5, 1, r->p.anfsmc.sigma);
     in->q[0] = 2e-4 * sin(0.17 * k);

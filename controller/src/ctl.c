@@ -158,8 +158,8 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
     double u_none[2]; /* before the first command: the plant applied none */
     model_accel(Minv, st, zero2, u_none);
     const int predicts = ufm_ctl_predicts(&n, in);
-    const int periods = 1 + (in->skipped > 0 ? (in->skipped < UFM_CTL_MAX_SKIP ? in->skipped : UFM_CTL_MAX_SKIP) : 0);
-    if (in->skipped > 0)
+    const int periods = 1 + (in->delay.skipped > 0 ? (in->delay.skipped < UFM_CTL_MAX_SKIP ? in->delay.skipped : UFM_CTL_MAX_SKIP) : 0);
+    if (in->delay.skipped > 0)
         n.n_shifts = 0;
     n.since = n.since + periods < UFM_CTL_MAX_SKIP ? n.since + periods : UFM_CTL_MAX_SKIP;
     if (!n.primed) {
@@ -172,8 +172,8 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         n.since = 0;
     } else if (!in->theta_stale) {
         int a = -1;
-        if (in->skipped == 0 && in->applied_lag >= 0 && in->applied_lag < UFM_CTL_LAG_MAX) {
-            n.shifts[n.shift_next] = in->echo_shift;
+        if (in->delay.skipped == 0 && in->delay.applied_lag >= 0 && in->delay.applied_lag < UFM_CTL_LAG_MAX) {
+            n.shifts[n.shift_next] = in->delay.echo_shift;
             n.shift_next = (n.shift_next + 1) % UFM_CTL_LAG_WINDOW;
             if (n.n_shifts < UFM_CTL_LAG_WINDOW)
                 n.n_shifts++;
@@ -182,7 +182,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
             int count[2 * UFM_CTL_LAG_MAX + 1] = {0};
             for (int k = 0; k < n.n_shifts; ++k) {
                 const long long v = n.shifts[(n.shift_next - 1 - k + UFM_CTL_LAG_WINDOW) % UFM_CTL_LAG_WINDOW] -
-                                    in->echo_shift + UFM_CTL_LAG_MAX;
+                                    in->delay.echo_shift + UFM_CTL_LAG_MAX;
                 if (v >= 0 && v <= 2 * UFM_CTL_LAG_MAX)
                     count[v]++;
             }
@@ -192,7 +192,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
                     best = v;
             /* shift - usual periods more than usual from the command that acted to this sample:
              * an older command held (lost on its way, or late), or a sample late by as many */
-            a = in->applied_lag;
+            a = in->delay.applied_lag;
             const int b = a + (best - UFM_CTL_LAG_MAX);
             n.base = b < 0 ? 0 : (b < UFM_CTL_HIST - 1 ? b : UFM_CTL_HIST - 1);
         }
@@ -208,7 +208,7 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
         const int held_for = periods - 1;
         n.lag = a >= 0 ? a : (n.base > held_for ? n.base - held_for : 0);
         const int held_j = n.lag - n.base;
-        int gap = in->sample_gap > 0 ? in->sample_gap : n.since;
+        int gap = in->delay.sample_gap > 0 ? in->delay.sample_gap : n.since;
         if (gap > UFM_CTL_MAX_SKIP)
             gap = UFM_CTL_MAX_SKIP;
         for (int r = gap - 1; r >= 0; --r) {

@@ -4,7 +4,7 @@ ufm_command_test(NAME closed_loop_amm
           ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/out
   LABELS controller plant TIMEOUT 300)
 
-ufm_check_test(NAME test_gauges SOURCES test_gauges.c LIBS ufm_ctl_core ufm_plant LABELS plant controller)
+ufm_check_test(NAME test_gauges SOURCES test_gauges.c LIBS ufm_ctl_config ufm_plant LABELS plant controller)
 target_compile_definitions(test_gauges PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
 set_target_properties(test_gauges PROPERTIES LINKER_LANGUAGE CXX)
 

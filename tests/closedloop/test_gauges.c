@@ -7,7 +7,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "ctl_core.h"
+#include "ctl_config.h"
+#include "ufm/ctl/core.h"
 #include "ufm/plant/plant.h"
 #include "ufm_check.h"
 
@@ -21,7 +22,9 @@ static void round_trip(int model, double tol_q1, double tol_q2)
     ck_assert_msg(ufm_plant_config_load(UFM_CONFIG_FILE, &pc, err, sizeof err) == UFM_CFG_OK, "%s", err);
     pc.plant.model = model;
     pc.plant.static_start = 1;
-    ck_assert_int_eq(ufm_ctl_core_init(&core, &cc, err, sizeof err), 0);
+    ufm_ctl_core_cfg_t ccc;
+    ufm_ctl_core_cfg_of(&cc, &ccc);
+    ck_assert_int_eq(ufm_ctl_core_init(&core, &ccc, err, sizeof err), 0);
     const double th0[2] = {3.4, 0.3};
     ufm_plant_t *p = ufm_plant_create(&pc, th0, err, sizeof err);
     ck_assert_msg(p != NULL, "%s", err);

@@ -143,6 +143,10 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
     int cmd_left = 0;
     uint64_t cmd_seed = seed ^ 0x2545F4914F6CDD1DULL;
     double act[2] = {0.0, 0.0};
+    /* The echo the law is told: the command acting (cmd_model), else the last step's own. */
+    ufm_echo_t dl;
+    ufm_echo_init(&dl, o->echo || !cmd_model);
+    long long n_steps = 0;
     ufm_ctl_output_t out;
     memset(&out, 0, sizeof out);
     const int N = (int)lround(o->T / p.dt);
@@ -162,7 +166,8 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
             pending += o->skip_tell;
             goto plant_step;
         }
-        ufm_ctl_input_t in = {.t = t, .skipped = pending};
+        ufm_echo_cycle(&dl, pending);
+        ufm_ctl_input_t in = {.t = t};
         for (int i = 0; i < 2; ++i) {
             in.theta[i] = y[i] + o->noise * fx_uniform(&seed);
             in.q[i] = 0.0;
@@ -180,12 +185,13 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
         }
         last_theta[0] = in.theta[0];
         last_theta[1] = in.theta[1];
-        if (cmd_model) {
-            /* before the first command arrived the plant applied none: command -1, zero torque */
-            const int told = o->echo && !in.theta_stale && n_cmd - 1 - acting < UFM_CTL_LAG_MAX;
-            in.applied_lag = told ? (int)(n_cmd - 1 - acting) : -1;
-            in.echo_shift = k - acting; /* sample k: one per period */
-        }
+        /* sample k: one per period, or, skips untold, one per step; before the first command
+         * arrived the plant applied none */
+        const long long acted = cmd_model ? acting : dl.n_sent - 1;
+        if (!in.theta_stale)
+            ufm_echo_sample(&dl, o->skip_every > 0 && !o->skip_tell ? n_steps : k, acted < 0 ? UFM_ECHO_NONE : acted);
+        n_steps++;
+        in.delay = ufm_echo_delay(&dl);
         ufm_slow_terms_t st;
         fx_slow_terms(&model, in.theta, x2n, &st);
         in.slow = &st;
@@ -199,6 +205,7 @@ fx_run_t fx_run(const ufm_ctl_params_t *p0, const fx_opts_t *o)
                 r.x1_err_max = fmax(r.x1_err_max, fabs(out.x1_hat[i] - y[i]));
         act[0] = out.tau[0];
         act[1] = out.tau[1];
+        ufm_echo_sent(&dl, (uint8_t)(dl.n_sent & 0x0F));
         if (cmd_model) {
             if (o->cmd_loss > 0.0 && cmd_left == 0 && 0.5 * (fx_uniform(&cmd_seed) + 1.0) < o->cmd_loss)
                 cmd_left = o->cmd_burst > 0 ? o->cmd_burst : 1;

@@ -87,8 +87,8 @@ START_TEST(test_by_hand)
         th[0] = ref.theta[0] + 0.01 * sin(300.0 * k * p.dt);
         th[1] = ref.theta[1] - 0.01;
         fx_slow_terms(&arm, th, zero, &st);
-        const ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .sample_gap = 1,
-                                    .applied_lag = k < 2 ? -1 : 1, .echo_shift = 2};
+        const ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .delay.sample_gap = 1,
+                                    .delay.applied_lag = k < 2 ? -1 : 1, .delay.echo_shift = 2};
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
     }
     ck_assert_int_eq(out.lag, 1);
@@ -97,8 +97,8 @@ START_TEST(test_by_hand)
     /* the plant held the command two older than usual over the period before the sample */
     ufm_ctl_state_t x0 = x;
     th[0] += 1e-3;
-    ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .sample_gap = 1,
-                          .applied_lag = 3, .echo_shift = 4};
+    ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .delay.sample_gap = 1,
+                          .delay.applied_lag = 3, .delay.echo_shift = 4};
     ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
     ck_assert_int_eq(out.lag, 3);
     ck_assert_int_eq(out.horizon, 1);
@@ -115,7 +115,7 @@ START_TEST(test_by_hand)
     ++k;
     x0 = x;
     in = (ufm_ctl_input_t){.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .theta_stale = 1,
-                           .applied_lag = -1};
+                           .delay.applied_lag = -1};
     ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
     ck_assert_int_eq(out.horizon, 2);
     for (int i = 0; i < 2; ++i) {
@@ -129,8 +129,8 @@ START_TEST(test_by_hand)
     ++k;
     x0 = x;
     const double th_new[2] = {th[0] + 2e-3, th[1] - 1e-3};
-    in = (ufm_ctl_input_t){.t = k * p.dt, .theta = {th_new[0], th_new[1]}, .slow = &st, .sample_gap = 2,
-                           .applied_lag = 1, .echo_shift = 2};
+    in = (ufm_ctl_input_t){.t = k * p.dt, .theta = {th_new[0], th_new[1]}, .slow = &st, .delay.sample_gap = 2,
+                           .delay.applied_lag = 1, .delay.echo_shift = 2};
     ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
     ck_assert_int_eq(out.horizon, 1);
     for (int i = 0; i < 2; ++i) {
@@ -146,8 +146,8 @@ START_TEST(test_by_hand)
     k += 4;
     x0 = x;
     const double th_skip[2] = {th_new[0] + 4e-3, th_new[1] - 2e-3};
-    in = (ufm_ctl_input_t){.t = k * p.dt, .theta = {th_skip[0], th_skip[1]}, .slow = &st, .sample_gap = 4,
-                           .skipped = 3, .applied_lag = 0, .echo_shift = 5};
+    in = (ufm_ctl_input_t){.t = k * p.dt, .theta = {th_skip[0], th_skip[1]}, .slow = &st, .delay.sample_gap = 4,
+                           .delay.skipped = 3, .delay.applied_lag = 0, .delay.echo_shift = 5};
     ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
     ck_assert_int_eq(out.horizon, 1);
     ck_assert_int_eq(out.lag, 0);

@@ -55,7 +55,7 @@ START_TEST(test_warmup)
     for (int k = 0; k < 3 * UFM_CTL_WARMUP; ++k) {
         /* every third sample stale, every fifth step after skipped releases */
         ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .theta_stale = k % 3 == 1,
-                              .skipped = k % 5 == 4 ? 5 : 0, .applied_lag = -1};
+                              .delay.skipped = k % 5 == 4 ? 5 : 0, .delay.applied_lag = -1};
         const int warm = fresh >= UFM_CTL_WARMUP;
         ck_assert_int_eq(ufm_ctl_predicts(&x, &in), warm);
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);

@@ -28,7 +28,9 @@
 
 extern "C" {
 #include "ctl_config.h"
-#include "ctl_core.h"
+#include "ctl_config.h"
+#include "ufm/ctl/core.h"
+#include "ufm/ctl/echo.h"
 #include "ufm/reference.h"
 #include "ufm/plant/plant.h"
 }
@@ -238,7 +240,9 @@ int main(int argc, char **argv)
     if (seed >= 0)
         pcfg.sensors.seed = static_cast<uint64_t>(seed);
     static ufm_ctl_core_t core;
-    if (ufm_ctl_core_init(&core, &ccfg, err, sizeof err) != 0) {
+    ufm_ctl_core_cfg_t cc;
+    ufm_ctl_core_cfg_of(&ccfg, &cc);
+    if (ufm_ctl_core_init(&core, &cc, err, sizeof err) != 0) {
         std::fprintf(stderr, "closedloop: %s\n", err);
         return 2;
     }
@@ -280,7 +284,12 @@ int main(int argc, char **argv)
     static bool sample_lost[kRing], delivered[kRing];
     static double cmd[kRing][2];
     long acting = -1, used = -1;
+    // Every command of this loop is known by its index, the zero ones before the first sample
+    // included: the law's run is the whole loop (no ufm_echo_run).
+    ufm_echo_t delays;
+    ufm_echo_init(&delays, echo);
     for (long k = 0; k < n; ++k) {
+        ufm_echo_cycle(&delays, 0);
         const double t = k * dt;
         ufm_plant_truth_state_t tr;
         ufm_plant_truth(plant, &tr);
@@ -301,20 +310,17 @@ int main(int argc, char **argv)
         if (m == used) {
             stale = hold ? 0u : UFM_CTL_CORE_THETA_STALE | UFM_CTL_CORE_Q_STALE;
         } else {
-            if (used >= 0)
-                ufm_ctl_core_gap(&core, static_cast<int>(m - used));
             used = m;
             se = sensed[m % kRing];
-            // The echo, counted back from the last step (its age) and from the sample (its shift).
-            // Before the first command arrived the plant applied none: command -1, zero torque.
-            const long a = echo_of[m % kRing];
-            if (echo && k - 1 - a < UFM_CTL_LAG_MAX)
-                ufm_ctl_core_applied(&core, static_cast<int>(k - 1 - a), m - a);
+            // The echo: the command that acted over the period before the sample (-1 before the
+            // first one arrived: none, zero torque).
+            ufm_echo_sample(&delays, m, echo_of[m % kRing] < 0 ? UFM_ECHO_NONE : echo_of[m % kRing]);
         }
         // Like the controller process, the law starts with the first sample (zero torque until then).
         double tau[2] = {0.0, 0.0};
+        const ufm_ctl_delay_t delay = ufm_echo_delay(&delays);
         const ufm_ctl_status_t st =
-            used < 0 ? UFM_CTL_OK : ufm_ctl_core_step(&core, t, se.theta, se.strain, stale, tau);
+            used < 0 ? UFM_CTL_OK : ufm_ctl_core_step(&core, t, se.theta, se.strain, stale, &delay, tau);
         if (st != UFM_CTL_OK) {
             std::fprintf(stderr, "closedloop: t = %.3f s: %s\n", t, ufm_ctl_strerror(st));
             rc = 1;
@@ -340,6 +346,7 @@ int main(int argc, char **argv)
                      se.theta[1], o.zeta1[0], o.zeta1[1], o.xi_bar[0], o.xi_bar[1], o.x1_hat_s[0], o.x1_hat_s[1], o.horizon, used);
         cmd[k % kRing][0] = tau[0];
         cmd[k % kRing][1] = tau[1];
+        ufm_echo_sent(&delays, static_cast<uint8_t>(k & 0x0F));
         delivered[k % kRing] = !cmd_drops.next(k);
         cmd_arrival[k % kRing] = cmd_jitter.arrival(k + lag);
         for (long i = k; i > acting && i > k - kRing; --i)

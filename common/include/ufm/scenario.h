@@ -6,20 +6,13 @@
 
 #include <stddef.h>
 
+#include "ufm/carrier.h"
 #include "ufm/config.h"
 #include "ufm/params.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/** Carrier pose as pose0 + rate t (nominal) plus amp sin(freq t) per axis (disturbance). */
-typedef struct {
-    double pose0[3];     /**< x0 [m], y0 [m], alpha0 [rad] */
-    double rate[3];      /**< [m/s, m/s, rad/s] */
-    double dist_amp[3];  /**< [m, m, rad] */
-    double dist_freq[3]; /**< [rad/s] */
-} ufm_carrier_motion_t;
 
 /** Everything in [scenario], [carrier] and [disturbance]. */
 typedef struct {
@@ -35,12 +28,6 @@ typedef struct {
 
 /** Load and validate the scenario sections from @p path (see ufm_cfg_load for errors). */
 ufm_cfg_status_t ufm_scenario_load(const char *path, ufm_scenario_t *s, char *err, size_t err_len);
-
-/** The carrier's motion at time @p t as the controller knows it (no disturbance). */
-void ufm_carrier_nominal(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *out);
-
-/** The carrier's actual motion at time @p t: nominal plus the disturbance, with exact derivatives. */
-void ufm_carrier_actual(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *out);
 
 #ifdef __cplusplus
 }

@@ -42,6 +42,20 @@ static inline void ufm_carrier_set(ufm_carrier_t *out, const double p[3], const 
 /** ufm_carrier_fn for ctx = const ufm_carrier_quad_t *. Returns 0, or 1 for a NULL argument. */
 int ufm_carrier_quad_eval(const void *ctx, double t, ufm_carrier_t *out);
 
+/** Carrier pose as pose0 + rate t (nominal) plus amp sin(freq t) per axis (disturbance). */
+typedef struct {
+    double pose0[3];     /**< x0 [m], y0 [m], alpha0 [rad] */
+    double rate[3];      /**< [m/s, m/s, rad/s] */
+    double dist_amp[3];  /**< [m, m, rad] */
+    double dist_freq[3]; /**< [rad/s] */
+} ufm_carrier_motion_t;
+
+/** The carrier's motion at time @p t as the controller knows it (no disturbance). */
+void ufm_carrier_nominal(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *out);
+
+/** The carrier's actual motion at time @p t: nominal plus the disturbance, with exact derivatives. */
+void ufm_carrier_actual(const ufm_carrier_motion_t *m, double t, ufm_carrier_t *out);
+
 #ifdef __cplusplus
 }
 #endif

@@ -17,6 +17,7 @@
 #ifndef UFM_CTL_CTL_H
 #define UFM_CTL_CTL_H
 
+#include "ufm/ctl/echo.h"
 #include "ufm/ctl/hosm.h"
 #include "ufm/ctl/params.h"
 #include "ufm/reference.h"
@@ -26,10 +27,6 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/** The plant's echo (ufm_ctl_input_t.applied_lag) is taken as known for commands younger than
- *  this (a plant holding a command 16 periods old is 4 periods from its command watchdog). */
-#define UFM_CTL_LAG_MAX 16
 
 /** Commands (their model accelerations) kept for the slow observer and its prediction. */
 #define UFM_CTL_HIST 32
@@ -57,7 +54,7 @@ typedef struct {
     int base;             /**< the command age of the period before that sample, if the usual
                                delay held: the estimate for the law is predicted base + since
                                periods ahead of obs */
-    long long shifts[UFM_CTL_LAG_WINDOW]; /**< the last echoes' ufm_ctl_input_t.echo_shift, a ring */
+    long long shifts[UFM_CTL_LAG_WINDOW]; /**< the last echoes' shifts (ufm_ctl_delay_t.echo_shift), a ring */
     int n_shifts;         /**< entries of shifts set since init or the last skip */
     int shift_next;       /**< next slot of shifts */
     int lag;              /**< age of the command that acted over the period before the newest
@@ -76,10 +73,6 @@ typedef struct {
                             the last one. The slow observer then predicts instead of correcting
                             and e is taken from x1_hat: rides through isolated losses */
     int q_stale;       /**< 1: no new gauge sample this period; the fast observer predicts */
-    int skipped;       /**< periods since the last step beyond the one of dt (releases the
-                            process skipped): they count for the slow observer's prediction, the
-                            plant holding the last command it got over them (at most
-                            UFM_CTL_MAX_SKIP periods are made up) */
     int held;          /**< 1: the plant's brakes hold the joints (it has not applied our torque
                             yet, or stopped): the adaptive gain, w and the IFTSMC integrals are
                             not integrated - nothing winds up against an arm that cannot move -
@@ -89,28 +82,15 @@ typedef struct {
                             two late (measured: pinning it to the encoder at rest for the first
                             2 cycles, while the arm had already started, left it 0.7 rad/s
                             behind and 0.1 rad off 0.12 s later) */
-    int sample_gap;    /**< periods between this encoder sample and the one before, from their
-                            counters (0: not known - the periods since, as if none came late) */
-    int applied_lag;   /**< the plant's echo that came with this sample: the torque that acted
-                            over the period before the sample was the one of the step
-                            applied_lag steps before the last (0: the last step's own); -1: not
-                            known (no fresh sample, or a command older than UFM_CTL_LAG_MAX) */
-    long long echo_shift; /**< the sample's index minus the index of that command, both counted
-                            by the caller (any offset: only changes count). Its commonest value
-                            over the last UFM_CTL_LAG_WINDOW echoes is the usual delay of a
-                            command. The slow observer estimates the arm at the time of the
-                            newest sample, propagated with the torques that acted (the echo's for
-                            the period before the sample; the usual one's for periods it did not
-                            cover); the law gets that estimate predicted up to the period its
-                            command will act over, with the commands still on their way. Without
-                            the echo (-1 throughout) the estimate is the sample's, every command
-                            taken for acting at once. A step with skipped periods forgets the
-                            window (the commands stopped while the samples went on) */
+    ufm_ctl_delay_t delay; /**< the loop's delays, from the echo module (echo.h): the slow observer
+                            estimates the arm at the newest sample's time, propagated with the
+                            torques that acted (the echo's for the period before the sample, the
+                            usual delay's for periods it did not cover), and the law gets that
+                            estimate predicted up to the period its command will act over. With
+                            no echo (applied_lag -1 throughout) every command is taken for acting
+                            at once. A step with skipped releases forgets the usual delay (the
+                            commands stopped while the samples went on) */
 } ufm_ctl_input_t;
-
-/** Periods the slow observer and its prediction make up in one step at most (bounds its
- *  execution time; the sensor timeout comes first). */
-#define UFM_CTL_MAX_SKIP 64
 
 /** Fresh encoder samples after priming before the slow observer predicts through stale samples
  *  and skipped periods. Just primed, its rate estimate is 0 and the plant may still hold its

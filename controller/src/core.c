@@ -1,10 +1,8 @@
-#include "ctl_core.h"
+#include "ufm/ctl/core.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-
-#include "ufm/scenario.h"
 
 /* The gauges measure (D/2) w''(x_s) = (D/2) sum_i phi_i''(x_s) q_i: invert that 2x2 once. */
 static int setup_strain_inverse(ufm_ctl_core_t *c, char *err, size_t len)
@@ -30,11 +28,10 @@ static int setup_strain_inverse(ufm_ctl_core_t *c, char *err, size_t len)
     return 0;
 }
 
-int ufm_ctl_core_init(ufm_ctl_core_t *c, const ufm_ctl_config_t *cfg, char *err, size_t err_len)
+int ufm_ctl_core_init(ufm_ctl_core_t *c, const ufm_ctl_core_cfg_t *cfg, char *err, size_t err_len)
 {
     memset(c, 0, sizeof *c);
     c->cfg = *cfg;
-    c->applied_lag = -1;
     ufm_model_status_t ms = ufm_amm_init(&c->cfg.arm, &c->model);
     if (ms != UFM_MODEL_OK) {
         snprintf(err, err_len, "model: %s", ufm_model_strerror(ms));
@@ -53,19 +50,7 @@ void ufm_ctl_core_restart(ufm_ctl_core_t *c)
 {
     ufm_ctl_init(&c->cfg.ctl, &c->x);
     c->n_steps = 0;
-    c->applied_lag = -1;
-    c->sample_gap = 0;
 }
-
-void ufm_ctl_core_skipped(ufm_ctl_core_t *c, int n) { c->skipped = n > 0 ? n : 0; }
-
-void ufm_ctl_core_applied(ufm_ctl_core_t *c, int lag, long long shift)
-{
-    c->applied_lag = lag >= 0 ? lag : -1;
-    c->echo_shift = shift;
-}
-
-void ufm_ctl_core_gap(ufm_ctl_core_t *c, int gap) { c->sample_gap = gap > 0 ? gap : 0; }
 
 void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2])
 {
@@ -73,8 +58,8 @@ void ufm_ctl_core_q(const ufm_ctl_core_t *c, const double strain[2], double q[2]
         q[i] = c->q_of_strain[i][0] * strain[0] + c->q_of_strain[i][1] * strain[1];
 }
 
-ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double theta[2],
-                                   const double strain[2], unsigned flags, double tau[2])
+ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double theta[2], const double strain[2],
+                                   unsigned flags, const ufm_ctl_delay_t *delay, double tau[2])
 {
     tau[0] = tau[1] = 0.0;
     ufm_ctl_input_t in;
@@ -83,13 +68,7 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     in.theta[0] = theta[0];
     in.theta[1] = theta[1];
     ufm_ctl_core_q(c, strain, in.q);
-    in.skipped = c->skipped;
-    c->skipped = 0;
-    in.applied_lag = c->applied_lag;
-    in.echo_shift = c->echo_shift;
-    c->applied_lag = -1;
-    in.sample_gap = c->sample_gap;
-    c->sample_gap = 0;
+    in.delay = *delay;
     in.theta_stale = (flags & UFM_CTL_CORE_THETA_STALE) != 0;
     in.q_stale = (flags & UFM_CTL_CORE_Q_STALE) != 0;
     in.held = (flags & UFM_CTL_CORE_HELD) != 0;
@@ -98,7 +77,7 @@ ufm_ctl_status_t ufm_ctl_core_step(ufm_ctl_core_t *c, double t, const double the
     const double *pose = in.theta_stale && ufm_ctl_predicts(&c->x, &in) ? predicted : in.theta;
     /* The carrier's nominal motion is known (paper section 5); its disturbance is not. */
     ufm_carrier_t car;
-    ufm_carrier_nominal(&c->cfg.scenario.carrier, t, &car);
+    ufm_carrier_nominal(&c->cfg.carrier, t, &car);
     /* C_r at the observer's rates: the joint rates are not measured. */
     const double zero[2] = {0.0, 0.0};
     const double *rates = c->n_steps > 0 ? c->out.x2_hat_next : zero;
