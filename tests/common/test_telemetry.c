@@ -1,13 +1,16 @@
 /* Telemetry published through the ring arrives on LCM complete: every record of a 1 kHz-like
- * burst, per-channel sequence numbers without gaps, strings of events intact. */
+ * burst, per-channel sequence numbers without gaps, strings of events intact. The publisher
+ * writes to LCM's file provider and the test reads the log back: what the ring, the publisher
+ * thread and the encoding do is exact; a UDP socket's drops on a loaded host are the kernel's
+ * (tools/soak measures them). */
 #define _GNU_SOURCE
 #include <check.h>
 #include <lcm/lcm.h>
-#include <pthread.h>
-#include <stdatomic.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "ufm/rt.h"
 #include "ufm/telemetry.h"
@@ -55,29 +58,35 @@ static void on_event(const lcm_recv_buf_t *rb, const char *ch, void *user)
     ufm_event_t_decode_cleanup(&m);
 }
 
-static _Atomic int rx_run;
-
-static void *receiver(void *arg)
+/* The log's messages to the handlers, as lcm_handle would hand them over. */
+static void read_back(const char *path, seen_t *s)
 {
-    while (atomic_load(&rx_run))
-        lcm_handle_timeout(arg, 10);
-    return NULL;
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+    ck_assert_ptr_nonnull(log);
+    for (lcm_eventlog_event_t *ev; (ev = lcm_eventlog_read_next_event(log)) != NULL; lcm_eventlog_free_event(ev)) {
+        lcm_recv_buf_t rb = {.data = ev->data, .data_size = (uint32_t)ev->datalen, .recv_utime = ev->timestamp};
+        if (strcmp(ev->channel, UFM_CH_CTRL_STATE) == 0)
+            on_ctrl(&rb, ev->channel, s);
+        else if (strcmp(ev->channel, UFM_CH_TIMING_CTRL) == 0)
+            on_timing(&rb, ev->channel, s);
+        else if (strcmp(ev->channel, UFM_CH_EVENTS) == 0)
+            on_event(&rb, ev->channel, s);
+        else
+            s->bad++;
+    }
+    lcm_eventlog_destroy(log);
 }
 
 START_TEST(test_burst_arrives_without_gaps)
 {
     seen_t s = {0};
-    lcm_t *rx = lcm_create(URL);
-    ck_assert_ptr_nonnull(rx);
-    lcm_subscribe(rx, UFM_CH_CTRL_STATE, on_ctrl, &s);
-    lcm_subscribe(rx, UFM_CH_TIMING_CTRL, on_timing, &s);
-    lcm_subscribe(rx, UFM_CH_EVENTS, on_event, &s);
+    char dir[] = "/tmp/ufm_tel_XXXXXX", path[64], url[96];
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/tel.lcmlog", dir);
+    snprintf(url, sizeof url, "file://%s?mode=w", path);
     char err[256];
-    ufm_tel_t *t = ufm_tel_start("controller", URL, 8192, err, sizeof err);
+    ufm_tel_t *t = ufm_tel_start("controller", url, 8192, err, sizeof err);
     ck_assert_msg(t != NULL, "%s", err);
-    atomic_store(&rx_run, 1);
-    pthread_t th;
-    pthread_create(&th, NULL, receiver, rx);
     enum { N = 2000 };
     for (int i = 0; i < N; ++i) {
         ufm_ctrl_state_t c = {0};
@@ -95,14 +104,9 @@ START_TEST(test_burst_arrives_without_gaps)
         nanosleep(&ts, NULL);
     }
     ufm_tel_stop(t); /* publishes what is still queued */
-    int64_t t_end = ufm_mono_ns() + 2000000000LL;
-    while ((s.next_ctrl < N || s.next_timing < N || s.n_events < 2) && ufm_mono_ns() < t_end) {
-        struct timespec ts = {0, 10000000};
-        nanosleep(&ts, NULL);
-    }
-    atomic_store(&rx_run, 0);
-    pthread_join(th, NULL);
-    lcm_destroy(rx);
+    read_back(path, &s);
+    unlink(path);
+    rmdir(dir);
     ck_assert_int_eq(s.bad, 0);
     ck_assert_int_eq(s.next_ctrl, N);
     ck_assert_int_eq(s.next_timing, N);

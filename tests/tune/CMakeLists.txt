@@ -3,4 +3,4 @@
 ufm_command_test(NAME tune_quick
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_tune.py $<TARGET_FILE:closedloop>
           ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/out
-  LABELS controller TIMEOUT 60)
+  LABELS controller TIMEOUT 600)

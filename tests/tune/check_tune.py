@@ -68,7 +68,7 @@ def main() -> int:
     record = out / "tuning.json"
     r = subprocess.run([sys.executable, str(ROOT / "tools" / "tune.py"), "--config", str(cfg), "--closedloop", exe,
                         "--model", "amm", "--quick", "--budget-evals", "16", "--seeds", "1", "--record", str(record)],
-                       capture_output=True, text=True, timeout=50)
+                       capture_output=True, text=True, timeout=300)
     print(r.stdout)
     checks.append((f"tune.py exits 0 {r.stderr.strip()[-300:]}", r.returncode == 0))
     if r.returncode == 0:

@@ -9,7 +9,7 @@ ufm_command_test(NAME vcan_smoke
           ${PROJECT_SOURCE_DIR}/tools/vm-run $<TARGET_FILE:can_raw_probe> ${UFM_PYTHON}
           ${CMAKE_CURRENT_BINARY_DIR}/vcan_smoke
   LABELS vcan
-  TIMEOUT 300)
+  TIMEOUT 600)
 
 # The two processes over a real vcan0 in the VM, the bus recorded by candump and decoded with
 # protocol/ufm.dbc on the host (one more boot).
@@ -17,7 +17,7 @@ ufm_command_test(NAME vcan_stack
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_stack.sh ${PROJECT_SOURCE_DIR}/tools/vm-run ${CMAKE_BINARY_DIR}
           ${UFM_PYTHON} ${UFM_DBC} ${CMAKE_CURRENT_BINARY_DIR}/vcan_stack
   LABELS vcan integration
-  TIMEOUT 600)
+  TIMEOUT 960)
 
 # vcan0 set down and up under the running stack (issue #8's interface fault), one more boot:
 # what a raw socket sees then (can_ifdown_probe), a lockstep run that must ride through a 0.5 s
@@ -29,7 +29,7 @@ ufm_command_test(NAME vcan_ifdown
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vcan_ifdown.sh ${PROJECT_SOURCE_DIR}/tools/vm-run ${CMAKE_BINARY_DIR}
           ${UFM_PYTHON} ${UFM_DBC} $<TARGET_FILE:can_ifdown_probe> ${CMAKE_CURRENT_BINARY_DIR}/vcan_ifdown
   LABELS vcan faults
-  TIMEOUT 600)
+  TIMEOUT 960)
 
 # A TCG virtual machine is slow and reads the live root file system: run the VM tests one at a
 # time and alone, so that neither competes with the other or with the rest of the suite.

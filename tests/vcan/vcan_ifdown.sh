@@ -21,7 +21,7 @@ status=0
 # (beside stress-ng the VM part takes about 300 s).
 # One CPU: under TCG on a busy host a second vCPU is stalled while the first runs on, which
 # splits the two loops' time bases; on one, a stall stops everything together.
-"$vm_run" --ro --cpus 1 --rwdir "$work" --timeout 480 --env PYTHONPATH="$build/lcmtypes/python" -- \
+"$vm_run" --ro --cpus 1 --rwdir "$work" --timeout 900 --env PYTHONPATH="$build/lcmtypes/python" -- \
   bash "$here/vcan_ifdown_guest.sh" "$work" "$build" "$python" "$root" "$probe" || status=$?
 case $status in
   0) ;;

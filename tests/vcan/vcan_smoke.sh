@@ -15,7 +15,7 @@ mkdir -p "$work"
 t0=$SECONDS
 status=0
 # ctest stops the test at 300 s; the VM's own limit comes first, so that a hang says what it was.
-"$vm_run" --ro --rwdir "$work" --timeout 240 -- \
+"$vm_run" --ro --rwdir "$work" --timeout 540 -- \
   bash "$here/vcan_guest.sh" "$work" "$probe" "$here/frames.txt" || status=$?
 if [ "$status" -ne 0 ]; then
   case $status in

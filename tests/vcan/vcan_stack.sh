@@ -16,7 +16,7 @@ rm -rf "$work"
 mkdir -p "$work"
 t0=$SECONDS
 status=0
-"$vm_run" --ro --rwdir "$work" --timeout 420 --env PYTHONPATH="$build/lcmtypes/python" -- \
+"$vm_run" --ro --rwdir "$work" --timeout 900 --env PYTHONPATH="$build/lcmtypes/python" -- \
   bash "$here/vcan_stack_guest.sh" "$work" "$build" "$python" "$root" || status=$?
 case $status in
   0) ;;
