@@ -27,8 +27,9 @@ target_include_directories(bench_plant_rtf PRIVATE ${PROJECT_SOURCE_DIR}/tests/f
 set_target_properties(bench_plant_rtf PROPERTIES LINKER_LANGUAGE CXX)
 ufm_add_bench(bench_plant_rtf)
 
-# --- The plant as the processes see it (lead): either model + carrier + sensors, one C API. ---
-add_library(ufm_plant STATIC src/plant.cpp src/sensors.c)
+# --- The plant as the processes see it: either model + carrier + sensors, one C API. ---
+# Each model is a backend behind one operations table (src/backend.hpp, docs/plant-backends.md).
+add_library(ufm_plant STATIC src/plant.cpp src/backend_bullet.cpp src/backend_amm.cpp src/sensors.c)
 target_include_directories(ufm_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ufm_plant PUBLIC ufm_plant_bullet ufm_model ufm_common)
 ufm_target_defaults(ufm_plant)

@@ -1,5 +1,5 @@
-// One plant behind one C API: the Bullet truth model or the AMM model, driven by the scenario's
-// actual carrier motion, with the sensor models. See ufm/plant/plant.h.
+// One plant behind one C API: the configured backend (Bullet truth or AMM model, backend.hpp),
+// driven by the scenario's actual carrier motion, with the sensor models. See ufm/plant/plant.h.
 #include "ufm/plant/plant.h"
 
 #include <cmath>
@@ -7,38 +7,21 @@
 #include <cstring>
 #include <new>
 
-extern "C" {
-#include "ufm/amm.h"
-#include "ufm/reference.h"
+#include "backend.hpp"
 #include "ufm/arm_config.h"
 #include "ufm/plant/bullet_plant.h"
-}
-
-namespace {
-
-int carrier_actual_cb(const void *ctx, double t, ufm_carrier_t *out)
-{
-    ufm_carrier_actual(static_cast<const ufm_carrier_motion_t *>(ctx), t, out);
-    return 0;
-}
-
-}  // namespace
+#include "ufm/reference.h"
 
 struct ufm_plant {
     ufm_plant_config_t cfg;
     ufm_sensor_state_t sensor_state;
-    ufm_amm_model_t amm;      // mode shapes are needed by both models (strain, projection)
-    ufm_amm_state_t amm_state;
-    ufm_bullet_t *bullet = nullptr;
+    const ufm::plant::backend_ops *ops = nullptr;  // chosen once in create from cfg.plant.model
+    void *model = nullptr;                          // the backend's state, owned
     double t = 0.0;
     double dt = 0.0;
     double tau_applied[2] = {0.0, 0.0};
     int brakes = 0;
-    double q_prev[2] = {0.0, 0.0};
-    double dq_est[2] = {0.0, 0.0};  // Bullet: modal rates by differencing over one advance
     int failed = 0;
-    // phi_i''(x_s) at the gauge stations: strain = (D/2) sum_i phi_i''(x_s) q_i.
-    double d2phi_s[2][UFM_N_MODES];
 };
 
 extern "C" int ufm_plant_model_parse(const char *s, int *model)
@@ -124,53 +107,25 @@ extern "C" int ufm_plant_initial_pose(const ufm_plant_config_t *c, double theta0
     return 0;
 }
 
-static void strain_of_q(const ufm_plant *p, const double q[UFM_N_MODES], double out[2])
+// The backend of each ufm_plant_model_t, indexed by its value.
+static const ufm::plant::backend_ops *backend_of(int model)
 {
-    for (int s = 0; s < 2; ++s) {
-        double k = 0.0;
-        for (int i = 0; i < UFM_N_MODES; ++i)
-            k += p->d2phi_s[s][i] * q[i];
-        out[s] = 0.5 * p->cfg.arm.D * k;
-    }
-}
-
-static void strain_bullet(const ufm_plant *p, double out[2])
-{
-    for (int s = 0; s < 2; ++s) {
-        double kappa = 0.0;
-        ufm_bullet_curvature(p->bullet, p->cfg.sensors.strain_x[s], &kappa, &out[s]);
-    }
-}
-
-// AMM: the static modal deflection at the current pose, joints held, carrier unaccelerated:
-// the modal rows of eq. (19) with qdd = 0, solved by a fixed-point iteration on K q.
-static void amm_static_q(ufm_plant *p)
-{
-    ufm_carrier_t c;
-    ufm_carrier_actual(&p->cfg.scenario.carrier, p->t, &c);
-    c.ddx0 = c.ddy0 = c.ddalpha = 0.0;
-    for (int it = 0; it < 20; ++it) {
-        double x[UFM_NDOF] = {p->amm_state.theta[0], p->amm_state.theta[1], p->amm_state.q[0],
-                              p->amm_state.q[1]};
-        double v[UFM_NDOF] = {0, 0, 0, 0};
-        ufm_amm_terms_t terms;
-        if (ufm_amm_eval(&p->amm, x, v, &c, &terms) != UFM_MODEL_OK)
-            return;
-        double step = 0.0;
-        for (int i = 0; i < UFM_N_MODES; ++i) {
-            double r = terms.hydro.Q[2 + i] - terms.h[2 + i];
-            double dq = r / p->amm.modes.K[i][i];
-            p->amm_state.q[i] += dq;
-            step += std::fabs(dq);
-        }
-        if (step < 1e-15)
-            break;
-    }
+    static_assert(UFM_PLANT_BULLET == 0 && UFM_PLANT_AMM == 1, "backends[] is indexed by model");
+    static const ufm::plant::backend_ops *const backends[] = {&ufm::plant::backend_bullet,
+                                                              &ufm::plant::backend_amm};
+    if (model < 0 || model >= static_cast<int>(sizeof backends / sizeof *backends))
+        return nullptr;
+    return backends[model];
 }
 
 extern "C" ufm_plant_t *ufm_plant_create(const ufm_plant_config_t *c, const double theta0[2],
                                          char *err, size_t err_len)
 {
+    const ufm::plant::backend_ops *ops = backend_of(c->plant.model);
+    if (!ops) {
+        std::snprintf(err, err_len, "plant: unknown model %d", c->plant.model);
+        return nullptr;
+    }
     ufm_plant *p = new (std::nothrow) ufm_plant();
     if (!p) {
         std::snprintf(err, err_len, "plant: out of memory");
@@ -178,53 +133,11 @@ extern "C" ufm_plant_t *ufm_plant_create(const ufm_plant_config_t *c, const doub
     }
     p->cfg = *c;
     ufm_sensors_init(&c->sensors, &p->sensor_state);
-    ufm_model_status_t ms = ufm_amm_init(&c->arm, &p->amm);
-    if (ms != UFM_MODEL_OK) {
-        std::snprintf(err, err_len, "plant: AMM model: %s", ufm_model_strerror(ms));
+    p->ops = ops;
+    p->model = ops->create(&p->cfg, theta0, &p->dt, err, err_len);
+    if (!p->model) {
         delete p;
         return nullptr;
-    }
-    for (int s = 0; s < 2; ++s)
-        for (int i = 0; i < UFM_N_MODES; ++i) {
-            double sh[3];
-            ufm_mode_shape(&p->amm.modes, i, c->sensors.strain_x[s], sh);
-            p->d2phi_s[s][i] = sh[2];
-        }
-    std::memset(&p->amm_state, 0, sizeof p->amm_state);
-    p->amm_state.theta[0] = theta0[0];
-    p->amm_state.theta[1] = theta0[1];
-    if (c->plant.model == UFM_PLANT_AMM) {
-        p->dt = c->plant.dt_amm;
-        if (c->plant.static_start)
-            amm_static_q(p);
-    } else {
-        p->dt = c->plant.dt_bullet;
-        ufm_bullet_options_t opt;
-        ufm_bullet_default_options(&opt);
-        opt.n_elements = c->plant.n_elements;
-        opt.dt = c->plant.dt_bullet;
-        opt.task_y_joint1 = c->scenario.task_y_joint1;
-        ufm_bullet_init_t init;
-        std::memset(&init, 0, sizeof init);
-        init.theta[0] = theta0[0];
-        init.theta[1] = theta0[1];
-        ufm_carrier_actual(&c->scenario.carrier, 0.0, &init.carrier);
-        int st = ufm_bullet_create(&c->arm, &opt, &init, &p->bullet);
-        if (st != UFM_BULLET_OK) {
-            std::snprintf(err, err_len, "plant: Bullet model: %s", ufm_bullet_strerror(st));
-            delete p;
-            return nullptr;
-        }
-        if (c->plant.static_start && (st = ufm_bullet_set_static_deflection(p->bullet)) != UFM_BULLET_OK) {
-            std::snprintf(err, err_len, "plant: Bullet static deflection: %s", ufm_bullet_strerror(st));
-            ufm_bullet_destroy(p->bullet);
-            delete p;
-            return nullptr;
-        }
-        ufm_bullet_state_t bs;
-        ufm_bullet_get_state(p->bullet, &bs);
-        p->q_prev[0] = bs.q[0];
-        p->q_prev[1] = bs.q[1];
     }
     return p;
 }
@@ -233,7 +146,7 @@ extern "C" void ufm_plant_destroy(ufm_plant_t *p)
 {
     if (!p)
         return;
-    ufm_bullet_destroy(p->bullet);
+    p->ops->destroy(p->model);
     delete p;
 }
 
@@ -252,58 +165,17 @@ extern "C" int ufm_plant_advance(ufm_plant_t *p, const double tau[2], int brakes
     p->brakes = brakes ? 1 : 0;
     p->tau_applied[0] = brakes ? 0.0 : tau[0];
     p->tau_applied[1] = brakes ? 0.0 : tau[1];
-    if (p->cfg.plant.model == UFM_PLANT_AMM) {
-        ufm_amm_input_t u;
-        std::memset(&u, 0, sizeof u);
-        u.tau[0] = p->tau_applied[0];
-        u.tau[1] = p->tau_applied[1];
-        if (brakes) {
-            // A brake stops the joint relative to the carrier and holds it there.
-            for (int j = 0; j < 2; ++j) {
-                u.lock[j] = 1;
-                p->amm_state.dtheta[j] = 0.0;
-            }
-        }
-        ufm_carrier_src_t src = {carrier_actual_cb, &p->cfg.scenario.carrier};
-        for (long k = 0; k < n; ++k) {
-            p->amm_state.t = p->t;
-            ufm_model_status_t st = ufm_amm_step(&p->amm, &p->amm_state, &u, &src, p->dt);
-            if (st != UFM_MODEL_OK) {
-                p->failed = 1;
-                std::snprintf(err, err_len, "plant: AMM step at t = %.6f s: %s", p->t,
-                              ufm_model_strerror(st));
-                return -1;
-            }
-            p->t += p->dt;
-        }
-        return 0;
-    }
-    ufm_bullet_input_t in;
-    std::memset(&in, 0, sizeof in);
-    in.tau[0] = p->tau_applied[0];
-    in.tau[1] = p->tau_applied[1];
-    in.prescribe[0] = in.prescribe[1] = p->brakes;  // rate 0: the brake
+    p->ops->begin(p->model, p->tau_applied, p->brakes);
     for (long k = 0; k < n; ++k) {
-        ufm_carrier_actual(&p->cfg.scenario.carrier, p->t + p->dt, &in.carrier);
-        int st = ufm_bullet_step(p->bullet, &in);
-        if (st != UFM_BULLET_OK) {
+        const char *why = p->ops->step(p->model, p->t, p->dt);
+        if (why) {
             p->failed = 1;
-            std::snprintf(err, err_len, "plant: Bullet step at t = %.6f s: %s", p->t, ufm_bullet_strerror(st));
+            std::snprintf(err, err_len, "plant: %s step at t = %.6f s: %s", p->ops->name, p->t, why);
             return -1;
         }
         p->t += p->dt;
     }
-    ufm_bullet_state_t bs;
-    ufm_bullet_get_state(p->bullet, &bs);
-    if (p->brakes) {
-        p->tau_applied[0] = bs.tau_joint[0];
-        p->tau_applied[1] = bs.tau_joint[1];
-    }
-    const double span = n * p->dt;
-    for (int i = 0; i < 2; ++i) {
-        p->dq_est[i] = span > 0.0 ? (bs.q[i] - p->q_prev[i]) / span : 0.0;
-        p->q_prev[i] = bs.q[i];
-    }
+    p->ops->end(p->model, n * p->dt, p->tau_applied);
     return 0;
 }
 
@@ -322,40 +194,7 @@ extern "C" void ufm_plant_truth(const ufm_plant_t *p, ufm_plant_truth_state_t *o
     o->tau_applied[0] = p->tau_applied[0];
     o->tau_applied[1] = p->tau_applied[1];
     o->brakes = p->brakes;
-    if (p->cfg.plant.model == UFM_PLANT_AMM) {
-        const ufm_amm_state_t &s = p->amm_state;
-        for (int j = 0; j < 2; ++j) {
-            o->theta[j] = s.theta[j];
-            o->dtheta[j] = s.dtheta[j];
-            o->q[j] = s.q[j];
-            o->dq[j] = s.dq[j];
-        }
-        ufm_tip_t tip;
-        ufm_amm_tip(&p->amm, &s, &c, p->cfg.scenario.task_y_joint1, &tip);
-        o->w_tip = tip.w_tip;
-        o->ee_task[0] = tip.p_task[0];
-        o->ee_task[1] = tip.p_task[1];
-        o->ee_world[0] = tip.p[0];
-        o->ee_world[1] = tip.p[1];
-        strain_of_q(p, s.q, o->strain);
-        double T = 0.0, U = 0.0;
-        ufm_amm_energy(&p->amm, &s, &c, &T, &U);
-        o->energy = T + U;
-        return;
-    }
-    ufm_bullet_state_t bs;
-    ufm_bullet_get_state(p->bullet, &bs);
-    for (int j = 0; j < 2; ++j) {
-        o->theta[j] = bs.theta[j];
-        o->dtheta[j] = bs.dtheta[j];
-        o->q[j] = bs.q[j];
-        o->dq[j] = p->dq_est[j];
-        o->ee_task[j] = bs.ee_task[j];
-        o->ee_world[j] = bs.ee_inertial[j];
-    }
-    o->w_tip = bs.tip_deflection;
-    strain_bullet(p, o->strain);
-    o->energy = bs.energy_total;
+    p->ops->truth(p->model, &c, o);
 }
 
 extern "C" void ufm_plant_sense(ufm_plant_t *p, ufm_plant_sensed_t *out)
