@@ -13,7 +13,7 @@ add_custom_command(
   VERBATIM)
 set_source_files_properties(${gen}/ufm_can.c PROPERTIES COMPILE_OPTIONS "-w")
 
-add_library(ufm_protocol STATIC src/can_protocol.c src/can_bus.c src/can_mailbox.c ${gen}/ufm_can.c ${gen}/ufm_can_limits.h)
+add_library(ufm_protocol STATIC src/can_protocol.c src/can_bus.c src/can_socket.c src/can_mailbox.c ${gen}/ufm_can.c ${gen}/ufm_can_limits.h)
 # The fault: transport (fault injection behind the same interface; ufm/can_fault.h).
 target_sources(ufm_protocol PRIVATE src/can_fault.c)
 # Counters to fault reports (ufm/can_watch.h), used by both processes.
