@@ -6,7 +6,6 @@
 
 #include "can_bus_ops.h"
 #include "can_fault_impl.h"
-#include "can_mem_impl.h"
 
 #include <stdarg.h>
 #include <stdio.h>
@@ -137,11 +136,10 @@ ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_
     return bus->ops->recv(bus->state, f, timeout_ns);
 }
 
-/* ---- the fault: and mem transports, for now behind their own handles -------------------------- */
+/* ---- the fault: transport, for now behind its own handle ----------------------------------- */
 
-/* The state of a fault: or mem handle: that transport's own handle, which every call goes to. */
+/* The state of a fault: handle: that transport's own handle, which every call goes to. */
 static ufm_can_fault_t *fault_of(const void *state) { return *(ufm_can_fault_t *const *)state; }
-static ufm_can_mem_port_t *mem_of(const void *state) { return *(ufm_can_mem_port_t *const *)state; }
 
 static ufm_bus_status_t fault_send(void *s, const ufm_can_frame_t *f) { return ufm_can_fault_send_(fault_of(s), f); }
 static ufm_bus_status_t fault_recv(void *s, ufm_can_frame_t *f, int64_t timeout_ns)
@@ -192,33 +190,6 @@ const ufm_can_fault_t *ufm_can_bus_fault_(const ufm_can_bus_t *bus)
 {
     const void *s = ufm_can_bus_state_of_(bus, &fault_ops);
     return s ? fault_of(s) : NULL;
-}
-
-static ufm_bus_status_t mem_send(void *s, const ufm_can_frame_t *f) { return ufm_can_mem_send_(mem_of(s), f); }
-static ufm_bus_status_t mem_recv(void *s, ufm_can_frame_t *f, int64_t timeout_ns)
-{
-    return ufm_can_mem_recv_(mem_of(s), f, timeout_ns);
-}
-static int mem_fd(const void *s)
-{
-    (void)s;
-    return -1; /* nothing to poll: frames are there or not at the handle's virtual time */
-}
-static const char *mem_name(const void *s) { return ufm_can_mem_name_(mem_of(s)); }
-static ufm_can_bus_stats_t mem_stats(const void *s) { return ufm_can_mem_bus_stats_(mem_of(s)); }
-static void mem_close(void *s) { ufm_can_mem_close_(mem_of(s)); }
-
-static const ufm_can_bus_ops_t mem_ops = {
-    .send = mem_send, .recv = mem_recv, .fd = mem_fd,
-    .name = mem_name, .stats = mem_stats, .close = mem_close,
-};
-
-ufm_can_bus_t *ufm_can_bus_wrap_mem_(ufm_can_mem_port_t *p)
-{
-    ufm_can_bus_t *b = ufm_can_bus_new_(&mem_ops, sizeof p);
-    if (b)
-        *(ufm_can_mem_port_t **)ufm_can_bus_state_(b) = p;
-    return b;
 }
 
 int ufm_can_log_format(const ufm_can_frame_t *f, const char *ifname, char *out, size_t out_len)
