@@ -5,7 +5,6 @@
 #include "ufm/can_bus.h"
 
 #include "can_bus_ops.h"
-#include "can_fault_impl.h"
 
 #include <stdarg.h>
 #include <stdio.h>
@@ -16,9 +15,6 @@ struct ufm_can_bus {
     const ufm_can_bus_ops_t *ops;
     max_align_t state[]; /* the provider's, allocated with the handle */
 };
-
-static ufm_bus_status_t open_fault(const char *args, const uint32_t *ids, size_t n_ids,
-                                   ufm_can_bus_t **bus, char *err, size_t len);
 
 typedef ufm_bus_status_t (*open_fn)(const char *args, const uint32_t *ids, size_t n_ids,
                                     ufm_can_bus_t **bus, char *err, size_t len);
@@ -35,7 +31,7 @@ static const struct {
     {"socketcan:", ARGS_ANY, ufm_can_socketcan_open_},
     {"loopback", ARGS_NONE, ufm_can_loopback_open_},
     {"loopback:", ARGS_SOME, ufm_can_loopback_open_},
-    {"fault:", ARGS_ANY, open_fault},
+    {"fault:", ARGS_ANY, ufm_can_fault_open_},
 };
 
 const char *ufm_bus_strerror(ufm_bus_status_t st)
@@ -134,62 +130,6 @@ ufm_bus_status_t ufm_can_bus_send(ufm_can_bus_t *bus, const ufm_can_frame_t *f)
 ufm_bus_status_t ufm_can_bus_recv(ufm_can_bus_t *bus, ufm_can_frame_t *f, int64_t timeout_ns)
 {
     return bus->ops->recv(bus->state, f, timeout_ns);
-}
-
-/* ---- the fault: transport, for now behind its own handle ----------------------------------- */
-
-/* The state of a fault: handle: that transport's own handle, which every call goes to. */
-static ufm_can_fault_t *fault_of(const void *state) { return *(ufm_can_fault_t *const *)state; }
-
-static ufm_bus_status_t fault_send(void *s, const ufm_can_frame_t *f) { return ufm_can_fault_send_(fault_of(s), f); }
-static ufm_bus_status_t fault_recv(void *s, ufm_can_frame_t *f, int64_t timeout_ns)
-{
-    return ufm_can_fault_recv_(fault_of(s), f, timeout_ns);
-}
-static int fault_fd(const void *s) { return ufm_can_fault_fd_(fault_of(s)); }
-static const char *fault_name(const void *s) { return ufm_can_fault_name_(fault_of(s)); }
-static ufm_can_bus_stats_t fault_stats(const void *s) { return ufm_can_fault_bus_stats_(fault_of(s)); }
-static void fault_close(void *s) { ufm_can_fault_close_(fault_of(s)); }
-
-static const ufm_can_bus_ops_t fault_ops = {
-    .send = fault_send, .recv = fault_recv, .fd = fault_fd,
-    .name = fault_name, .stats = fault_stats, .close = fault_close,
-};
-
-static ufm_bus_status_t open_fault(const char *args, const uint32_t *ids, size_t n_ids,
-                                   ufm_can_bus_t **bus, char *err, size_t len)
-{
-    ufm_can_bus_t *b = ufm_can_bus_new_(&fault_ops, sizeof(ufm_can_fault_t *));
-    if (!b)
-        return ufm_can_say_(err, len, UFM_BUS_E_SYS, "out of memory");
-    ufm_bus_status_t st = ufm_can_fault_open_(args, ids, n_ids, ufm_can_bus_state_(b), err, len);
-    if (st != UFM_BUS_OK) {
-        free(b);
-        return st;
-    }
-    *bus = b;
-    return UFM_BUS_OK;
-}
-
-ufm_bus_status_t ufm_can_bus_wrap_fault(const char *params, ufm_clock_t *clock, ufm_can_bus_t **bus,
-                                        char *err, size_t err_len)
-{
-    ufm_can_bus_t *b = ufm_can_bus_new_(&fault_ops, sizeof(ufm_can_fault_t *));
-    if (!b)
-        return ufm_can_say_(err, err_len, UFM_BUS_E_SYS, "out of memory");
-    ufm_bus_status_t st = ufm_can_fault_wrap_(params, *bus, clock, ufm_can_bus_state_(b), err, err_len);
-    if (st != UFM_BUS_OK) {
-        free(b);
-        return st;
-    }
-    *bus = b;
-    return UFM_BUS_OK;
-}
-
-const ufm_can_fault_t *ufm_can_bus_fault_(const ufm_can_bus_t *bus)
-{
-    const void *s = ufm_can_bus_state_of_(bus, &fault_ops);
-    return s ? fault_of(s) : NULL;
 }
 
 int ufm_can_log_format(const ufm_can_frame_t *f, const char *ifname, char *out, size_t out_len)

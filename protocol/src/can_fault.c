@@ -1,11 +1,14 @@
-/* The fault: transport (see ufm/can_fault.h for the spec and what each fault does).
+/* The fault: transport (see ufm/can_fault.h for the spec and what each fault does): a provider
+ * whose state owns an inner handle, reached through the public bus calls only.
  *
  * Receive path, per frame read from the inner transport: loss -> counter -> corrupt -> unknown
  * -> delay (due time) -> reorder -> enqueue (+ duplicate) -> flood. The queue is a ring of
  * frames with non-decreasing due times, allocated with the handle; recv hands out its head
  * when due. */
 #define _GNU_SOURCE
-#include "can_fault_impl.h"
+#include "ufm/can_fault.h"
+
+#include "can_bus_ops.h"
 
 #include <errno.h>
 #include <poll.h>
@@ -21,6 +24,7 @@
 
 #define QCAP 1024       /* queued frames; a power of two */
 #define FLOOD_MAX 64
+#define PARAMS_LEN 256  /* the longest parameter list, with its terminating NUL */
 /* The most one inner frame can put in the queue (unknown, itself, its copy, a held frame and its
  * copy, its flood), with a margin for a held frame released on time-out. */
 #define ROOM_NEEDED (8 + FLOOD_MAX)
@@ -37,6 +41,8 @@ typedef struct {
     int64_t delay_ns, jitter_ns, hold_ns;
     uint64_t seed;
 } params_t;
+
+typedef struct ufm_can_fault ufm_can_fault_t;
 
 struct ufm_can_fault {
     params_t p;
@@ -142,10 +148,8 @@ static ufm_bus_status_t parse_params(char *s, params_t *p, char *err, size_t len
 {
     for (char *save = NULL, *kv = strtok_r(s, ",", &save); kv; kv = strtok_r(NULL, ",", &save)) {
         char *eq = strchr(kv, '=');
-        if (!eq) {
-            snprintf(err, len, "fault: '%s' is not key=value", kv);
-            return UFM_BUS_E_SPEC;
-        }
+        if (!eq)
+            return ufm_can_say_(err, len, UFM_BUS_E_SPEC, "fault: '%s' is not key=value", kv);
         *eq = '\0';
         const char *k = kv, *v = eq + 1;
         double x = 0.0;
@@ -174,157 +178,16 @@ static ufm_bus_status_t parse_params(char *s, params_t *p, char *err, size_t len
             unsigned long long sd = strtoull(v, &end, 0);
             ok = end != v && *end == '\0' && errno == 0 && v[0] != '-';
             p->seed = sd;
-        } else {
-            snprintf(err, len, "fault: unknown parameter '%s' (loss, burst, counter, corrupt, unknown, dup, "
-                     "reorder, hold_ms, delay_ms, jitter_ms, flood, flood_id, seed)", k);
-            return UFM_BUS_E_SPEC;
-        }
-        if (!ok) {
-            snprintf(err, len, "fault: bad value '%s' for %s (probabilities 0..1, burst 1..1000, "
-                     "flood 0..%d, flood_id 0..0x7FF, times 0..10000 ms)", v, k, FLOOD_MAX);
-            return UFM_BUS_E_SPEC;
-        }
+        } else
+            return ufm_can_say_(err, len, UFM_BUS_E_SPEC,
+                                "fault: unknown parameter '%s' (loss, burst, counter, corrupt, unknown, "
+                                "dup, reorder, hold_ms, delay_ms, jitter_ms, flood, flood_id, seed)", k);
+        if (!ok)
+            return ufm_can_say_(err, len, UFM_BUS_E_SPEC,
+                                "fault: bad value '%s' for %s (probabilities 0..1, burst 1..1000, "
+                                "flood 0..%d, flood_id 0..0x7FF, times 0..10000 ms)", v, k, FLOOD_MAX);
     }
     return UFM_BUS_OK;
-}
-
-/* A fault state with the parameters in "key=value,..." (params), around no transport yet. */
-static ufm_bus_status_t fault_new(const char *params, ufm_can_fault_t **out, char *err, size_t err_len)
-{
-    ufm_can_fault_t *fl = calloc(1, sizeof *fl);
-    if (!fl) {
-        snprintf(err, err_len, "fault: out of memory");
-        return UFM_BUS_E_SYS;
-    }
-    fl->epfd = fl->tfd = -1;
-    fl->armed = -1;
-    fl->p.burst = 1;
-    fl->p.hold_ns = 10000000;
-    fl->p.seed = 1;
-    char buf[256];
-    if (strlen(params) >= sizeof buf) {
-        snprintf(err, err_len, "fault: parameter list longer than %zu characters", sizeof buf - 1);
-        free(fl);
-        return UFM_BUS_E_SPEC;
-    }
-    snprintf(buf, sizeof buf, "%s", params);
-    ufm_bus_status_t st = parse_params(buf, &fl->p, err, err_len);
-    if (st != UFM_BUS_OK) {
-        free(fl);
-        return st;
-    }
-    fl->rng = fl->p.seed;
-    *out = fl;
-    return UFM_BUS_OK;
-}
-
-ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size_t n_ids,
-                                     ufm_can_fault_t **out, char *err, size_t err_len)
-{
-    char dummy[8];
-    if (!err || !err_len) {
-        err = dummy;
-        err_len = sizeof dummy;
-    }
-    *out = NULL;
-    const char *colon = strchr(args, ':');
-    if (!colon || colon[1] == '\0') {
-        snprintf(err, err_len, "fault: expected fault:<key=value,...>:<inner spec>, e.g. "
-                 "fault:loss=0.05,seed=7:loopback, got 'fault:%s'", args);
-        return UFM_BUS_E_SPEC;
-    }
-    char params[256];
-    size_t plen = (size_t)(colon - args);
-    if (plen >= sizeof params) {
-        snprintf(err, err_len, "fault: parameter list longer than %zu characters", sizeof params - 1);
-        return UFM_BUS_E_SPEC;
-    }
-    memcpy(params, args, plen);
-    params[plen] = '\0';
-    ufm_can_fault_t *fl;
-    ufm_bus_status_t st = fault_new(params, &fl, err, err_len);
-    if (st != UFM_BUS_OK)
-        return st;
-    st = ufm_can_bus_open(colon + 1, ids, n_ids, &fl->inner, err, err_len);
-    if (st == UFM_BUS_OK) {
-        fl->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-        fl->epfd = epoll_create1(EPOLL_CLOEXEC);
-        struct epoll_event a = {.events = EPOLLIN, .data.fd = ufm_can_bus_fd(fl->inner)};
-        struct epoll_event b = {.events = EPOLLIN, .data.fd = fl->tfd};
-        if (fl->tfd < 0 || fl->epfd < 0 || epoll_ctl(fl->epfd, EPOLL_CTL_ADD, a.data.fd, &a) < 0 ||
-            epoll_ctl(fl->epfd, EPOLL_CTL_ADD, fl->tfd, &b) < 0) {
-            snprintf(err, err_len, "fault: timerfd/epoll: %s", strerror(errno));
-            st = UFM_BUS_E_SYS;
-        }
-    }
-    if (st != UFM_BUS_OK) {
-        ufm_can_fault_close_(fl);
-        return st;
-    }
-    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
-    *out = fl;
-    return UFM_BUS_OK;
-}
-
-ufm_bus_status_t ufm_can_fault_wrap_(const char *params, ufm_can_bus_t *inner, ufm_clock_t *clock,
-                                     ufm_can_fault_t **out, char *err, size_t err_len)
-{
-    char dummy[8];
-    if (!err || !err_len) {
-        err = dummy;
-        err_len = sizeof dummy;
-    }
-    *out = NULL;
-    ufm_can_fault_t *fl;
-    ufm_bus_status_t st = fault_new(params, &fl, err, err_len);
-    if (st != UFM_BUS_OK)
-        return st;
-    fl->inner = inner;
-    fl->clock = clock;
-    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(inner));
-    *out = fl;
-    return UFM_BUS_OK;
-}
-
-void ufm_can_fault_close_(ufm_can_fault_t *fl)
-{
-    if (!fl)
-        return;
-    ufm_can_bus_close(fl->inner);
-    if (fl->tfd >= 0)
-        close(fl->tfd);
-    if (fl->epfd >= 0)
-        close(fl->epfd);
-    free(fl);
-}
-
-int ufm_can_fault_fd_(const ufm_can_fault_t *fl) { return fl->epfd; }
-
-const char *ufm_can_fault_name_(const ufm_can_fault_t *fl) { return fl->name; }
-
-ufm_bus_status_t ufm_can_fault_send_(ufm_can_fault_t *fl, const ufm_can_frame_t *f)
-{
-    return ufm_can_bus_send(fl->inner, f);
-}
-
-ufm_can_bus_stats_t ufm_can_fault_bus_stats_(const ufm_can_fault_t *fl)
-{
-    ufm_can_bus_stats_t s = ufm_can_bus_stats(fl->inner);
-    s.rx = fl->st.out;
-    return s;
-}
-
-int ufm_can_fault_stats(const ufm_can_bus_t *bus, ufm_can_fault_stats_t *out)
-{
-    const ufm_can_fault_t *fl = bus ? ufm_can_bus_fault_(bus) : NULL;
-    if (!fl) {
-        if (out)
-            memset(out, 0, sizeof *out);
-        return -1;
-    }
-    if (out)
-        *out = fl->st;
-    return 0;
 }
 
 /* ---- queue --------------------------------------------------------------------------------- */
@@ -478,8 +341,9 @@ static void arm_timer(ufm_can_fault_t *fl)
     fl->armed = t;
 }
 
-ufm_bus_status_t ufm_can_fault_recv_(ufm_can_fault_t *fl, ufm_can_frame_t *f, int64_t timeout_ns)
+static ufm_bus_status_t fault_recv(void *state, ufm_can_frame_t *f, int64_t timeout_ns)
 {
+    ufm_can_fault_t *fl = state;
     const int64_t deadline = timeout_ns > 0 ? mono_of(fl) + timeout_ns : 0;
     for (;;) {
         int64_t mono = mono_of(fl);
@@ -537,4 +401,139 @@ ufm_bus_status_t ufm_can_fault_recv_(ufm_can_fault_t *fl, ufm_can_frame_t *f, in
             return UFM_BUS_E_SYS;
         }
     }
+}
+
+/* ---- the handle's other operations --------------------------------------------------------- */
+
+/* Sending passes straight to the inner transport: faults are injected on receive only. */
+static ufm_bus_status_t fault_send(void *state, const ufm_can_frame_t *f)
+{
+    return ufm_can_bus_send(((ufm_can_fault_t *)state)->inner, f);
+}
+
+static int fault_fd(const void *state) { return ((const ufm_can_fault_t *)state)->epfd; }
+
+static const char *fault_name(const void *state) { return ((const ufm_can_fault_t *)state)->name; }
+
+/* The inner transport's counters, with rx = the frames handed out. */
+static ufm_can_bus_stats_t fault_stats(const void *state)
+{
+    const ufm_can_fault_t *fl = state;
+    ufm_can_bus_stats_t s = ufm_can_bus_stats(fl->inner);
+    s.rx = fl->st.out;
+    return s;
+}
+
+static void fault_close(void *state)
+{
+    ufm_can_fault_t *fl = state;
+    ufm_can_bus_close(fl->inner);
+    if (fl->tfd >= 0)
+        close(fl->tfd);
+    if (fl->epfd >= 0)
+        close(fl->epfd);
+}
+
+static const ufm_can_bus_ops_t fault_ops = {
+    .send = fault_send, .recv = fault_recv, .fd = fault_fd,
+    .name = fault_name, .stats = fault_stats, .close = fault_close,
+};
+
+/* ---- open ---------------------------------------------------------------------------------- */
+
+/* A fault: handle with the @p plen characters of parameters at @p params ("key=value,..."),
+ * around no transport yet. */
+static ufm_bus_status_t fault_new(const char *params, size_t plen, ufm_can_bus_t **out, char *err,
+                                  size_t err_len)
+{
+    if (plen >= PARAMS_LEN)
+        return ufm_can_say_(err, err_len, UFM_BUS_E_SPEC,
+                            "fault: parameter list longer than %d characters", PARAMS_LEN - 1);
+    ufm_can_bus_t *b = ufm_can_bus_new_(&fault_ops, sizeof(ufm_can_fault_t));
+    if (!b)
+        return ufm_can_say_(err, err_len, UFM_BUS_E_SYS, "fault: out of memory");
+    ufm_can_fault_t *fl = ufm_can_bus_state_(b);
+    fl->epfd = fl->tfd = -1;
+    fl->armed = -1;
+    fl->p.burst = 1;
+    fl->p.hold_ns = 10000000;
+    fl->p.seed = 1;
+    char buf[PARAMS_LEN];
+    memcpy(buf, params, plen);
+    buf[plen] = '\0';
+    ufm_bus_status_t st = parse_params(buf, &fl->p, err, err_len);
+    if (st != UFM_BUS_OK) {
+        ufm_can_bus_close(b);
+        return st;
+    }
+    fl->rng = fl->p.seed;
+    *out = b;
+    return UFM_BUS_OK;
+}
+
+/* The descriptor of a handle on the real clocks: epoll over the inner transport's and the timer. */
+static ufm_bus_status_t open_poll(ufm_can_fault_t *fl, char *err, size_t err_len)
+{
+    fl->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+    fl->epfd = epoll_create1(EPOLL_CLOEXEC);
+    struct epoll_event a = {.events = EPOLLIN, .data.fd = ufm_can_bus_fd(fl->inner)};
+    struct epoll_event b = {.events = EPOLLIN, .data.fd = fl->tfd};
+    if (fl->tfd < 0 || fl->epfd < 0 || epoll_ctl(fl->epfd, EPOLL_CTL_ADD, a.data.fd, &a) < 0 ||
+        epoll_ctl(fl->epfd, EPOLL_CTL_ADD, fl->tfd, &b) < 0)
+        return ufm_can_say_(err, err_len, UFM_BUS_E_SYS, "fault: timerfd/epoll: %s", strerror(errno));
+    return UFM_BUS_OK;
+}
+
+/* "<params>:<inner spec>": the parameters end at the first ':', the rest is opened as it is. */
+ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size_t n_ids,
+                                     ufm_can_bus_t **bus, char *err, size_t err_len)
+{
+    const char *colon = strchr(args, ':');
+    if (!colon || colon[1] == '\0')
+        return ufm_can_say_(err, err_len, UFM_BUS_E_SPEC,
+                            "fault: expected fault:<key=value,...>:<inner spec>, e.g. "
+                            "fault:loss=0.05,seed=7:loopback, got 'fault:%s'", args);
+    ufm_can_bus_t *b;
+    ufm_bus_status_t st = fault_new(args, (size_t)(colon - args), &b, err, err_len);
+    if (st != UFM_BUS_OK)
+        return st;
+    ufm_can_fault_t *fl = ufm_can_bus_state_(b);
+    st = ufm_can_bus_open(colon + 1, ids, n_ids, &fl->inner, err, err_len);
+    if (st == UFM_BUS_OK)
+        st = open_poll(fl, err, err_len);
+    if (st != UFM_BUS_OK) {
+        ufm_can_bus_close(b);
+        return st;
+    }
+    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
+    *bus = b;
+    return UFM_BUS_OK;
+}
+
+ufm_bus_status_t ufm_can_bus_wrap_fault(const char *params, ufm_clock_t *clock, ufm_can_bus_t **bus,
+                                        char *err, size_t err_len)
+{
+    ufm_can_bus_t *b;
+    ufm_bus_status_t st = fault_new(params, strlen(params), &b, err, err_len);
+    if (st != UFM_BUS_OK)
+        return st;
+    ufm_can_fault_t *fl = ufm_can_bus_state_(b);
+    fl->inner = *bus;
+    fl->clock = clock;
+    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
+    *bus = b;
+    return UFM_BUS_OK;
+}
+
+int ufm_can_fault_stats(const ufm_can_bus_t *bus, ufm_can_fault_stats_t *out)
+{
+    const ufm_can_fault_t *fl = bus ? ufm_can_bus_state_of_(bus, &fault_ops) : NULL;
+    if (!fl) {
+        if (out)
+            memset(out, 0, sizeof *out);
+        return -1;
+    }
+    if (out)
+        *out = fl->st;
+    return 0;
 }
