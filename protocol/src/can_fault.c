@@ -237,63 +237,94 @@ static void flood(ufm_can_fault_t *fl, const ufm_can_frame_t *f, int64_t due)
     fl->st.flood += fl->p.flood;
 }
 
-/* One frame from the inner transport through the faults into the queue. */
-static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t real)
+/* ---- the faults, per frame in the order of ufm/can_fault.h ---------------------------------- */
+
+/* Whether loss drops the frame: the rest of a burst, or the start of a new one. */
+static int lose(ufm_can_fault_t *fl)
 {
-    const params_t *p = &fl->p;
-    fl->st.in++;
-    /* loss, in bursts */
     if (fl->burst_left > 0) {
         fl->burst_left--;
         fl->st.lost++;
-        return;
+        return 1;
     }
-    if (chance(fl, p->loss)) {
+    if (chance(fl, fl->p.loss)) {
         fl->st.loss_events++;
         fl->st.lost++;
-        fl->burst_left = p->burst - 1;
-        return;
+        fl->burst_left = fl->p.burst - 1;
+        return 1;
     }
-    /* a wrong counter (CRC resealed), then a corrupt byte (CRC not resealed) */
-    if (chance(fl, p->counter) && bump_counter(&f, 1u + (unsigned)(rnd(fl) % 15u)))
+    return 0;
+}
+
+/* A wrong counter (CRC resealed), then a corrupt byte (CRC not resealed). */
+static void damage(ufm_can_fault_t *fl, ufm_can_frame_t *f)
+{
+    if (chance(fl, fl->p.counter) && bump_counter(f, 1u + (unsigned)(rnd(fl) % 15u)))
         fl->st.counter_corrupted++;
-    if (chance(fl, p->corrupt) && f.dlc > 0) {
+    if (chance(fl, fl->p.corrupt) && f->dlc > 0) {
         uint64_t r = rnd(fl);
-        f.data[r % f.dlc] ^= (uint8_t)(1u + (r >> 8) % 255u);
+        f->data[r % f->dlc] ^= (uint8_t)(1u + (r >> 8) % 255u);
         fl->st.corrupted++;
     }
-    /* The wire delay counts from when the frame reached the inner transport (its timestamp). */
-    int64_t age = real - f.t_ns;
-    int64_t arrival = mono - (age > 0 && age < 1000000000 ? age : 0);
-    int64_t d = p->delay_ns;
-    if (p->jitter_ns > 0)
-        d += (int64_t)((urand(fl) * 2.0 - 1.0) * (double)p->jitter_ns);
+}
+
+/* The delay drawn for one frame [ns], never below 0. */
+static int64_t delay(ufm_can_fault_t *fl)
+{
+    int64_t d = fl->p.delay_ns;
+    if (fl->p.jitter_ns > 0)
+        d += (int64_t)((urand(fl) * 2.0 - 1.0) * (double)fl->p.jitter_ns);
     if (d < 0)
         d = 0;
     if (d > 0)
         fl->st.delayed++;
+    return d;
+}
+
+/* Maybe one frame of a random id the protocol does not use, due with the frame after it. */
+static void insert_unknown(ufm_can_fault_t *fl, int64_t t_ns, int64_t due)
+{
+    if (!chance(fl, fl->p.unknown))
+        return;
+    ufm_can_frame_t u;
+    uint32_t id;
+    do
+        id = (uint32_t)(rnd(fl) & 0x7FF);
+    while (is_protocol_id(id));
+    random_frame(fl, &u, id, (uint8_t)(rnd(fl) % 9u), t_ns);
+    push(fl, &u, due);
+    fl->st.unknown++;
+}
+
+/* Hold @p f back (with its duplicate, if any) until the next frame has been queued. */
+static void hold(ufm_can_fault_t *fl, const ufm_can_frame_t *f, int64_t due, int64_t arrival, int dup)
+{
+    fl->have_held = 1;
+    fl->held_dup = dup;
+    fl->held.f = *f;
+    fl->held.due = due;
+    fl->held_deadline = arrival + fl->p.hold_ns;
+    if (dup)
+        fl->st.duplicated++;
+}
+
+/* One frame from the inner transport through the faults into the queue. */
+static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t real)
+{
+    fl->st.in++;
+    if (lose(fl))
+        return;
+    damage(fl, &f);
+    /* The wire delay counts from when the frame reached the inner transport (its timestamp). */
+    int64_t age = real - f.t_ns;
+    int64_t arrival = mono - (age > 0 && age < 1000000000 ? age : 0);
+    int64_t d = delay(fl);
     int64_t due = arrival + d;
     f.t_ns += d;
-
-    if (chance(fl, p->unknown)) {
-        ufm_can_frame_t u;
-        uint32_t id;
-        do
-            id = (uint32_t)(rnd(fl) & 0x7FF);
-        while (is_protocol_id(id));
-        random_frame(fl, &u, id, (uint8_t)(rnd(fl) % 9u), f.t_ns);
-        push(fl, &u, due);
-        fl->st.unknown++;
-    }
-    int dup = chance(fl, p->dup);
-    if (!fl->have_held && chance(fl, p->reorder)) {
-        fl->have_held = 1;
-        fl->held_dup = dup;
-        fl->held.f = f;
-        fl->held.due = due;
-        fl->held_deadline = arrival + p->hold_ns;
-        if (dup)
-            fl->st.duplicated++;
+    insert_unknown(fl, f.t_ns, due);
+    int dup = chance(fl, fl->p.dup);
+    if (!fl->have_held && chance(fl, fl->p.reorder)) {
+        hold(fl, &f, due, arrival, dup);
         flood(fl, &f, due); /* the flood goes on while the frame is held back */
         return;             /* handed out after the next frame */
     }
@@ -308,6 +339,8 @@ static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t r
     }
     flood(fl, &f, due);
 }
+
+/* ---- receive ------------------------------------------------------------------------------- */
 
 /* The timer fires at the next time a frame becomes due (head of the queue or the held frame).
  * Its expirations are never read: timerfd_settime clears them, so the descriptor stays readable
@@ -341,66 +374,88 @@ static void arm_timer(ufm_can_fault_t *fl)
     fl->armed = t;
 }
 
+/* Whether the queue can take what one more inner frame may add. */
+static int has_room(const ufm_can_fault_t *fl) { return QCAP - fl->len >= ROOM_NEEDED; }
+
+/* Read everything the inner transport has now, while the queue has room: UFM_BUS_OK, or the
+ * inner transport's error. */
+static ufm_bus_status_t fill(ufm_can_fault_t *fl)
+{
+    for (;;) {
+        if (!has_room(fl)) {
+            fl->st.queue_full++;
+            return UFM_BUS_OK;
+        }
+        ufm_can_frame_t g;
+        ufm_bus_status_t st = ufm_can_bus_recv(fl->inner, &g, 0);
+        if (st == UFM_BUS_TIMEOUT)
+            return UFM_BUS_OK;
+        if (st != UFM_BUS_OK)
+            return st;
+        take(fl, g, mono_of(fl), real_of(fl));
+    }
+}
+
+/* The head of the queue into *f if it is due at @p mono: 1, else 0. */
+static int pop_due(ufm_can_fault_t *fl, ufm_can_frame_t *f, int64_t mono)
+{
+    if (fl->len == 0 || fl->q[fl->head].due > mono)
+        return 0;
+    *f = fl->q[fl->head].f;
+    fl->head = (fl->head + 1) & (QCAP - 1);
+    fl->len--;
+    fl->st.out++;
+    return 1;
+}
+
+/* Wait for the inner transport, the next due frame or @p wake (-1: no deadline), whichever comes
+ * first. 0, or -1 if the wait failed. */
+static int wait_next(ufm_can_fault_t *fl, int64_t wake, int64_t mono)
+{
+    if (fl->len > 0 && (wake < 0 || fl->q[fl->head].due < wake))
+        wake = fl->q[fl->head].due;
+    if (fl->have_held && (wake < 0 || fl->held_deadline < wake))
+        wake = fl->held_deadline;
+    struct timespec ts, *tsp = NULL;
+    if (wake >= 0) {
+        int64_t left = wake - mono;
+        if (left < 0)
+            left = 0;
+        ts.tv_sec = (time_t)(left / 1000000000);
+        ts.tv_nsec = (long)(left % 1000000000);
+        tsp = &ts;
+    }
+    /* With a full queue the inner descriptor stays readable: wait for the head only. */
+    struct pollfd pfd = {.fd = has_room(fl) ? ufm_can_bus_fd(fl->inner) : -1, .events = POLLIN};
+    return ppoll(&pfd, 1, tsp, NULL) < 0 && errno != EINTR ? -1 : 0;
+}
+
 static ufm_bus_status_t fault_recv(void *state, ufm_can_frame_t *f, int64_t timeout_ns)
 {
     ufm_can_fault_t *fl = state;
     const int64_t deadline = timeout_ns > 0 ? mono_of(fl) + timeout_ns : 0;
+    ufm_bus_status_t st;
     for (;;) {
-        int64_t mono = mono_of(fl);
-        if (fl->have_held && mono >= fl->held_deadline)
+        if (fl->have_held && mono_of(fl) >= fl->held_deadline)
             push_held(fl); /* no successor came in time: released in place */
-        /* Read everything the inner transport has now, while the queue has room. */
-        for (;;) {
-            if (QCAP - fl->len < ROOM_NEEDED) {
-                fl->st.queue_full++;
-                break;
-            }
-            ufm_can_frame_t g;
-            ufm_bus_status_t st = ufm_can_bus_recv(fl->inner, &g, 0);
-            if (st == UFM_BUS_TIMEOUT)
-                break;
-            if (st != UFM_BUS_OK) {
-                arm_timer(fl);
-                return st;
-            }
-            take(fl, g, mono_of(fl), real_of(fl));
-        }
-        mono = mono_of(fl);
-        if (fl->len > 0 && fl->q[fl->head].due <= mono) {
-            *f = fl->q[fl->head].f;
-            fl->head = (fl->head + 1) & (QCAP - 1);
-            fl->len--;
-            fl->st.out++;
-            arm_timer(fl);
-            return UFM_BUS_OK;
-        }
+        st = fill(fl);
+        if (st != UFM_BUS_OK)
+            break;
+        const int64_t mono = mono_of(fl);
+        if (pop_due(fl, f, mono))
+            break;
         /* On a given clock nothing arrives while the caller waits (it is the one that moves). */
         if (timeout_ns == 0 || (timeout_ns > 0 && mono >= deadline) || fl->clock) {
-            arm_timer(fl);
-            return UFM_BUS_TIMEOUT;
+            st = UFM_BUS_TIMEOUT;
+            break;
         }
-        /* Wait for the inner transport, the next due frame, or the caller's deadline. */
-        int64_t wake = timeout_ns > 0 ? deadline : -1;
-        if (fl->len > 0 && (wake < 0 || fl->q[fl->head].due < wake))
-            wake = fl->q[fl->head].due;
-        if (fl->have_held && (wake < 0 || fl->held_deadline < wake))
-            wake = fl->held_deadline;
-        struct timespec ts, *tsp = NULL;
-        if (wake >= 0) {
-            int64_t left = wake - mono;
-            if (left < 0)
-                left = 0;
-            ts.tv_sec = (time_t)(left / 1000000000);
-            ts.tv_nsec = (long)(left % 1000000000);
-            tsp = &ts;
-        }
-        /* With a full queue the inner descriptor stays readable: wait for the head only. */
-        struct pollfd pfd = {.fd = QCAP - fl->len < ROOM_NEEDED ? -1 : ufm_can_bus_fd(fl->inner), .events = POLLIN};
-        if (ppoll(&pfd, 1, tsp, NULL) < 0 && errno != EINTR) {
-            arm_timer(fl);
-            return UFM_BUS_E_SYS;
+        if (wait_next(fl, timeout_ns > 0 ? deadline : -1, mono) < 0) {
+            st = UFM_BUS_E_SYS;
+            break;
         }
     }
+    arm_timer(fl);
+    return st;
 }
 
 /* ---- the handle's other operations --------------------------------------------------------- */
