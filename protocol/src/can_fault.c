@@ -344,10 +344,9 @@ static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t r
 
 /* The timer fires at the next time a frame becomes due (head of the queue or the held frame).
  * Its expirations are never read: timerfd_settime clears them, so the descriptor stays readable
- * from the due time until the next re-arm or disarm, as "a frame may be due" wants. Re-arming
- * costs a timer reprogramming (measured: 73 % of a flooded controller's time when it was done
- * per frame), so it is skipped when the timer already says the right thing: set to this time,
- * or fired already and the next frame is due already too. */
+ * from the due time until the next re-arm or disarm, as "a frame may be due" wants. A re-arm is
+ * costly (docs/can-transport.md), so it is skipped when the timer already says the right thing:
+ * set to this time, or fired already and the next frame is due already too. */
 static void arm_timer(ufm_can_fault_t *fl)
 {
     int64_t t = -1;

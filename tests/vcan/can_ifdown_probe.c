@@ -1,7 +1,7 @@
 /* can_ifdown_probe IFACE
  *
  * Records what a PF_CAN raw socket sees while IFACE is set down and up again with `ip link set`,
- * and checks the few facts that protocol/src/can_bus.c builds its UFM_BUS_E_DOWN handling on:
+ * and checks the few facts that protocol/src/can_socket.c builds its UFM_BUS_E_DOWN handling on:
  *   - write() on a socket bound to a down interface fails with ENETDOWN, every time (af_can's
  *     can_send checks IFF_UP per frame), so a sender learns of the outage frame by frame;
  *   - the down transition also sets the socket's pending error (sk_err = ENETDOWN, raw.c's
@@ -243,6 +243,6 @@ int main(int argc, char **argv)
     close(tx);
     close(rx);
     ifname = keep;
-    printf("can_ifdown_probe: %s\n", failures ? "the kernel does not behave as can_bus.c assumes" : "all as assumed");
+    printf("can_ifdown_probe: %s\n", failures ? "the kernel does not behave as can_socket.c assumes" : "all as assumed");
     return failures ? 1 : 0;
 }

@@ -1,7 +1,7 @@
 """Host half of the vcan interface-down test (vcan_ifdown.sh): judges what vcan_ifdown_guest.sh
 ran over vcan0 in the VM while vcan0 was set down and up.     check_ifdown.py DBC WORKDIR
 
-probe      can_ifdown_probe found the kernel as protocol/src/can_bus.c assumes it.
+probe      can_ifdown_probe found the kernel as protocol/src/can_socket.c assumes it.
 lockstep   vcan0 down for 0.5 s (< the 2 s give-up) from t_sim = 1 s: both exit 0, the plant's
            truth stream stood still through the outage and its sensor sets were refused (so the
            outage did hit the run), no telemetry gaps, all finite, never safe, both nodes
@@ -348,7 +348,7 @@ def main() -> int:
     dbc, work = sys.argv[1], pathlib.Path(sys.argv[2])
     checks = []
     probe = (work / "probe.txt").read_text() if (work / "probe.txt").exists() else ""
-    checks.append(("probe: the kernel behaves as can_bus.c assumes (probe.txt)",
+    checks.append(("probe: the kernel behaves as can_socket.c assumes (probe.txt)",
                    "can_ifdown_probe: all as assumed" in probe))
     check_lockstep(work, checks)
     check_realtime(dbc, work, checks)
