@@ -1,11 +1,14 @@
-/* The fault: transport (see ufm/can_fault.h for the spec and what each fault does).
+/* The fault: transport (see ufm/can_fault.h for the spec and what each fault does): a provider
+ * whose state owns an inner handle, reached through the public bus calls only.
  *
  * Receive path, per frame read from the inner transport: loss -> counter -> corrupt -> unknown
  * -> delay (due time) -> reorder -> enqueue (+ duplicate) -> flood. The queue is a ring of
  * frames with non-decreasing due times, allocated with the handle; recv hands out its head
  * when due. */
 #define _GNU_SOURCE
-#include "can_fault_impl.h"
+#include "ufm/can_fault.h"
+
+#include "can_bus_ops.h"
 
 #include <errno.h>
 #include <poll.h>
@@ -21,6 +24,7 @@
 
 #define QCAP 1024       /* queued frames; a power of two */
 #define FLOOD_MAX 64
+#define PARAMS_LEN 256  /* the longest parameter list, with its terminating NUL */
 /* The most one inner frame can put in the queue (unknown, itself, its copy, a held frame and its
  * copy, its flood), with a margin for a held frame released on time-out. */
 #define ROOM_NEEDED (8 + FLOOD_MAX)
@@ -37,6 +41,8 @@ typedef struct {
     int64_t delay_ns, jitter_ns, hold_ns;
     uint64_t seed;
 } params_t;
+
+typedef struct ufm_can_fault ufm_can_fault_t;
 
 struct ufm_can_fault {
     params_t p;
@@ -142,10 +148,8 @@ static ufm_bus_status_t parse_params(char *s, params_t *p, char *err, size_t len
 {
     for (char *save = NULL, *kv = strtok_r(s, ",", &save); kv; kv = strtok_r(NULL, ",", &save)) {
         char *eq = strchr(kv, '=');
-        if (!eq) {
-            snprintf(err, len, "fault: '%s' is not key=value", kv);
-            return UFM_BUS_E_SPEC;
-        }
+        if (!eq)
+            return ufm_can_say_(err, len, UFM_BUS_E_SPEC, "fault: '%s' is not key=value", kv);
         *eq = '\0';
         const char *k = kv, *v = eq + 1;
         double x = 0.0;
@@ -174,157 +178,16 @@ static ufm_bus_status_t parse_params(char *s, params_t *p, char *err, size_t len
             unsigned long long sd = strtoull(v, &end, 0);
             ok = end != v && *end == '\0' && errno == 0 && v[0] != '-';
             p->seed = sd;
-        } else {
-            snprintf(err, len, "fault: unknown parameter '%s' (loss, burst, counter, corrupt, unknown, dup, "
-                     "reorder, hold_ms, delay_ms, jitter_ms, flood, flood_id, seed)", k);
-            return UFM_BUS_E_SPEC;
-        }
-        if (!ok) {
-            snprintf(err, len, "fault: bad value '%s' for %s (probabilities 0..1, burst 1..1000, "
-                     "flood 0..%d, flood_id 0..0x7FF, times 0..10000 ms)", v, k, FLOOD_MAX);
-            return UFM_BUS_E_SPEC;
-        }
+        } else
+            return ufm_can_say_(err, len, UFM_BUS_E_SPEC,
+                                "fault: unknown parameter '%s' (loss, burst, counter, corrupt, unknown, "
+                                "dup, reorder, hold_ms, delay_ms, jitter_ms, flood, flood_id, seed)", k);
+        if (!ok)
+            return ufm_can_say_(err, len, UFM_BUS_E_SPEC,
+                                "fault: bad value '%s' for %s (probabilities 0..1, burst 1..1000, "
+                                "flood 0..%d, flood_id 0..0x7FF, times 0..10000 ms)", v, k, FLOOD_MAX);
     }
     return UFM_BUS_OK;
-}
-
-/* A fault state with the parameters in "key=value,..." (params), around no transport yet. */
-static ufm_bus_status_t fault_new(const char *params, ufm_can_fault_t **out, char *err, size_t err_len)
-{
-    ufm_can_fault_t *fl = calloc(1, sizeof *fl);
-    if (!fl) {
-        snprintf(err, err_len, "fault: out of memory");
-        return UFM_BUS_E_SYS;
-    }
-    fl->epfd = fl->tfd = -1;
-    fl->armed = -1;
-    fl->p.burst = 1;
-    fl->p.hold_ns = 10000000;
-    fl->p.seed = 1;
-    char buf[256];
-    if (strlen(params) >= sizeof buf) {
-        snprintf(err, err_len, "fault: parameter list longer than %zu characters", sizeof buf - 1);
-        free(fl);
-        return UFM_BUS_E_SPEC;
-    }
-    snprintf(buf, sizeof buf, "%s", params);
-    ufm_bus_status_t st = parse_params(buf, &fl->p, err, err_len);
-    if (st != UFM_BUS_OK) {
-        free(fl);
-        return st;
-    }
-    fl->rng = fl->p.seed;
-    *out = fl;
-    return UFM_BUS_OK;
-}
-
-ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size_t n_ids,
-                                     ufm_can_fault_t **out, char *err, size_t err_len)
-{
-    char dummy[8];
-    if (!err || !err_len) {
-        err = dummy;
-        err_len = sizeof dummy;
-    }
-    *out = NULL;
-    const char *colon = strchr(args, ':');
-    if (!colon || colon[1] == '\0') {
-        snprintf(err, err_len, "fault: expected fault:<key=value,...>:<inner spec>, e.g. "
-                 "fault:loss=0.05,seed=7:loopback, got 'fault:%s'", args);
-        return UFM_BUS_E_SPEC;
-    }
-    char params[256];
-    size_t plen = (size_t)(colon - args);
-    if (plen >= sizeof params) {
-        snprintf(err, err_len, "fault: parameter list longer than %zu characters", sizeof params - 1);
-        return UFM_BUS_E_SPEC;
-    }
-    memcpy(params, args, plen);
-    params[plen] = '\0';
-    ufm_can_fault_t *fl;
-    ufm_bus_status_t st = fault_new(params, &fl, err, err_len);
-    if (st != UFM_BUS_OK)
-        return st;
-    st = ufm_can_bus_open(colon + 1, ids, n_ids, &fl->inner, err, err_len);
-    if (st == UFM_BUS_OK) {
-        fl->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-        fl->epfd = epoll_create1(EPOLL_CLOEXEC);
-        struct epoll_event a = {.events = EPOLLIN, .data.fd = ufm_can_bus_fd(fl->inner)};
-        struct epoll_event b = {.events = EPOLLIN, .data.fd = fl->tfd};
-        if (fl->tfd < 0 || fl->epfd < 0 || epoll_ctl(fl->epfd, EPOLL_CTL_ADD, a.data.fd, &a) < 0 ||
-            epoll_ctl(fl->epfd, EPOLL_CTL_ADD, fl->tfd, &b) < 0) {
-            snprintf(err, err_len, "fault: timerfd/epoll: %s", strerror(errno));
-            st = UFM_BUS_E_SYS;
-        }
-    }
-    if (st != UFM_BUS_OK) {
-        ufm_can_fault_close_(fl);
-        return st;
-    }
-    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
-    *out = fl;
-    return UFM_BUS_OK;
-}
-
-ufm_bus_status_t ufm_can_fault_wrap_(const char *params, ufm_can_bus_t *inner, ufm_clock_t *clock,
-                                     ufm_can_fault_t **out, char *err, size_t err_len)
-{
-    char dummy[8];
-    if (!err || !err_len) {
-        err = dummy;
-        err_len = sizeof dummy;
-    }
-    *out = NULL;
-    ufm_can_fault_t *fl;
-    ufm_bus_status_t st = fault_new(params, &fl, err, err_len);
-    if (st != UFM_BUS_OK)
-        return st;
-    fl->inner = inner;
-    fl->clock = clock;
-    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(inner));
-    *out = fl;
-    return UFM_BUS_OK;
-}
-
-void ufm_can_fault_close_(ufm_can_fault_t *fl)
-{
-    if (!fl)
-        return;
-    ufm_can_bus_close(fl->inner);
-    if (fl->tfd >= 0)
-        close(fl->tfd);
-    if (fl->epfd >= 0)
-        close(fl->epfd);
-    free(fl);
-}
-
-int ufm_can_fault_fd_(const ufm_can_fault_t *fl) { return fl->epfd; }
-
-const char *ufm_can_fault_name_(const ufm_can_fault_t *fl) { return fl->name; }
-
-ufm_bus_status_t ufm_can_fault_send_(ufm_can_fault_t *fl, const ufm_can_frame_t *f)
-{
-    return ufm_can_bus_send(fl->inner, f);
-}
-
-ufm_can_bus_stats_t ufm_can_fault_bus_stats_(const ufm_can_fault_t *fl)
-{
-    ufm_can_bus_stats_t s = ufm_can_bus_stats(fl->inner);
-    s.rx = fl->st.out;
-    return s;
-}
-
-int ufm_can_fault_stats(const ufm_can_bus_t *bus, ufm_can_fault_stats_t *out)
-{
-    const ufm_can_fault_t *fl = bus ? ufm_can_bus_fault_(bus) : NULL;
-    if (!fl) {
-        if (out)
-            memset(out, 0, sizeof *out);
-        return -1;
-    }
-    if (out)
-        *out = fl->st;
-    return 0;
 }
 
 /* ---- queue --------------------------------------------------------------------------------- */
@@ -374,63 +237,94 @@ static void flood(ufm_can_fault_t *fl, const ufm_can_frame_t *f, int64_t due)
     fl->st.flood += fl->p.flood;
 }
 
-/* One frame from the inner transport through the faults into the queue. */
-static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t real)
+/* ---- the faults, per frame in the order of ufm/can_fault.h ---------------------------------- */
+
+/* Whether loss drops the frame: the rest of a burst, or the start of a new one. */
+static int lose(ufm_can_fault_t *fl)
 {
-    const params_t *p = &fl->p;
-    fl->st.in++;
-    /* loss, in bursts */
     if (fl->burst_left > 0) {
         fl->burst_left--;
         fl->st.lost++;
-        return;
+        return 1;
     }
-    if (chance(fl, p->loss)) {
+    if (chance(fl, fl->p.loss)) {
         fl->st.loss_events++;
         fl->st.lost++;
-        fl->burst_left = p->burst - 1;
-        return;
+        fl->burst_left = fl->p.burst - 1;
+        return 1;
     }
-    /* a wrong counter (CRC resealed), then a corrupt byte (CRC not resealed) */
-    if (chance(fl, p->counter) && bump_counter(&f, 1u + (unsigned)(rnd(fl) % 15u)))
+    return 0;
+}
+
+/* A wrong counter (CRC resealed), then a corrupt byte (CRC not resealed). */
+static void damage(ufm_can_fault_t *fl, ufm_can_frame_t *f)
+{
+    if (chance(fl, fl->p.counter) && bump_counter(f, 1u + (unsigned)(rnd(fl) % 15u)))
         fl->st.counter_corrupted++;
-    if (chance(fl, p->corrupt) && f.dlc > 0) {
+    if (chance(fl, fl->p.corrupt) && f->dlc > 0) {
         uint64_t r = rnd(fl);
-        f.data[r % f.dlc] ^= (uint8_t)(1u + (r >> 8) % 255u);
+        f->data[r % f->dlc] ^= (uint8_t)(1u + (r >> 8) % 255u);
         fl->st.corrupted++;
     }
-    /* The wire delay counts from when the frame reached the inner transport (its timestamp). */
-    int64_t age = real - f.t_ns;
-    int64_t arrival = mono - (age > 0 && age < 1000000000 ? age : 0);
-    int64_t d = p->delay_ns;
-    if (p->jitter_ns > 0)
-        d += (int64_t)((urand(fl) * 2.0 - 1.0) * (double)p->jitter_ns);
+}
+
+/* The delay drawn for one frame [ns], never below 0. */
+static int64_t delay(ufm_can_fault_t *fl)
+{
+    int64_t d = fl->p.delay_ns;
+    if (fl->p.jitter_ns > 0)
+        d += (int64_t)((urand(fl) * 2.0 - 1.0) * (double)fl->p.jitter_ns);
     if (d < 0)
         d = 0;
     if (d > 0)
         fl->st.delayed++;
+    return d;
+}
+
+/* Maybe one frame of a random id the protocol does not use, due with the frame after it. */
+static void insert_unknown(ufm_can_fault_t *fl, int64_t t_ns, int64_t due)
+{
+    if (!chance(fl, fl->p.unknown))
+        return;
+    ufm_can_frame_t u;
+    uint32_t id;
+    do
+        id = (uint32_t)(rnd(fl) & 0x7FF);
+    while (is_protocol_id(id));
+    random_frame(fl, &u, id, (uint8_t)(rnd(fl) % 9u), t_ns);
+    push(fl, &u, due);
+    fl->st.unknown++;
+}
+
+/* Hold @p f back (with its duplicate, if any) until the next frame has been queued. */
+static void hold(ufm_can_fault_t *fl, const ufm_can_frame_t *f, int64_t due, int64_t arrival, int dup)
+{
+    fl->have_held = 1;
+    fl->held_dup = dup;
+    fl->held.f = *f;
+    fl->held.due = due;
+    fl->held_deadline = arrival + fl->p.hold_ns;
+    if (dup)
+        fl->st.duplicated++;
+}
+
+/* One frame from the inner transport through the faults into the queue. */
+static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t real)
+{
+    fl->st.in++;
+    if (lose(fl))
+        return;
+    damage(fl, &f);
+    /* The wire delay counts from when the frame reached the inner transport (its timestamp). */
+    int64_t age = real - f.t_ns;
+    int64_t arrival = mono - (age > 0 && age < 1000000000 ? age : 0);
+    int64_t d = delay(fl);
     int64_t due = arrival + d;
     f.t_ns += d;
-
-    if (chance(fl, p->unknown)) {
-        ufm_can_frame_t u;
-        uint32_t id;
-        do
-            id = (uint32_t)(rnd(fl) & 0x7FF);
-        while (is_protocol_id(id));
-        random_frame(fl, &u, id, (uint8_t)(rnd(fl) % 9u), f.t_ns);
-        push(fl, &u, due);
-        fl->st.unknown++;
-    }
-    int dup = chance(fl, p->dup);
-    if (!fl->have_held && chance(fl, p->reorder)) {
-        fl->have_held = 1;
-        fl->held_dup = dup;
-        fl->held.f = f;
-        fl->held.due = due;
-        fl->held_deadline = arrival + p->hold_ns;
-        if (dup)
-            fl->st.duplicated++;
+    insert_unknown(fl, f.t_ns, due);
+    int dup = chance(fl, fl->p.dup);
+    if (!fl->have_held && chance(fl, fl->p.reorder)) {
+        hold(fl, &f, due, arrival, dup);
         flood(fl, &f, due); /* the flood goes on while the frame is held back */
         return;             /* handed out after the next frame */
     }
@@ -446,12 +340,13 @@ static void take(ufm_can_fault_t *fl, ufm_can_frame_t f, int64_t mono, int64_t r
     flood(fl, &f, due);
 }
 
+/* ---- receive ------------------------------------------------------------------------------- */
+
 /* The timer fires at the next time a frame becomes due (head of the queue or the held frame).
  * Its expirations are never read: timerfd_settime clears them, so the descriptor stays readable
- * from the due time until the next re-arm or disarm, as "a frame may be due" wants. Re-arming
- * costs a timer reprogramming (measured: 73 % of a flooded controller's time when it was done
- * per frame), so it is skipped when the timer already says the right thing: set to this time,
- * or fired already and the next frame is due already too. */
+ * from the due time until the next re-arm or disarm, as "a frame may be due" wants. A re-arm is
+ * costly (docs/can-transport.md), so it is skipped when the timer already says the right thing:
+ * set to this time, or fired already and the next frame is due already too. */
 static void arm_timer(ufm_can_fault_t *fl)
 {
     int64_t t = -1;
@@ -478,63 +373,221 @@ static void arm_timer(ufm_can_fault_t *fl)
     fl->armed = t;
 }
 
-ufm_bus_status_t ufm_can_fault_recv_(ufm_can_fault_t *fl, ufm_can_frame_t *f, int64_t timeout_ns)
+/* Whether the queue can take what one more inner frame may add. */
+static int has_room(const ufm_can_fault_t *fl) { return QCAP - fl->len >= ROOM_NEEDED; }
+
+/* Read everything the inner transport has now, while the queue has room: UFM_BUS_OK, or the
+ * inner transport's error. */
+static ufm_bus_status_t fill(ufm_can_fault_t *fl)
 {
-    const int64_t deadline = timeout_ns > 0 ? mono_of(fl) + timeout_ns : 0;
     for (;;) {
-        int64_t mono = mono_of(fl);
-        if (fl->have_held && mono >= fl->held_deadline)
-            push_held(fl); /* no successor came in time: released in place */
-        /* Read everything the inner transport has now, while the queue has room. */
-        for (;;) {
-            if (QCAP - fl->len < ROOM_NEEDED) {
-                fl->st.queue_full++;
-                break;
-            }
-            ufm_can_frame_t g;
-            ufm_bus_status_t st = ufm_can_bus_recv(fl->inner, &g, 0);
-            if (st == UFM_BUS_TIMEOUT)
-                break;
-            if (st != UFM_BUS_OK) {
-                arm_timer(fl);
-                return st;
-            }
-            take(fl, g, mono_of(fl), real_of(fl));
-        }
-        mono = mono_of(fl);
-        if (fl->len > 0 && fl->q[fl->head].due <= mono) {
-            *f = fl->q[fl->head].f;
-            fl->head = (fl->head + 1) & (QCAP - 1);
-            fl->len--;
-            fl->st.out++;
-            arm_timer(fl);
+        if (!has_room(fl)) {
+            fl->st.queue_full++;
             return UFM_BUS_OK;
         }
+        ufm_can_frame_t g;
+        ufm_bus_status_t st = ufm_can_bus_recv(fl->inner, &g, 0);
+        if (st == UFM_BUS_TIMEOUT)
+            return UFM_BUS_OK;
+        if (st != UFM_BUS_OK)
+            return st;
+        take(fl, g, mono_of(fl), real_of(fl));
+    }
+}
+
+/* The head of the queue into *f if it is due at @p mono: 1, else 0. */
+static int pop_due(ufm_can_fault_t *fl, ufm_can_frame_t *f, int64_t mono)
+{
+    if (fl->len == 0 || fl->q[fl->head].due > mono)
+        return 0;
+    *f = fl->q[fl->head].f;
+    fl->head = (fl->head + 1) & (QCAP - 1);
+    fl->len--;
+    fl->st.out++;
+    return 1;
+}
+
+/* Wait for the inner transport, the next due frame or @p wake (-1: no deadline), whichever comes
+ * first. 0, or -1 if the wait failed. */
+static int wait_next(ufm_can_fault_t *fl, int64_t wake, int64_t mono)
+{
+    if (fl->len > 0 && (wake < 0 || fl->q[fl->head].due < wake))
+        wake = fl->q[fl->head].due;
+    if (fl->have_held && (wake < 0 || fl->held_deadline < wake))
+        wake = fl->held_deadline;
+    struct timespec ts, *tsp = NULL;
+    if (wake >= 0) {
+        int64_t left = wake - mono;
+        if (left < 0)
+            left = 0;
+        ts.tv_sec = (time_t)(left / 1000000000);
+        ts.tv_nsec = (long)(left % 1000000000);
+        tsp = &ts;
+    }
+    /* With a full queue the inner descriptor stays readable: wait for the head only. */
+    struct pollfd pfd = {.fd = has_room(fl) ? ufm_can_bus_fd(fl->inner) : -1, .events = POLLIN};
+    return ppoll(&pfd, 1, tsp, NULL) < 0 && errno != EINTR ? -1 : 0;
+}
+
+static ufm_bus_status_t fault_recv(void *state, ufm_can_frame_t *f, int64_t timeout_ns)
+{
+    ufm_can_fault_t *fl = state;
+    const int64_t deadline = timeout_ns > 0 ? mono_of(fl) + timeout_ns : 0;
+    ufm_bus_status_t st;
+    for (;;) {
+        if (fl->have_held && mono_of(fl) >= fl->held_deadline)
+            push_held(fl); /* no successor came in time: released in place */
+        st = fill(fl);
+        if (st != UFM_BUS_OK)
+            break;
+        const int64_t mono = mono_of(fl);
+        if (pop_due(fl, f, mono))
+            break;
         /* On a given clock nothing arrives while the caller waits (it is the one that moves). */
         if (timeout_ns == 0 || (timeout_ns > 0 && mono >= deadline) || fl->clock) {
-            arm_timer(fl);
-            return UFM_BUS_TIMEOUT;
+            st = UFM_BUS_TIMEOUT;
+            break;
         }
-        /* Wait for the inner transport, the next due frame, or the caller's deadline. */
-        int64_t wake = timeout_ns > 0 ? deadline : -1;
-        if (fl->len > 0 && (wake < 0 || fl->q[fl->head].due < wake))
-            wake = fl->q[fl->head].due;
-        if (fl->have_held && (wake < 0 || fl->held_deadline < wake))
-            wake = fl->held_deadline;
-        struct timespec ts, *tsp = NULL;
-        if (wake >= 0) {
-            int64_t left = wake - mono;
-            if (left < 0)
-                left = 0;
-            ts.tv_sec = (time_t)(left / 1000000000);
-            ts.tv_nsec = (long)(left % 1000000000);
-            tsp = &ts;
-        }
-        /* With a full queue the inner descriptor stays readable: wait for the head only. */
-        struct pollfd pfd = {.fd = QCAP - fl->len < ROOM_NEEDED ? -1 : ufm_can_bus_fd(fl->inner), .events = POLLIN};
-        if (ppoll(&pfd, 1, tsp, NULL) < 0 && errno != EINTR) {
-            arm_timer(fl);
-            return UFM_BUS_E_SYS;
+        if (wait_next(fl, timeout_ns > 0 ? deadline : -1, mono) < 0) {
+            st = UFM_BUS_E_SYS;
+            break;
         }
     }
+    arm_timer(fl);
+    return st;
+}
+
+/* ---- the handle's other operations --------------------------------------------------------- */
+
+/* Sending passes straight to the inner transport: faults are injected on receive only. */
+static ufm_bus_status_t fault_send(void *state, const ufm_can_frame_t *f)
+{
+    return ufm_can_bus_send(((ufm_can_fault_t *)state)->inner, f);
+}
+
+static int fault_fd(const void *state) { return ((const ufm_can_fault_t *)state)->epfd; }
+
+static const char *fault_name(const void *state) { return ((const ufm_can_fault_t *)state)->name; }
+
+/* The inner transport's counters, with rx = the frames handed out. */
+static ufm_can_bus_stats_t fault_stats(const void *state)
+{
+    const ufm_can_fault_t *fl = state;
+    ufm_can_bus_stats_t s = ufm_can_bus_stats(fl->inner);
+    s.rx = fl->st.out;
+    return s;
+}
+
+static void fault_close(void *state)
+{
+    ufm_can_fault_t *fl = state;
+    ufm_can_bus_close(fl->inner);
+    if (fl->tfd >= 0)
+        close(fl->tfd);
+    if (fl->epfd >= 0)
+        close(fl->epfd);
+}
+
+static const ufm_can_bus_ops_t fault_ops = {
+    .send = fault_send, .recv = fault_recv, .fd = fault_fd,
+    .name = fault_name, .stats = fault_stats, .close = fault_close,
+};
+
+/* ---- open ---------------------------------------------------------------------------------- */
+
+/* A fault: handle with the @p plen characters of parameters at @p params ("key=value,..."),
+ * around no transport yet. */
+static ufm_bus_status_t fault_new(const char *params, size_t plen, ufm_can_bus_t **out, char *err,
+                                  size_t err_len)
+{
+    if (plen >= PARAMS_LEN)
+        return ufm_can_say_(err, err_len, UFM_BUS_E_SPEC,
+                            "fault: parameter list longer than %d characters", PARAMS_LEN - 1);
+    ufm_can_bus_t *b = ufm_can_bus_new_(&fault_ops, sizeof(ufm_can_fault_t));
+    if (!b)
+        return ufm_can_say_(err, err_len, UFM_BUS_E_SYS, "fault: out of memory");
+    ufm_can_fault_t *fl = ufm_can_bus_state_(b);
+    fl->epfd = fl->tfd = -1;
+    fl->armed = -1;
+    fl->p.burst = 1;
+    fl->p.hold_ns = 10000000;
+    fl->p.seed = 1;
+    char buf[PARAMS_LEN];
+    memcpy(buf, params, plen);
+    buf[plen] = '\0';
+    ufm_bus_status_t st = parse_params(buf, &fl->p, err, err_len);
+    if (st != UFM_BUS_OK) {
+        ufm_can_bus_close(b);
+        return st;
+    }
+    fl->rng = fl->p.seed;
+    *out = b;
+    return UFM_BUS_OK;
+}
+
+/* The descriptor of a handle on the real clocks: epoll over the inner transport's and the timer. */
+static ufm_bus_status_t open_poll(ufm_can_fault_t *fl, char *err, size_t err_len)
+{
+    fl->tfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+    fl->epfd = epoll_create1(EPOLL_CLOEXEC);
+    struct epoll_event a = {.events = EPOLLIN, .data.fd = ufm_can_bus_fd(fl->inner)};
+    struct epoll_event b = {.events = EPOLLIN, .data.fd = fl->tfd};
+    if (fl->tfd < 0 || fl->epfd < 0 || epoll_ctl(fl->epfd, EPOLL_CTL_ADD, a.data.fd, &a) < 0 ||
+        epoll_ctl(fl->epfd, EPOLL_CTL_ADD, fl->tfd, &b) < 0)
+        return ufm_can_say_(err, err_len, UFM_BUS_E_SYS, "fault: timerfd/epoll: %s", strerror(errno));
+    return UFM_BUS_OK;
+}
+
+/* "<params>:<inner spec>": the parameters end at the first ':', the rest is opened as it is. */
+ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size_t n_ids,
+                                     ufm_can_bus_t **bus, char *err, size_t err_len)
+{
+    const char *colon = strchr(args, ':');
+    if (!colon || colon[1] == '\0')
+        return ufm_can_say_(err, err_len, UFM_BUS_E_SPEC,
+                            "fault: expected fault:<key=value,...>:<inner spec>, e.g. "
+                            "fault:loss=0.05,seed=7:loopback, got 'fault:%s'", args);
+    ufm_can_bus_t *b;
+    ufm_bus_status_t st = fault_new(args, (size_t)(colon - args), &b, err, err_len);
+    if (st != UFM_BUS_OK)
+        return st;
+    ufm_can_fault_t *fl = ufm_can_bus_state_(b);
+    st = ufm_can_bus_open(colon + 1, ids, n_ids, &fl->inner, err, err_len);
+    if (st == UFM_BUS_OK)
+        st = open_poll(fl, err, err_len);
+    if (st != UFM_BUS_OK) {
+        ufm_can_bus_close(b);
+        return st;
+    }
+    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
+    *bus = b;
+    return UFM_BUS_OK;
+}
+
+ufm_bus_status_t ufm_can_bus_wrap_fault(const char *params, ufm_clock_t *clock, ufm_can_bus_t **bus,
+                                        char *err, size_t err_len)
+{
+    ufm_can_bus_t *b;
+    ufm_bus_status_t st = fault_new(params, strlen(params), &b, err, err_len);
+    if (st != UFM_BUS_OK)
+        return st;
+    ufm_can_fault_t *fl = ufm_can_bus_state_(b);
+    fl->inner = *bus;
+    fl->clock = clock;
+    snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
+    *bus = b;
+    return UFM_BUS_OK;
+}
+
+int ufm_can_fault_stats(const ufm_can_bus_t *bus, ufm_can_fault_stats_t *out)
+{
+    const ufm_can_fault_t *fl = bus ? ufm_can_bus_state_of_(bus, &fault_ops) : NULL;
+    if (!fl) {
+        if (out)
+            memset(out, 0, sizeof *out);
+        return -1;
+    }
+    if (out)
+        *out = fl->st;
+    return 0;
 }
