@@ -1,0 +1,75 @@
+/* The stages of one ufm_ctl_step (ctl.c), private to the library, and what they hand each other.
+ * Each stage reads the parameters, the step's input and what the stages before it computed, and
+ * writes its own part of ufm_step_t and of the step's copy of the state (committed last). */
+#ifndef UFM_CTL_STEP_H
+#define UFM_CTL_STEP_H
+
+#include "ufm/ctl/ctl.h"
+
+typedef struct {
+    /* inputs (guard.c) */
+    const ufm_slow_terms_t *st;
+    double Minv[2][2];         /* M_thth^-1 */
+    ufm_ref_t ref;             /* the reference the law tracks */
+    ufm_hosm_gains_t g;        /* slow observer gains and limits (eq. 46) */
+    ufm_hosm_limits_t lim;
+    double u_none[2];          /* model acceleration under zero torque: before the first command */
+    /* the loop's delays (predictor.c) */
+    int predicts;              /* ufm_ctl_predicts of this step */
+    int periods;               /* periods since the last step: 1 + skipped releases */
+    int held_j;                /* periods the echo's command acted beyond its usual one */
+    /* the estimate for the law (predictor.c) */
+    int horizon;               /* periods predicted ahead of the newest sample */
+    ufm_hosm_t pr[2];          /* the slow observer predicted over them */
+    double x1h[2], x2h[2], x3h[2];
+    double e[2], ed[2];        /* tracking error and its rate as the law sees them */
+    /* slow law (laws.c) */
+    double s[2];               /* the law's sliding variable */
+    double a[2];               /* commanded joint acceleration */
+    double tau0[2];            /* torque added outside M (NFSMC unscaled) */
+    double zi[2];              /* IFTSMC's z (eq. 84) */
+    double tau_slow[2];
+    /* fast law (fast.c) */
+    double tau_f[2], zeta1[2], xi_bar[2], sf[2];
+    double NK[2][2];           /* N_qq K~ */
+    double zh[3][2];           /* fast observer estimates before their update */
+    /* guard (guard.c) */
+    double tau_cmd[2], tau[2], dsat[2];
+    int any_sat;
+    /* the slow observer's prior for the next step (observer.c) */
+    double u[2];               /* model acceleration of the applied torque */
+    double x2n[2];
+} ufm_step_t;
+
+/* guard.c */
+ufm_ctl_status_t ufm_step_inputs(const ufm_ctl_params_t *p, const ufm_ctl_state_t *x, const ufm_ctl_input_t *in,
+                                 ufm_step_t *w);
+void ufm_step_saturate(const ufm_ctl_params_t *p, ufm_step_t *w, ufm_ctl_output_t *out);
+int ufm_step_finite(const ufm_step_t *w, const ufm_ctl_state_t *n);
+
+/* observer.c */
+void ufm_model_accel(const double Minv[2][2], const ufm_slow_terms_t *st, const double tau[2], double u[2]);
+const double *ufm_u_of_age(const ufm_ctl_state_t *x, int age, const double u_none[2]);
+void ufm_obs_period(const ufm_hosm_gains_t *g, const ufm_hosm_limits_t *lim, ufm_hosm_t z[2], double dt,
+                    const double *f, const double u[2]);
+void ufm_step_correct(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in, ufm_step_t *w);
+void ufm_step_advance(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, ufm_step_t *w);
+
+/* predictor.c */
+void ufm_step_delays(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in, ufm_step_t *w);
+void ufm_step_predict(const ufm_ctl_params_t *p, const ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
+                      ufm_step_t *w);
+
+/* laws.c */
+void ufm_step_slow(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, ufm_step_t *w);
+void ufm_step_adapt(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in, ufm_step_t *w,
+                    ufm_ctl_output_t *out);
+int ufm_law_uses_sta(int law);
+
+/* fast.c */
+ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
+                               ufm_step_t *w);
+void ufm_step_fast_observe(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
+                           ufm_step_t *w);
+
+#endif
