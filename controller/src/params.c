@@ -229,110 +229,132 @@ static const char *ref_reason(ufm_ref_status_t r)
     return "?";
 }
 
+/* Each section's checks in order; 1 after the first failure (said into k), else 0. */
+#define CHK(x) do { if (x) return 1; } while (0)
+
+static int check_top(sink_t *k, const ufm_ctl_params_t *p)
+{
+    CHK(chk_int(k, "law", p->law, 0, UFM_CTL_N_LAWS - 1));
+    CHK(chk_open(k, "dt", p->dt, 0.0, 1.0));
+    CHK(chk_pos2(k, "tau_max", p->tau_max));
+    CHK(chk_open(k, "det_tol", p->det_tol, 0.0, 1e-3));
+    return 0;
+}
+
+static int check_ref(sink_t *k, const ufm_ref_params_t *r)
+{
+    const double inf = INFINITY;
+    CHK(chk_open(k, "ref.y_joint1", r->y_joint1, -inf, inf));
+    CHK(chk_open(k, "ref.cx", r->cx, -inf, inf));
+    CHK(chk_open(k, "ref.cy", r->cy, -inf, inf));
+    CHK(chk_open(k, "ref.radius", r->radius, 0.0, inf));
+    CHK(chk_open(k, "ref.rate", r->rate, -inf, inf));
+    CHK(chk_open(k, "ref.phase", r->phase, -inf, inf));
+    CHK(chk_open(k, "ref.l1", r->l1, 0.0, inf));
+    CHK(chk_open(k, "ref.l2", r->l2, 0.0, inf));
+    if (!(r->elbow == 1.0 || r->elbow == -1.0))
+        return fail(k, "controller parameter ref.elbow = %g must be +1 or -1", r->elbow), 1;
+    const ufm_ref_status_t rs = ufm_ref_check(r);
+    if (rs != UFM_REF_OK)
+        return fail(k, "controller parameters ref.*: %s", ref_reason(rs)), 1;
+    return 0;
+}
+
+/* The law's own gains; the surface of ANFSMC also serves NFSMC. */
+static int check_law(sink_t *k, const ufm_ctl_params_t *p)
+{
+    const double inf = INFINITY;
+    if (p->law == UFM_CTL_ANFSMC || p->law == UFM_CTL_NFSMC) {
+        CHK(chk_open(k, "anfsmc.sigma", p->anfsmc.sigma, 0.0, exp(-1.0)));
+        if (isnan(p->anfsmc.Gamma3))
+            return fail(k, "controller parameter anfsmc.Gamma3 is not set"), 1;
+        if (!(p->anfsmc.Gamma3 > 1.0) || !isfinite(p->anfsmc.Gamma3))
+            return fail(k, "controller parameter anfsmc.Gamma3 = %g must be > 1", p->anfsmc.Gamma3), 1;
+        CHK(chk_pos2(k, "anfsmc.C1", p->anfsmc.C1));
+        CHK(chk_pos2(k, "anfsmc.C2", p->anfsmc.C2));
+    }
+    if (p->law == UFM_CTL_NFTSMC) {
+        CHK(chk_pos2(k, "nftsmc.C5", p->nftsmc.C5));
+        CHK(chk_pos2(k, "nftsmc.C6", p->nftsmc.C6));
+        CHK(chk_open(k, "nftsmc.Gamma5", p->nftsmc.Gamma5, 1.0, 2.0));
+        CHK(chk_open(k, "nftsmc.Gamma4", p->nftsmc.Gamma4, p->nftsmc.Gamma5, inf));
+    }
+    if (p->law == UFM_CTL_IFTSMC) {
+        CHK(chk_pos2(k, "iftsmc.C7", p->iftsmc.C7));
+        CHK(chk_pos2(k, "iftsmc.C8", p->iftsmc.C8));
+        CHK(chk_pos2(k, "iftsmc.C9", p->iftsmc.C9));
+        CHK(chk_open(k, "iftsmc.Gamma6", p->iftsmc.Gamma6, 1.0, inf));
+        CHK(chk_open(k, "iftsmc.Gamma7", p->iftsmc.Gamma7, 0.0, 1.0));
+        CHK(chk_open(k, "iftsmc.I_max", p->iftsmc.I_max, 0.0, inf));
+    }
+    if (p->law == UFM_CTL_NFSMC) {
+        CHK(chk_pos2(k, "nfsmc.C10", p->nfsmc.C10));
+        CHK(chk_pos2(k, "nfsmc.C11", p->nfsmc.C11));
+        CHK(chk_open(k, "nfsmc.Gamma8", p->nfsmc.Gamma8, 1.0, inf));
+        CHK(chk_open(k, "nfsmc.Gamma9", p->nfsmc.Gamma9, 0.0, 1.0));
+        CHK(chk_int(k, "nfsmc.M_scaled", p->nfsmc.M_scaled, 0, 1));
+    }
+    return 0;
+}
+
+/* The adaptive super-twisting gains, with condition (67) on K1_0 and K_m. */
+static int check_sta(sink_t *k, const ufm_ctl_sta_params_t *s)
+{
+    const double inf = INFINITY;
+    CHK(chk_open(k, "sta.k1", s->k1, 0.0, inf));
+    CHK(chk_open(k, "sta.gamma1", s->gamma1, 0.0, inf));
+    CHK(chk_open(k, "sta.alpha_a", s->alpha_a, 0.0, inf));
+    CHK(chk_open(k, "sta.beta_a", s->beta_a, 0.0, inf));
+    CHK(chk_open(k, "sta.kappa", s->kappa, 0.0, inf));
+    CHK(chk_open(k, "sta.mu", s->mu, 0.0, inf));
+    CHK(chk_open(k, "sta.delta", s->delta, -1e-300, inf)); /* delta >= 0 */
+    CHK(chk_int(k, "sta.K2_form", s->K2_form, 0, 1));
+    CHK(chk_open(k, "sta.w_max", s->w_max, 0.0, inf));
+    CHK(chk_open(k, "sta.K_m", s->K_m, 0.0, inf));
+    CHK(chk_open(k, "sta.K_max", s->K_max, s->K_m, inf));
+    CHK(chk_open(k, "sta.K1_0", s->K1_0, 0.0, inf));
+    if (s->K1_0 > s->K_max)
+        return fail(k, "controller parameter sta.K1_0 = %g exceeds sta.K_max = %g", s->K1_0, s->K_max), 1;
+    const double b67 = ufm_ctl_K1_bound67(s);
+    if (!(s->K1_0 > b67))
+        return fail(k, "controller parameter sta.K1_0 = %g violates condition (67): must "
+                    "exceed (mu + 4 kappa^2 + 2 kappa delta)^2 / (8 mu kappa) = %g", s->K1_0, b67), 1;
+    if (!(s->K_m > b67))
+        return fail(k, "controller parameter sta.K_m = %g violates condition (67): must "
+                    "exceed (mu + 4 kappa^2 + 2 kappa delta)^2 / (8 mu kappa) = %g", s->K_m, b67), 1;
+    return 0;
+}
+
+static int check_observers(sink_t *k, const ufm_ctl_params_t *p)
+{
+    const double inf = INFINITY;
+    CHK(chk_open(k, "obs.L", p->obs.L, 0.0, inf));
+    CHK(chk_open(k, "obs.x2_max", p->obs.x2_max, 0.0, inf));
+    CHK(chk_open(k, "obs.x3_max", p->obs.x3_max, 0.0, inf));
+    CHK(chk_int(k, "obs.e_from_x1_hat", p->obs.e_from_x1_hat, 0, 1));
+    CHK(chk_int(k, "fast.enabled", p->fast.enabled, 0, 1));
+    if (p->fast.enabled) {
+        CHK(chk_int(k, "fast.n_modes", p->fast.n_modes, 1, 2));
+        CHK(chk_pos2(k, "fast.C3", p->fast.C3));
+        CHK(chk_pos2(k, "fast.C4", p->fast.C4));
+        CHK(chk_open(k, "fast.L", p->fast.L, 0.0, inf));
+        CHK(chk_open(k, "fast.zeta2_max", p->fast.zeta2_max, 0.0, inf));
+        CHK(chk_open(k, "fast.zeta3_max", p->fast.zeta3_max, 0.0, inf));
+        CHK(chk_open(k, "fast.tau_max", p->fast.tau_max, 0.0, inf));
+    }
+    return 0;
+}
+#undef CHK
+
 ufm_ctl_status_t ufm_ctl_params_validate(const ufm_ctl_params_t *p, char *msg, size_t msg_len)
 {
     sink_t k = {msg, msg_len};
-    const double inf = INFINITY;
     if (msg && msg_len)
         msg[0] = '\0';
     if (!p)
         return fail(&k, "controller parameters: NULL"), UFM_CTL_E_NULL;
-#define CHK(x) do { if (x) return UFM_CTL_E_PARAMS; } while (0)
-    CHK(chk_int(&k, "law", p->law, 0, UFM_CTL_N_LAWS - 1));
-    CHK(chk_open(&k, "dt", p->dt, 0.0, 1.0));
-    CHK(chk_pos2(&k, "tau_max", p->tau_max));
-    CHK(chk_open(&k, "det_tol", p->det_tol, 0.0, 1e-3));
-
-    /* reference */
-    CHK(chk_open(&k, "ref.y_joint1", p->ref.y_joint1, -inf, inf));
-    CHK(chk_open(&k, "ref.cx", p->ref.cx, -inf, inf));
-    CHK(chk_open(&k, "ref.cy", p->ref.cy, -inf, inf));
-    CHK(chk_open(&k, "ref.radius", p->ref.radius, 0.0, inf));
-    CHK(chk_open(&k, "ref.rate", p->ref.rate, -inf, inf));
-    CHK(chk_open(&k, "ref.phase", p->ref.phase, -inf, inf));
-    CHK(chk_open(&k, "ref.l1", p->ref.l1, 0.0, inf));
-    CHK(chk_open(&k, "ref.l2", p->ref.l2, 0.0, inf));
-    if (!(p->ref.elbow == 1.0 || p->ref.elbow == -1.0))
-        return fail(&k, "controller parameter ref.elbow = %g must be +1 or -1", p->ref.elbow),
-               UFM_CTL_E_PARAMS;
-    const ufm_ref_status_t rs = ufm_ref_check(&p->ref);
-    if (rs != UFM_REF_OK)
-        return fail(&k, "controller parameters ref.*: %s", ref_reason(rs)), UFM_CTL_E_PARAMS;
-
-    /* the surface of ANFSMC also serves NFSMC */
-    if (p->law == UFM_CTL_ANFSMC || p->law == UFM_CTL_NFSMC) {
-        CHK(chk_open(&k, "anfsmc.sigma", p->anfsmc.sigma, 0.0, exp(-1.0)));
-        if (isnan(p->anfsmc.Gamma3))
-            return fail(&k, "controller parameter anfsmc.Gamma3 is not set"), UFM_CTL_E_PARAMS;
-        if (!(p->anfsmc.Gamma3 > 1.0) || !isfinite(p->anfsmc.Gamma3))
-            return fail(&k, "controller parameter anfsmc.Gamma3 = %g must be > 1",
-                        p->anfsmc.Gamma3), UFM_CTL_E_PARAMS;
-        CHK(chk_pos2(&k, "anfsmc.C1", p->anfsmc.C1));
-        CHK(chk_pos2(&k, "anfsmc.C2", p->anfsmc.C2));
-    }
-    if (p->law == UFM_CTL_NFTSMC) {
-        CHK(chk_pos2(&k, "nftsmc.C5", p->nftsmc.C5));
-        CHK(chk_pos2(&k, "nftsmc.C6", p->nftsmc.C6));
-        CHK(chk_open(&k, "nftsmc.Gamma5", p->nftsmc.Gamma5, 1.0, 2.0));
-        CHK(chk_open(&k, "nftsmc.Gamma4", p->nftsmc.Gamma4, p->nftsmc.Gamma5, inf));
-    }
-    if (p->law == UFM_CTL_IFTSMC) {
-        CHK(chk_pos2(&k, "iftsmc.C7", p->iftsmc.C7));
-        CHK(chk_pos2(&k, "iftsmc.C8", p->iftsmc.C8));
-        CHK(chk_pos2(&k, "iftsmc.C9", p->iftsmc.C9));
-        CHK(chk_open(&k, "iftsmc.Gamma6", p->iftsmc.Gamma6, 1.0, inf));
-        CHK(chk_open(&k, "iftsmc.Gamma7", p->iftsmc.Gamma7, 0.0, 1.0));
-        CHK(chk_open(&k, "iftsmc.I_max", p->iftsmc.I_max, 0.0, inf));
-    }
-    if (p->law == UFM_CTL_NFSMC) {
-        CHK(chk_pos2(&k, "nfsmc.C10", p->nfsmc.C10));
-        CHK(chk_pos2(&k, "nfsmc.C11", p->nfsmc.C11));
-        CHK(chk_open(&k, "nfsmc.Gamma8", p->nfsmc.Gamma8, 1.0, inf));
-        CHK(chk_open(&k, "nfsmc.Gamma9", p->nfsmc.Gamma9, 0.0, 1.0));
-        CHK(chk_int(&k, "nfsmc.M_scaled", p->nfsmc.M_scaled, 0, 1));
-    } else {
-        const ufm_ctl_sta_params_t *s = &p->sta;
-        CHK(chk_open(&k, "sta.k1", s->k1, 0.0, inf));
-        CHK(chk_open(&k, "sta.gamma1", s->gamma1, 0.0, inf));
-        CHK(chk_open(&k, "sta.alpha_a", s->alpha_a, 0.0, inf));
-        CHK(chk_open(&k, "sta.beta_a", s->beta_a, 0.0, inf));
-        CHK(chk_open(&k, "sta.kappa", s->kappa, 0.0, inf));
-        CHK(chk_open(&k, "sta.mu", s->mu, 0.0, inf));
-        CHK(chk_open(&k, "sta.delta", s->delta, -1e-300, inf)); /* delta >= 0 */
-        CHK(chk_int(&k, "sta.K2_form", s->K2_form, 0, 1));
-        CHK(chk_open(&k, "sta.w_max", s->w_max, 0.0, inf));
-        CHK(chk_open(&k, "sta.K_m", s->K_m, 0.0, inf));
-        CHK(chk_open(&k, "sta.K_max", s->K_max, s->K_m, inf));
-        CHK(chk_open(&k, "sta.K1_0", s->K1_0, 0.0, inf));
-        if (s->K1_0 > s->K_max)
-            return fail(&k, "controller parameter sta.K1_0 = %g exceeds sta.K_max = %g", s->K1_0,
-                        s->K_max), UFM_CTL_E_PARAMS;
-        const double b67 = ufm_ctl_K1_bound67(s);
-        if (!(s->K1_0 > b67))
-            return fail(&k, "controller parameter sta.K1_0 = %g violates condition (67): must "
-                        "exceed (mu + 4 kappa^2 + 2 kappa delta)^2 / (8 mu kappa) = %g",
-                        s->K1_0, b67), UFM_CTL_E_PARAMS;
-        if (!(s->K_m > b67))
-            return fail(&k, "controller parameter sta.K_m = %g violates condition (67): must "
-                        "exceed (mu + 4 kappa^2 + 2 kappa delta)^2 / (8 mu kappa) = %g",
-                        s->K_m, b67), UFM_CTL_E_PARAMS;
-    }
-
-    CHK(chk_open(&k, "obs.L", p->obs.L, 0.0, inf));
-    CHK(chk_open(&k, "obs.x2_max", p->obs.x2_max, 0.0, inf));
-    CHK(chk_open(&k, "obs.x3_max", p->obs.x3_max, 0.0, inf));
-    CHK(chk_int(&k, "obs.e_from_x1_hat", p->obs.e_from_x1_hat, 0, 1));
-
-    CHK(chk_int(&k, "fast.enabled", p->fast.enabled, 0, 1));
-    if (p->fast.enabled) {
-        CHK(chk_int(&k, "fast.n_modes", p->fast.n_modes, 1, 2));
-        CHK(chk_pos2(&k, "fast.C3", p->fast.C3));
-        CHK(chk_pos2(&k, "fast.C4", p->fast.C4));
-        CHK(chk_open(&k, "fast.L", p->fast.L, 0.0, inf));
-        CHK(chk_open(&k, "fast.zeta2_max", p->fast.zeta2_max, 0.0, inf));
-        CHK(chk_open(&k, "fast.zeta3_max", p->fast.zeta3_max, 0.0, inf));
-        CHK(chk_open(&k, "fast.tau_max", p->fast.tau_max, 0.0, inf));
-    }
-#undef CHK
+    if (check_top(&k, p) || check_ref(&k, &p->ref) || check_law(&k, p) ||
+        (p->law != UFM_CTL_NFSMC && check_sta(&k, &p->sta)) || check_observers(&k, p))
+        return UFM_CTL_E_PARAMS;
     return UFM_CTL_OK;
 }
