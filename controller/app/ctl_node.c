@@ -1,12 +1,6 @@
-/* The controller node (ctl_node.h): the mode machine, the watchdogs, the deadline policy and the
- * plant's echo (ufm/ctl/echo.h) around the per-cycle computation (ufm/ctl/core.h).
- *
- * Safe state: zero torque with mode SAFE in the command frame, on which the plant engages its
- * joint brakes. It is entered when the joint frames stop for sensor_timeout, when the law reports
- * an error (a non-finite value never reaches the bus), on repeated deadline misses, or when a
- * stall of the loop outlasted sensor_timeout; it is left after recover_frames consecutive good
- * sensor frames once our commands reach the plant again, with the law re-initialised.
- */
+/* The controller node (ctl_node.h): the wiring of one cycle - frames in, the supervisor
+ * (ufm/ctl/supervisor.h), the plant's echo (ufm/ctl/echo.h) and the per-cycle computation
+ * (ufm/ctl/core.h), the torque frame out, telemetry to the ring. */
 #define _GNU_SOURCE
 #include "ctl_node.h"
 
@@ -20,13 +14,12 @@
 #include "ufm/can_watch.h"
 #include "ufm/ctl/core.h"
 #include "ufm/ctl/echo.h"
+#include "ufm/ctl/supervisor.h"
 #include "ufm/rt.h"
 
 /* Periods by which late joint frames can bunch up: a sample's counter may run this far ahead of
  * the cycles since the one before (the receiver's window for late frames). */
 #define UFM_SAMPLE_GAP_SLACK UFM_CAN_SEQ_LATE_WINDOW
-
-typedef enum { MODE_INIT = 0, MODE_RUN = 1, MODE_SAFE = 2 } mode_t_;
 
 struct ufm_ctl_node {
     ufm_ctl_node_opts_t opt;
@@ -39,10 +32,8 @@ struct ufm_ctl_node {
     ufm_can_bus_t *bus;
     ufm_can_mailbox_t mb;
     ufm_tel_t *tel;
-    mode_t_ mode;
-    int good_frames;          /* consecutive fresh sensor sets while SAFE */
+    ufm_sup_t sup;            /* modes, safe state, recovery */
     int64_t seen_ns[UFM_MSG_COUNT]; /* the watchdog's clock: ufm_can_mailbox_drain */
-    int consecutive_misses;
     int have_clock;           /* a PlantStatus has given the mission clock */
     double clock_t0;          /* its sim_time [s] ... */
     long long clock_cycle0;   /* ... received in this cycle */
@@ -58,9 +49,7 @@ struct ufm_ctl_node {
     ufm_can_frame_t last_torque; /* for lockstep re-sends */
     long stalls_done;            /* test hook bookkeeping */
     unsigned stale;              /* UFM_CTL_CORE_*_STALE of the last computed cycle */
-    int innovation_run;          /* consecutive fresh cycles with |theta - x1_hat| > innovation_max */
     int have_last_torque;
-    int plant_released;          /* a status of ours in RUN has said: brakes off */
     ufm_echo_t echo;             /* commands sent, samples received: the loop's delays */
 };
 
@@ -97,15 +86,24 @@ static void send_torque(proc_t *p, const double tau[2], uint8_t mode, uint8_t co
     ufm_can_bus_send(p->bus, &f);
 }
 
-static void enter_safe(proc_t *p, int32_t code, const char *why)
+/* The supervisor's events of the last call, as telemetry events (LCM codes). */
+static void flush_sup(proc_t *p)
 {
-    if (p->mode != MODE_SAFE) {
-        p->mode = MODE_SAFE;
-        p->good_frames = 0;
-        p->plant_released = 0; /* it brakes now; its next "brakes off" follows our recovery */
-        event(p, UFM_EVENT_T_SEV_ERROR, code, 0.0, why);
-        event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_SAFE_ENTERED, 0.0, "safe state: zero torque, plant brakes");
+    static const int32_t code[] = {
+        [UFM_SUP_EV_STARTED] = UFM_EVENT_T_EV_STARTED,
+        [UFM_SUP_EV_SAFE_ENTERED] = UFM_EVENT_T_EV_SAFE_ENTERED,
+        [UFM_SUP_EV_SAFE_LEFT] = UFM_EVENT_T_EV_SAFE_LEFT,
+        [UFM_SUP_EV_DEADLINE_MISS] = UFM_EVENT_T_EV_DEADLINE_MISS,
+        [UFM_SUP_EV_SENSOR_TIMEOUT] = UFM_EVENT_T_EV_SENSOR_TIMEOUT,
+        [UFM_SUP_EV_LAW_ERROR] = UFM_EVENT_T_EV_NONFINITE,
+        [UFM_SUP_EV_ESTIMATE] = UFM_EVENT_T_EV_ESTIMATE,
+        [UFM_SUP_EV_PLANT_BRAKED] = UFM_EVENT_T_EV_PLANT_BRAKED,
+    };
+    for (int i = 0; i < p->sup.n_events; ++i) {
+        const ufm_sup_event_t *e = &p->sup.ev[i];
+        event(p, (int8_t)e->severity, code[e->code], e->value, e->text);
     }
+    p->sup.n_events = 0;
 }
 
 static void publish_state(proc_t *p, const double tau_sent[2], int64_t t_mono)
@@ -115,10 +113,10 @@ static void publish_state(proc_t *p, const double tau_sent[2], int64_t t_mono)
     m.header.t_mono_ns = t_mono;
     m.header.t_sim = p->t_run;
     m.law = (int8_t)p->cfg.ctl.law;
-    m.mode = (int8_t)p->mode;
+    m.mode = (int8_t)p->sup.mode;
     m.fast_enabled = (int8_t)p->cfg.ctl.fast.enabled;
-    m.sensors_stale = (int8_t)(p->mode == MODE_RUN ? p->stale : 0);
-    m.cmd_lag = (int8_t)(p->mode == MODE_RUN ? p->core.out.lag : -1);
+    m.sensors_stale = (int8_t)(p->sup.mode == UFM_SUP_RUN ? p->stale : 0);
+    m.cmd_lag = (int8_t)(p->sup.mode == UFM_SUP_RUN ? p->core.out.lag : -1);
     const ufm_ctl_output_t *o = &p->core.out;
     for (int j = 0; j < 2; ++j) {
         m.saturated |= (int8_t)(o->sat[j] ? 1 << j : 0);
@@ -161,7 +159,7 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
 {
     tau[0] = tau[1] = 0.0;
     *mode = UFM_TORQUE_MODE_SAFE;
-    if (p->mode != MODE_RUN)
+    if (p->sup.mode != UFM_SUP_RUN)
         return;
     unsigned stale = ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) ? 0u : UFM_CTL_CORE_THETA_STALE) |
                      ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) ? 0u : UFM_CTL_CORE_Q_STALE);
@@ -169,32 +167,25 @@ static void control(proc_t *p, double tau[2], uint8_t *mode)
         stale = 0;
     p->stale = stale;
     /* Until the plant says "brakes off" (its status, sent when they change) the arm is held. */
-    const unsigned held = p->plant_released ? 0u : UFM_CTL_CORE_HELD;
+    const unsigned held = ufm_sup_held(&p->sup) ? UFM_CTL_CORE_HELD : 0u;
     if (p->core.n_steps == 0)
         ufm_echo_run(&p->echo); /* this cycle's command is the run's first */
     const ufm_ctl_delay_t delay = ufm_echo_delay(&p->echo);
     ufm_ctl_status_t st =
         ufm_ctl_core_step(&p->core, p->t_run, p->mb.joints.theta, p->mb.strain.strain, stale | held, &delay, tau);
     if (st != UFM_CTL_OK) {
-        char why[128];
-        snprintf(why, sizeof why, "control law: %s", ufm_ctl_strerror(st));
-        enter_safe(p, UFM_EVENT_T_EV_NONFINITE, why);
+        ufm_sup_law_error(&p->sup, ufm_ctl_strerror(st));
+        flush_sup(p);
         tau[0] = tau[1] = 0.0;
         return;
     }
-    /* The law tracks x1_hat (e_from_x1_hat): if the observer runs away from the encoders - a
-     * model that does not fit the plant, say - the law can look converged while the arm is
-     * not. Innovation = the fresh measurement against the observer's prior for its time. */
+    /* Innovation: the fresh measurement against the observer's prior for its time. */
     if (!(stale & UFM_CTL_CORE_THETA_STALE)) {
         const ufm_ctl_output_t *o = &p->core.out;
         const double d = fmax(fabs(p->mb.joints.theta[0] - o->x1_hat_s[0]), fabs(p->mb.joints.theta[1] - o->x1_hat_s[1]));
-        p->innovation_run = d > p->cfg.proc.innovation_max ? p->innovation_run + 1 : 0;
-        if (p->innovation_run >= p->cfg.proc.innovation_cycles) {
-            char why[128];
-            snprintf(why, sizeof why, "observer %.3f rad from the encoders for %d cycles (bound %.3f): estimate diverged",
-                     d, p->innovation_run, p->cfg.proc.innovation_max);
-            p->innovation_run = 0;
-            enter_safe(p, UFM_EVENT_T_EV_ESTIMATE, why);
+        const int diverged = ufm_sup_innovation(&p->sup, d);
+        flush_sup(p);
+        if (diverged) {
             tau[0] = tau[1] = 0.0;
             return;
         }
@@ -228,64 +219,31 @@ static void mission_clock(proc_t *p, long long cycle)
     }
 }
 
-/* The plant's brakes, from its status (sent when they change and every 100 periods). Having said
- * "brakes off" while we run, a "brakes on" means its command watchdog held the arm - our torque
- * frames stopped reaching it - while our observers predicted motion under that torque: the
- * estimate no longer applies (measured without this: EV_ESTIMATE 0.1 s later, 0.119 rad). The
- * statuses from before our first command reached it say "brakes on" too; they do not count. */
+/* The plant's status frame, sent when its brakes change and every 100 periods. */
 static void watch_plant(proc_t *p)
 {
-    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_PLANT_STATUS)) || p->mode != MODE_RUN)
+    if (!(p->mb.fresh & UFM_MSG_BIT(UFM_MSG_PLANT_STATUS)))
         return;
-    const int braked = p->mb.plant_status.state != UFM_NODE_RUN;
-    if (braked && p->plant_released)
-        enter_safe(p, UFM_EVENT_T_EV_PLANT_BRAKED, "the plant put its brakes on by itself (command watchdog)");
-    else
-        p->plant_released = !braked;
+    ufm_sup_plant_status(&p->sup, p->mb.plant_status.state != UFM_NODE_RUN);
+    flush_sup(p);
 }
 
-/* Supervision after the frames of a cycle are in: the watchdog and the mode machine. skipped:
- * releases this loop missed before this cycle (real time). */
+/* The frames of a cycle are in: the sensor watchdog and the mode machine. skipped: releases this
+ * loop missed before this cycle (real time). */
 static void supervise(proc_t *p, int fresh_set, int skipped, int64_t now)
 {
-    int64_t age = p->seen_ns[UFM_MSG_JOINTS] ? now - p->seen_ns[UFM_MSG_JOINTS] : INT64_MAX;
-    int stale = p->opt.lockstep ? !fresh_set : age > (int64_t)(p->cfg.proc.sensor_timeout * 1e9);
-    switch (p->mode) {
-    case MODE_INIT:
-        if (!stale && p->mb.t_ns[UFM_MSG_STRAIN] && p->have_clock) {
-            p->mode = MODE_RUN;
-            event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STARTED, 0.0, "first sensor frames: running");
-        }
-        break;
-    case MODE_RUN:
-        /* Away longer than the sensor watchdog allows - the machine stalled this process: the
-         * plant's command watchdog (same span) has put the brakes on meanwhile, so predicting
-         * the arm through the gap under the held torque would follow an arm that did not move
-         * (innovation 0.11-0.16 rad after 30 ms). Safe state; the usual recovery re-primes. */
-        if ((double)(skipped + 1) * p->cfg.ctl.dt > p->cfg.proc.sensor_timeout) {
-            char why[128];
-            snprintf(why, sizeof why, "control loop stalled: %d releases skipped (%.1f ms), beyond sensor_timeout",
-                     skipped, (double)(skipped + 1) * p->cfg.ctl.dt * 1e3);
-            enter_safe(p, UFM_EVENT_T_EV_DEADLINE_MISS, why);
-        } else if (stale) {
-            char why[96];
-            snprintf(why, sizeof why, "no joint frame for %.1f ms: sensor timeout", (double)age * 1e-6);
-            enter_safe(p, UFM_EVENT_T_EV_SENSOR_TIMEOUT, why);
-        }
-        break;
-    case MODE_SAFE:
-        p->good_frames = (!stale && fresh_set) ? p->good_frames + 1 : 0;
-        /* ... and only once our commands reach the plant again. Recovering while they were
-         * still lost (plant_braked: a burst on the plant's side outlasting our sensor watchdog)
-         * had the law and the observer run 9 ms against a braked arm, and the observer 1 rad/s
-         * off when the brakes let go. */
-        if (p->good_frames >= p->cfg.proc.recover_frames && ufm_echo_commands_arrive(&p->echo)) {
-            ufm_ctl_core_restart(&p->core); /* observers re-primed from the next measurement */
-            p->mode = MODE_RUN;
-            event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_LEFT, 0.0, "sensors back: running again");
-        }
-        break;
-    }
+    const ufm_sup_frames_t f = {
+        .fresh_set = fresh_set,
+        .skipped = skipped,
+        .joints_age_ns = p->seen_ns[UFM_MSG_JOINTS] ? now - p->seen_ns[UFM_MSG_JOINTS] : INT64_MAX,
+        .have_strain = p->mb.t_ns[UFM_MSG_STRAIN] != 0,
+        .have_clock = p->have_clock,
+        .commands_arrive = ufm_echo_commands_arrive(&p->echo),
+    };
+    ufm_sup_frames(&p->sup, &f);
+    if (p->sup.restart)
+        ufm_ctl_core_restart(&p->core);
+    flush_sup(p);
 }
 
 /* Every faulty frame the node saw since the last report of its kind, as events with counts. */
@@ -299,7 +257,7 @@ static void heartbeat(proc_t *p, long long cycle)
 {
     if (cycle % 100 != 0)
         return;
-    ufm_msg_ctrl_status_t s = {(uint8_t)(p->mode == MODE_SAFE ? UFM_NODE_SAFE : p->mode == MODE_RUN ? UFM_NODE_RUN : UFM_NODE_INIT),
+    ufm_msg_ctrl_status_t s = {(uint8_t)(p->sup.mode == UFM_SUP_SAFE ? UFM_NODE_SAFE : p->sup.mode == UFM_SUP_RUN ? UFM_NODE_RUN : UFM_NODE_INIT),
                                (uint8_t)p->cfg.ctl.law, 0, 0, (uint32_t)cycle};
     ufm_can_frame_t f;
     ufm_can_encode_ctrl_status(&s, p->status_counter++, &f);
@@ -375,16 +333,9 @@ static int32_t stall_hook(proc_t *p, long long cycle)
 static void deadline(proc_t *p, ufm_cycle_info_t *ci)
 {
     ufm_period_end(&p->per, ci);
-    if (ci->miss == UFM_MISS_NONE) {
-        p->consecutive_misses = 0;
-        return;
-    }
-    char why[96];
-    snprintf(why, sizeof why, "deadline miss at cycle %lld (%s, exec %.3f ms)", (long long)ci->cycle,
-             ci->miss == UFM_MISS_EXEC ? "execution" : "late wake-up", (double)ci->exec_ns * 1e-6);
-    event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_DEADLINE_MISS, (double)ci->exec_ns, why);
-    if (++p->consecutive_misses >= p->opt.max_misses)
-        enter_safe(p, UFM_EVENT_T_EV_DEADLINE_MISS, "repeated deadline misses");
+    ufm_sup_deadline(&p->sup, ci->miss == UFM_MISS_NONE ? 0 : ci->miss == UFM_MISS_EXEC ? 2 : 1, (long long)ci->cycle,
+                     ci->exec_ns);
+    flush_sup(p);
 }
 
 void ufm_ctl_node_opts_default(ufm_ctl_node_opts_t *o)
@@ -416,6 +367,10 @@ ufm_ctl_node_t *ufm_ctl_node_create(const ufm_ctl_config_t *cfg, const ufm_ctl_n
         return NULL;
     }
     ufm_echo_init(&p->echo, p->cfg.proc.torque_echo);
+    const ufm_sup_params_t sp = {p->cfg.ctl.dt,           p->cfg.proc.sensor_timeout, p->cfg.proc.recover_frames,
+                                 p->cfg.proc.innovation_max, p->cfg.proc.innovation_cycles, o->max_misses,
+                                 o->lockstep};
+    ufm_sup_init(&p->sup, &sp);
     ufm_can_mailbox_init(&p->mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN) |
                                      UFM_MSG_BIT(UFM_MSG_CARRIER_POSE) | UFM_MSG_BIT(UFM_MSG_CARRIER_RATE) |
                                      UFM_MSG_BIT(UFM_MSG_PLANT_STATUS));

@@ -11,6 +11,7 @@ ufm_check_test(NAME test_ctl_numeric SOURCES test_ctl_numeric.c LIBS ufm_ctl_tes
                LABELS controller unit)
 ufm_check_test(NAME test_ctl_observer SOURCES test_ctl_observer.c LIBS ufm_ctl
                LABELS controller unit)
+ufm_check_test(NAME test_supervisor SOURCES test_supervisor.c LIBS ufm_ctl LABELS controller unit)
 ufm_check_test(NAME test_ctl_sta SOURCES test_ctl_sta.c LIBS ufm_ctl_test_fixture
                LABELS controller unit)
 ufm_check_test(NAME test_ctl_guards SOURCES test_ctl_guards.c LIBS ufm_ctl_test_fixture
