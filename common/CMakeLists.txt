@@ -13,8 +13,8 @@ find_package(Threads REQUIRED)
 target_link_libraries(ufm_common PUBLIC ufm_clock ufm_model PkgConfig::INIH m Threads::Threads)
 set_target_properties(ufm_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-# Telemetry: ring + LCM publisher thread, shared by both processes.
-add_library(ufm_telemetry STATIC src/telemetry.c)
+# Telemetry: ring + LCM publisher thread, and what both nodes share (ufm/node.h).
+add_library(ufm_telemetry STATIC src/telemetry.c src/node.c)
 ufm_target_defaults(ufm_telemetry)
 target_link_libraries(ufm_telemetry PUBLIC ufm_common ufm_protocol ufm_lcmtypes PkgConfig::LCM)
 set_target_properties(ufm_telemetry PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -15,6 +15,7 @@
 #include "ufm/ctl/core.h"
 #include "ufm/ctl/echo.h"
 #include "ufm/ctl/supervisor.h"
+#include "ufm/node.h"
 #include "ufm/rt.h"
 
 /* Periods by which late joint frames can bunch up: a sample's counter may run this far ahead of
@@ -264,25 +265,6 @@ static void heartbeat(proc_t *p, long long cycle)
     ufm_can_bus_send(p->bus, &f);
 }
 
-static void publish_timing(proc_t *p, const ufm_period_t *per, const ufm_cycle_info_t *ci, int64_t period,
-                           int32_t injected_ns)
-{
-    ufm_loop_timing_t lt;
-    memset(&lt, 0, sizeof lt);
-    lt.header.t_mono_ns = ci->deadline_ns;
-    lt.header.t_sim = p->t_run;
-    lt.cycle = ci->cycle;
-    lt.period_ns = (int32_t)period;
-    lt.wakeup_latency_ns = (int32_t)ci->latency_ns;
-    lt.exec_ns = (int32_t)ci->exec_ns;
-    lt.skipped = ci->skipped;
-    lt.miss_cause = (int8_t)ci->miss;
-    lt.misses_wakeup = per->misses_wakeup;
-    lt.misses_exec = per->misses_exec;
-    lt.injected_stall_ns = injected_ns;
-    ufm_tel_timing(p->tel, &lt);
-}
-
 /* Lockstep: wait for the plant's next sensor set (joints and strain with one counter), answering
  * a repeated set again. Its give-up is wall time (lockstep is paced by the peer, not a clock):
  * UFM_LOCKSTEP_GIVE_UP_S between sets, UFM_LOCKSTEP_START_S for the first, which waits for the
@@ -434,7 +416,7 @@ ufm_node_status_t ufm_ctl_node_cycle(ufm_ctl_node_t *p, volatile sig_atomic_t *s
         ci.exec_ns = ufm_mono_ns() - p->per.wake_ns;
     } else {
         deadline(p, &ci);
-        publish_timing(p, &p->per, &ci, p->period, injected_ns); /* wall-clock timing: real time only */
+        ufm_node_publish_timing(p->tel, &p->per, &ci, p->t_run, injected_ns); /* wall-clock: real time only */
     }
     publish_state(p, tau, p->opt.lockstep ? stamp(p) : ci.deadline_ns);
     if (cycle % 1000 == 0)

@@ -14,6 +14,7 @@
 #include "ctl_config.h"
 #include "ufm/can_bus.h"
 #include "ufm/clock.h"
+#include "ufm/node.h"
 #include "ufm/telemetry.h"
 
 #ifdef __cplusplus
@@ -35,12 +36,6 @@ void ufm_ctl_node_opts_default(ufm_ctl_node_opts_t *o);
 
 typedef struct ufm_ctl_node ufm_ctl_node_t;
 
-/** What one call of ufm_ctl_node_cycle says. */
-typedef enum {
-    UFM_NODE_GO = 0,   /**< call again */
-    UFM_NODE_DONE = 1, /**< the mission's duration is covered */
-    UFM_NODE_LOST = 2  /**< lockstep: the plant sent nothing for 2 s */
-} ufm_node_status_t;
 
 /**
  * A node on @p bus, @p tel and @p clock (all borrowed; they must outlive it), with the loaded

@@ -182,10 +182,10 @@ int main(int argc, char **argv)
                  ufm_can_bus_name(bus), cli.node.lockstep ? "lockstep" : "real-time", ufm_plant_node_steps(node),
                  1e3 / proc.rate_hz);
     ufm_plant_node_start(node, ufm_clock_now(clock) + std::llround(1e9 / proc.rate_hz));
-    ufm_plant_status_t st = UFM_PLANT_GO;
-    while (!g_stop && st == UFM_PLANT_GO)
+    ufm_node_status_t st = UFM_NODE_GO;
+    while (!g_stop && st == UFM_NODE_GO)
         st = ufm_plant_node_cycle(node, &g_stop);
-    const int rc = st == UFM_PLANT_ERROR ? 1 : 0;
+    const int rc = st == UFM_NODE_ERROR || st == UFM_NODE_LOST ? 1 : 0;
     ufm_plant_node_finish(node, rc);
     ufm_plant_node_destroy(node);
     ufm_tel_stop(tel);

@@ -242,7 +242,7 @@ int advance(Plant *p, double dt)
 // exchange can be paced to [plant_process] lockstep_max_rtf times real time (0: unpaced). Its
 // give-up is wall time (lockstep is paced by the peer, not a clock): UFM_LOCKSTEP_GIVE_UP_S for
 // a command, UFM_LOCKSTEP_START_S for the first (the controller's process may be slow to start).
-ufm_plant_status_t lockstep_step(Plant *p, volatile sig_atomic_t *stop)
+ufm_node_status_t lockstep_step(Plant *p, volatile sig_atomic_t *stop)
 {
     const double pace = p->proc.lockstep_max_rtf > 0 ? p->dt / p->proc.lockstep_max_rtf : 0.0;
     if (pace > 0) {
@@ -276,16 +276,16 @@ ufm_plant_status_t lockstep_step(Plant *p, volatile sig_atomic_t *stop)
                   first ? "lockstep: no torque command within 30 s of the start; brakes on, stopping"
                         : "lockstep: no torque command for 2 s; brakes on, stopping");
         p->brakes = 1;
-        return UFM_PLANT_ERROR;
+        return UFM_NODE_LOST;
     }
     apply_mode(p);
     report_faults(p);
     if (advance(p, p->dt) != 0)
-        return UFM_PLANT_ERROR;
+        return UFM_NODE_ERROR;
     publish_truth(p, stamp(p));
     if (p->step % 1000 == 0)
         publish_bus(p, stamp(p));
-    return UFM_PLANT_GO;
+    return UFM_NODE_GO;
 }
 
 // The stall test hook: busy in the loop, as an overrun would be. Returns the stall [ns].
@@ -338,42 +338,25 @@ void command_watchdog(Plant *p)
     p->brakes = 1;
 }
 
-void publish_timing(Plant *p, const ufm_cycle_info_t &ci, int32_t injected_ns)
-{
-    ufm_loop_timing_t lt;
-    std::memset(&lt, 0, sizeof lt);
-    lt.header.t_mono_ns = ci.deadline_ns;
-    lt.cycle = ci.cycle;
-    lt.period_ns = static_cast<int32_t>(p->per.period_ns);
-    lt.wakeup_latency_ns = static_cast<int32_t>(ci.latency_ns);
-    lt.exec_ns = static_cast<int32_t>(ci.exec_ns);
-    lt.skipped = ci.skipped;
-    lt.miss_cause = static_cast<int8_t>(ci.miss);
-    lt.injected_stall_ns = injected_ns;
-    lt.misses_wakeup = p->per.misses_wakeup;
-    lt.misses_exec = p->per.misses_exec;
-    ufm_tel_timing(p->tel, &lt);
-}
-
-ufm_plant_status_t realtime_step(Plant *p)
+ufm_node_status_t realtime_step(Plant *p)
 {
     ufm_cycle_info_t ci;
     ufm_period_wait(&p->per, &ci);
     const int32_t injected_ns = stall_hook(p);
     if (catch_up(p, ci) != 0)
-        return UFM_PLANT_ERROR;
+        return UFM_NODE_ERROR;
     send_sensors(p);
     ufm_can_mailbox_drain(&p->mb, p->bus, p->clock, 0, p->seen_ns);
     command_watchdog(p);
     report_faults(p);
     if (advance(p, p->dt) != 0)
-        return UFM_PLANT_ERROR;
+        return UFM_NODE_ERROR;
     ufm_period_end(&p->per, &ci);
     publish_truth(p, ci.deadline_ns);
-    publish_timing(p, ci, injected_ns);
+    ufm_node_publish_timing(p->tel, &p->per, &ci, 0.0, injected_ns);
     if (p->step % 1000 == 0)
         publish_bus(p, ci.deadline_ns);
-    return UFM_PLANT_GO;
+    return UFM_NODE_GO;
 }
 
 }  // namespace
@@ -447,15 +430,15 @@ int64_t ufm_plant_node_next_release(const ufm_plant_node_t *p)
     return p->per.start_ns + (p->per.cycle + 1) * p->per.period_ns;
 }
 
-ufm_plant_status_t ufm_plant_node_cycle(ufm_plant_node_t *p, volatile sig_atomic_t *stop)
+ufm_node_status_t ufm_plant_node_cycle(ufm_plant_node_t *p, volatile sig_atomic_t *stop)
 {
     if (p->step >= p->n_steps)
-        return UFM_PLANT_DONE;
-    const ufm_plant_status_t st = p->opt.lockstep ? lockstep_step(p, stop) : realtime_step(p);
-    if (st != UFM_PLANT_GO)
+        return UFM_NODE_DONE;
+    const ufm_node_status_t st = p->opt.lockstep ? lockstep_step(p, stop) : realtime_step(p);
+    if (st != UFM_NODE_GO)
         return st;
     ++p->step;
-    return p->step >= p->n_steps ? UFM_PLANT_DONE : UFM_PLANT_GO;
+    return p->step >= p->n_steps ? UFM_NODE_DONE : UFM_NODE_GO;
 }
 
 void ufm_plant_node_finish(ufm_plant_node_t *p, int failed)

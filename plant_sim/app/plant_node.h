@@ -14,6 +14,7 @@
 #include "ufm/can_bus.h"
 #include "ufm/clock.h"
 #include "ufm/config.h"
+#include "ufm/node.h"
 #include "ufm/plant/plant.h"
 #include "ufm/telemetry.h"
 
@@ -67,15 +68,9 @@ void ufm_plant_node_start(ufm_plant_node_t *n, int64_t start_ns);
 /** The release the next period waits for (real time). */
 int64_t ufm_plant_node_next_release(const ufm_plant_node_t *n);
 
-/** What a call of ufm_plant_node_cycle says. */
-typedef enum {
-    UFM_PLANT_GO = 0,    /**< call again */
-    UFM_PLANT_DONE = 1,  /**< all periods run */
-    UFM_PLANT_ERROR = 2  /**< the model failed, or lockstep gave the controller up */
-} ufm_plant_status_t;
 
 /** One exchange period (real time: wait for its release first). @p stop: set by a signal. */
-ufm_plant_status_t ufm_plant_node_cycle(ufm_plant_node_t *n, volatile sig_atomic_t *stop);
+ufm_node_status_t ufm_plant_node_cycle(ufm_plant_node_t *n, volatile sig_atomic_t *stop);
 
 /** The end of a run: the last fault counts, EV_STOPPED (@p failed: "stopped early"). */
 void ufm_plant_node_finish(ufm_plant_node_t *n, int failed);

@@ -434,9 +434,9 @@ static int run(vstack_t *s, char *err, size_t len)
                 sl->done = 1;
             }
         } else {
-            const ufm_plant_status_t st = ufm_plant_node_cycle(sl->plant, &stop);
-            if (st != UFM_PLANT_GO) {
-                stop_node(s, PLANT, 0, st == UFM_PLANT_ERROR);
+            const ufm_node_status_t st = ufm_plant_node_cycle(sl->plant, &stop);
+            if (st != UFM_NODE_GO) {
+                stop_node(s, PLANT, 0, st == UFM_NODE_ERROR || st == UFM_NODE_LOST);
                 sl->done = 1;
             }
         }
