@@ -358,7 +358,6 @@ ufm_ctl_node_t *ufm_ctl_node_create(const ufm_ctl_config_t *cfg, const ufm_ctl_n
                                      UFM_MSG_BIT(UFM_MSG_PLANT_STATUS));
     ufm_can_watch_init(&p->watch, 100000000); /* at most 10 reports of a kind a second */
     p->period = (int64_t)llround(1e9 * p->cfg.ctl.dt);
-    ufm_ctl_node_start(p, ufm_clock_now(clock) + p->period);
     return p;
 }
 

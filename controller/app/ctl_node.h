@@ -45,7 +45,8 @@ ufm_ctl_node_t *ufm_ctl_node_create(const ufm_ctl_config_t *cfg, const ufm_ctl_n
                                     ufm_can_bus_t *bus, ufm_tel_t *tel, ufm_clock_t *clock,
                                     char *err, size_t err_len);
 
-/** Start the schedule: the first release is @p start_ns on the node's clock. */
+/** Start the schedule, before the first cycle: the first release is @p start_ns on the node's
+ *  clock. */
 void ufm_ctl_node_start(ufm_ctl_node_t *n, int64_t start_ns);
 
 /** The release the next cycle waits for (real time). */

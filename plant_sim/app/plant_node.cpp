@@ -126,8 +126,7 @@ void resend_sensors(Plant *p)
 // sim_time is the mission clock the controller's reference and carrier model run on, and the
 // set it belongs to must find it there. A set owed for a period made up after a stall (late)
 // holds the samples only: its status would set the controller's mission clock that many periods
-// back (measured: 5 ms behind the plant after a stall of 5 periods), and navigation goes on its
-// own schedule.
+// back, and navigation goes on its own schedule.
 void send_sensors(Plant *p, bool owed = false)
 {
     p->n_set = 0;

@@ -3,10 +3,9 @@
  * Why: LCM keeps at most 30 messages per subscription between its receive thread and
  * lcm_handle (lcm.h: the default of lcm_subscription_set_queue_capacity) and drops the rest, and
  * lcm-logger (1.3.1 and upstream alike) never raises it. The stack publishes about 4000 messages
- * a second, so any 7.5 ms in which the logger's main thread does not run - one scheduling hiccup
- * of this VM - loses messages: measured, three 50 ms SIGSTOPs of lcm-logger lost about 400 while
- * the socket itself dropped none (Udp RcvbufErrors 0). With this library the same stalls lose
- * nothing (tests/common/check_logger_stall.py).
+ * a second, so any 7.5 ms in which the logger's main thread does not run loses messages
+ * (docs/real-time.md has the figures). With this library a stalled logger loses nothing
+ * (tests/common/check_logger_stall.py).
  *
  * How: lcm_subscribe is wrapped; after the real one returns, the subscription's capacity is set
  * to $UFM_LCM_QUEUE_CAPACITY messages (default 65536: 16 s at 4 kHz, a bounded amount of memory;

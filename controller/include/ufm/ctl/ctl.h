@@ -79,9 +79,7 @@ typedef struct {
                             and the law gets the slow observer's estimate at the sample's time,
                             predicted over nothing. The observer still follows the samples with
                             the commands the echo names: the news of the brakes comes a period or
-                            two late (measured: pinning it to the encoder at rest for the first
-                            2 cycles, while the arm had already started, left it 0.7 rad/s
-                            behind and 0.1 rad off 0.12 s later) */
+                            two late (docs/delay-compensation.md) */
     ufm_ctl_delay_t delay; /**< the loop's delays, from the echo module (echo.h): the slow observer
                             estimates the arm at the newest sample's time, propagated with the
                             torques that acted (the echo's for the period before the sample, the
@@ -95,9 +93,8 @@ typedef struct {
 /** Fresh encoder samples after priming before the slow observer predicts through stale samples
  *  and skipped periods. Just primed, its rate estimate is 0 and the plant may still hold its
  *  brakes (it releases them on the first RUN command it receives): the prediction would
- *  accelerate the arm under the saturated reaching torque where the arm stood still (measured
- *  in the VM, 4 periods of 5 ms predicted at start-up: 7 rad/s of rate error, the observer 0.72
- *  rad from the encoders 35 cycles later). Until then a stale sample is used as it is. */
+ *  accelerate the arm under the saturated reaching torque where the arm stood still
+ *  (docs/delay-compensation.md). Until then a stale sample is used as it is. */
 #define UFM_CTL_WARMUP 10
 
 /** 1 when the slow observer predicts - through stale samples, skipped periods and the delay of
