@@ -1,6 +1,8 @@
 /* What both nodes share (node.h). */
 #include "ufm/node.h"
 
+#include <signal.h>
+#include <stdio.h>
 #include <string.h>
 
 void ufm_node_publish_timing(ufm_tel_t *tel, const ufm_period_t *per, const ufm_cycle_info_t *ci, double t_sim,
@@ -20,4 +22,35 @@ void ufm_node_publish_timing(ufm_tel_t *tel, const ufm_period_t *per, const ufm_
     lt.misses_exec = per->misses_exec;
     lt.injected_stall_ns = injected_ns;
     ufm_tel_timing(tel, &lt);
+}
+
+static volatile sig_atomic_t g_stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
+
+ufm_node_status_t ufm_node_proc_run(const ufm_node_proc_t *np, ufm_clock_t *clock)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    if (np->rt) {
+        char warn[512];
+        ufm_rt_setup(np->rt, warn, sizeof warn);
+        if (warn[0])
+            fprintf(stderr, "%s: %s", np->prog, warn);
+    }
+    if (np->banner)
+        fprintf(stderr, "%s: %s\n", np->prog, np->banner);
+    np->start(np->node, ufm_clock_now(clock) + np->period_ns);
+    ufm_node_status_t st = UFM_NODE_GO;
+    while (!g_stop && st == UFM_NODE_GO)
+        st = np->cycle(np->node, &g_stop);
+    np->finish(np->node, st, g_stop != 0);
+    return st;
 }

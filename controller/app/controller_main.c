@@ -20,16 +20,9 @@
 #include "ctl_config.h"
 #include "ctl_node.h"
 #include "ufm/can_bus.h"
+#include "ufm/node.h"
 #include "ufm/rt.h"
 #include "ufm/telemetry.h"
-
-static volatile sig_atomic_t g_stop;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    g_stop = 1;
-}
 
 typedef struct {
     const char *config;
@@ -120,6 +113,14 @@ static int parse_cli(int argc, char **argv, cli_t *c)
     return 0;
 }
 
+static void start(void *n, int64_t first) { ufm_ctl_node_start(n, first); }
+static ufm_node_status_t cycle(void *n, volatile sig_atomic_t *stop) { return ufm_ctl_node_cycle(n, stop); }
+static void finish(void *n, ufm_node_status_t last, int by_signal)
+{
+    (void)last;
+    ufm_ctl_node_finish(n, by_signal);
+}
+
 int main(int argc, char **argv)
 {
     static cli_t cli;
@@ -162,22 +163,13 @@ int main(int argc, char **argv)
         ufm_can_bus_close(bus);
         return 2;
     }
-    struct sigaction sa = {.sa_handler = on_signal};
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    if (!cli.no_rt) {
-        ufm_rt_request_t req = {cfg.proc.priority, cfg.proc.cpu, cfg.proc.lock_memory};
-        char warn[512];
-        ufm_rt_setup(&req, warn, sizeof warn);
-        if (warn[0])
-            fprintf(stderr, "ufm_controller: %s", warn);
-    }
-    fprintf(stderr, "ufm_controller: %s on %s, %s, %.0f Hz\n", ufm_ctl_law_name(cfg.ctl.law),
-            ufm_can_bus_name(bus), cli.node.lockstep ? "lockstep" : "real-time", cfg.proc.rate_hz);
-    ufm_ctl_node_start(node, ufm_clock_now(clock) + (int64_t)llround(1e9 * cfg.ctl.dt));
-    while (!g_stop && ufm_ctl_node_cycle(node, &g_stop) == UFM_NODE_GO) {
-    }
-    ufm_ctl_node_finish(node, g_stop != 0);
+    const ufm_rt_request_t req = {cfg.proc.priority, cfg.proc.cpu, cfg.proc.lock_memory};
+    char banner[256];
+    snprintf(banner, sizeof banner, "%s on %s, %s, %.0f Hz", ufm_ctl_law_name(cfg.ctl.law), ufm_can_bus_name(bus),
+             cli.node.lockstep ? "lockstep" : "real-time", cfg.proc.rate_hz);
+    const ufm_node_proc_t np = {"ufm_controller", node, start, cycle, finish, (int64_t)llround(1e9 * cfg.ctl.dt),
+                                cli.no_rt ? NULL : &req, banner};
+    ufm_node_proc_run(&np, clock);
     ufm_ctl_node_destroy(node);
     ufm_tel_stop(tel);
     ufm_can_bus_close(bus);

@@ -31,9 +31,14 @@ extern "C" {
 
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
 
-void on_signal(int) { g_stop = 1; }
+void start(void *n, int64_t first) { ufm_plant_node_start(static_cast<ufm_plant_node_t *>(n), first); }
+ufm_node_status_t cycle(void *n, volatile sig_atomic_t *stop)
+{
+    return ufm_plant_node_cycle(static_cast<ufm_plant_node_t *>(n), stop);
+}
+int failed(ufm_node_status_t st) { return st == UFM_NODE_ERROR || st == UFM_NODE_LOST; }
+void finish(void *n, ufm_node_status_t last, int) { ufm_plant_node_finish(static_cast<ufm_plant_node_t *>(n), failed(last)); }
 
 struct Cli {
     const char *config = nullptr;
@@ -166,27 +171,14 @@ int main(int argc, char **argv)
         ufm_can_bus_close(bus);
         return 2;
     }
-    struct sigaction sa;
-    std::memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
-    if (!cli.no_rt && !cli.node.lockstep) {
-        ufm_rt_request_t req = {proc.priority, proc.cpu, proc.lock_memory};
-        char warn[512];
-        ufm_rt_setup(&req, warn, sizeof warn);
-        if (warn[0])
-            std::fprintf(stderr, "ufm_plant: %s", warn);
-    }
-    std::fprintf(stderr, "ufm_plant: %s model on %s, %s, %lld periods of %.3f ms\n", ufm_plant_node_model_name(node),
-                 ufm_can_bus_name(bus), cli.node.lockstep ? "lockstep" : "real-time", ufm_plant_node_steps(node),
-                 1e3 / proc.rate_hz);
-    ufm_plant_node_start(node, ufm_clock_now(clock) + std::llround(1e9 / proc.rate_hz));
-    ufm_node_status_t st = UFM_NODE_GO;
-    while (!g_stop && st == UFM_NODE_GO)
-        st = ufm_plant_node_cycle(node, &g_stop);
-    const int rc = st == UFM_NODE_ERROR || st == UFM_NODE_LOST ? 1 : 0;
-    ufm_plant_node_finish(node, rc);
+    const ufm_rt_request_t req = {proc.priority, proc.cpu, proc.lock_memory};
+    char banner[256];
+    std::snprintf(banner, sizeof banner, "%s model on %s, %s, %lld periods of %.3f ms", ufm_plant_node_model_name(node),
+                  ufm_can_bus_name(bus), cli.node.lockstep ? "lockstep" : "real-time", ufm_plant_node_steps(node),
+                  1e3 / proc.rate_hz);
+    const ufm_node_proc_t np = {"ufm_plant", node, start, cycle, finish, std::llround(1e9 / proc.rate_hz),
+                                cli.no_rt || cli.node.lockstep ? nullptr : &req, banner};
+    const int rc = failed(ufm_node_proc_run(&np, clock));
     ufm_plant_node_destroy(node);
     ufm_tel_stop(tel);
     ufm_can_bus_close(bus);

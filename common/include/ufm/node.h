@@ -6,6 +6,9 @@
 #ifndef UFM_NODE_H
 #define UFM_NODE_H
 
+#include <signal.h>
+
+#include "ufm/clock.h"
 #include "ufm/rt.h"
 #include "ufm/telemetry.h"
 
@@ -25,6 +28,23 @@ typedef enum {
  *  @p t_sim, with the test hook's injected stall: queued for telemetry. */
 void ufm_node_publish_timing(ufm_tel_t *tel, const ufm_period_t *per, const ufm_cycle_info_t *ci, double t_sim,
                              int32_t injected_ns);
+
+/** A process's node as the run loop drives it. */
+typedef struct {
+    const char *prog;       /**< the process's name, for its messages ("ufm_controller") */
+    void *node;
+    void (*start)(void *node, int64_t first_release_ns);
+    ufm_node_status_t (*cycle)(void *node, volatile sig_atomic_t *stop);
+    void (*finish)(void *node, ufm_node_status_t last, int by_signal);
+    int64_t period_ns;      /**< the first release is one period after the start */
+    const ufm_rt_request_t *rt; /**< SCHED_FIFO, affinity, mlockall to ask for; NULL: none */
+    const char *banner;     /**< said on stderr before the start (after the request's warnings) */
+} ufm_node_proc_t;
+
+/** The process's run: SIGINT and SIGTERM stop it after the cycle they interrupt, the real-time
+ *  request (its warnings to stderr), the start on @p clock, cycles until one is not GO or a
+ *  signal came, the finish. Returns the last cycle's status (GO when a signal ended the run). */
+ufm_node_status_t ufm_node_proc_run(const ufm_node_proc_t *np, ufm_clock_t *clock);
 
 #ifdef __cplusplus
 }
