@@ -41,7 +41,8 @@ def main() -> int:
     s = series(lg)
     m = metrics(s, 0.3, 3.0)
     late = s["t"] >= 1.0
-    err = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max()))
+    err = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max())) \
+        if late.any() else float("nan")
     c_end = max(e.header.t_mono_ns for e in ev if e.node == "controller")
     # the run's end is a command timeout too (the controller has stopped)
     braked = [e.header.t_mono_ns for e in ev if e.node == "plant" and e.code == EV_COMMAND_TIMEOUT
