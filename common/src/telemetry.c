@@ -69,8 +69,12 @@ static void publish(ufm_tel_t *t, rec_t *r)
         break;
     case REC_EVENT:
         ch = UFM_CH_EVENTS;
-        /* The one place events reach a human's terminal: off the real-time path. */
-        fprintf(stderr, "%s: [t=%.3f] %s\n", t->node, r->u.event.m.header.t_sim, r->u.event.text);
+        /* The one place events reach a human's terminal: off the real-time path. A warning or an
+         * error says so, so that a clean log is one without "warning:" and "error:". */
+        fprintf(stderr, "%s: [t=%.3f] %s%s\n", t->node, r->u.event.m.header.t_sim,
+                r->u.event.m.severity >= UFM_EVENT_T_SEV_ERROR ? "error: "
+                : r->u.event.m.severity == UFM_EVENT_T_SEV_WARN ? "warning: " : "",
+                r->u.event.text);
         r->u.event.m.node = t->node;
         r->u.event.m.text = r->u.event.text;
         n = ufm_event_t_encode(t->enc, 0, (int)sizeof t->enc, &r->u.event.m);
@@ -255,6 +259,8 @@ int ufm_tel_can_stats(ufm_tel_t *t, int64_t t_mono_ns, double t_sim, const char 
     m->rx_lost = (int64_t)ufm_can_mailbox_lost(mb);
     m->rx_repeated = (int64_t)ufm_can_mailbox_repeated(mb);
     m->rx_late = (int64_t)ufm_can_mailbox_late(mb);
+    m->rx_accepted = (int64_t)ufm_can_mailbox_accepted(mb);
+    m->rx_resent = (int64_t)ufm_can_mailbox_resent(mb);
     snprintf(r.u.bus.iface, sizeof r.u.bus.iface, "%s", iface ? iface : "");
     return push(t, &r);
 }

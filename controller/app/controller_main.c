@@ -43,7 +43,7 @@ static void usage(FILE *to)
             "  --duration S        stop when the mission time (the plant's) reaches S seconds\n"
             "                      (default: [scenario] duration)\n"
             "  --lcm-url URL       LCM provider for telemetry (default: $LCM_DEFAULT_URL or LCM's)\n"
-            "  --no-rt             do not ask for SCHED_FIFO, affinity or mlockall\n"
+            "  --no-rt             do not ask for SCHED_FIFO, affinity or mlockall (lockstep never does)\n"
             "  --max-misses N      consecutive deadline misses that force the safe state (default 10)\n"
             "  --inject-stall C:P[:N]  test hook: from cycle C on, stall N cycles (default 1) for P\n"
             "                      periods each, busy inside the control path\n");
@@ -142,10 +142,9 @@ int main(int argc, char **argv)
         }
     }
     const char *spec = cli.can ? cli.can : cfg.proc.can;
-    const uint32_t ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
-                            UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};
+    /* No id filter: every frame on the bus reaches the mailbox, which counts what is not ours. */
     ufm_can_bus_t *bus = NULL;
-    if (ufm_can_bus_open(spec, ids, sizeof ids / sizeof *ids, &bus, err, sizeof err) != UFM_BUS_OK) {
+    if (ufm_can_bus_open(spec, NULL, 0, &bus, err, sizeof err) != UFM_BUS_OK) {
         fprintf(stderr, "ufm_controller: %s\n", err);
         return 1;
     }
@@ -167,8 +166,9 @@ int main(int argc, char **argv)
     char banner[256];
     snprintf(banner, sizeof banner, "%s on %s, %s, %.0f Hz", ufm_ctl_law_name(cfg.ctl.law), ufm_can_bus_name(bus),
              cli.node.lockstep ? "lockstep" : "real-time", cfg.proc.rate_hz);
+    /* Lockstep is paced by the plant, not a clock: real-time scheduling buys it nothing (as the plant). */
     const ufm_node_proc_t np = {"ufm_controller", node, start, cycle, finish, (int64_t)llround(1e9 * cfg.ctl.dt),
-                                cli.no_rt ? NULL : &req, banner};
+                                cli.no_rt || cli.node.lockstep ? NULL : &req, banner};
     ufm_node_proc_run(&np, clock);
     ufm_ctl_node_destroy(node);
     ufm_tel_stop(tel);

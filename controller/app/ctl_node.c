@@ -275,12 +275,12 @@ static int wait_sensor_set(proc_t *p, volatile sig_atomic_t *stop)
     p->mb.fresh = 0;
     const int64_t wait_s = p->echo.have_sample ? UFM_LOCKSTEP_GIVE_UP_S : UFM_LOCKSTEP_START_S;
     const int64_t deadline = ufm_mono_ns() + wait_s * 1000000000LL;
-    uint64_t repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
+    uint64_t repeats = p->mb.resent[UFM_MSG_JOINTS];
     while (!*stop && ufm_mono_ns() < deadline) {
         ufm_can_mailbox_drain(&p->mb, p->bus, p->clock, 50000000, p->seen_ns);
-        if (p->mb.seq[UFM_MSG_JOINTS].repeated != repeats && p->have_last_torque) {
+        if (p->mb.resent[UFM_MSG_JOINTS] != repeats && p->have_last_torque) {
             /* The plant says the last set again: our answer was lost. Answer again. */
-            repeats = p->mb.seq[UFM_MSG_JOINTS].repeated;
+            repeats = p->mb.resent[UFM_MSG_JOINTS];
             ufm_can_bus_send(p->bus, &p->last_torque);
         }
         if ((p->mb.fresh & UFM_MSG_BIT(UFM_MSG_JOINTS)) && (p->mb.fresh & UFM_MSG_BIT(UFM_MSG_STRAIN)) &&
@@ -353,9 +353,10 @@ ufm_ctl_node_t *ufm_ctl_node_create(const ufm_ctl_config_t *cfg, const ufm_ctl_n
                                  p->cfg.proc.innovation_max, p->cfg.proc.innovation_cycles, o->max_misses,
                                  o->lockstep};
     ufm_sup_init(&p->sup, &sp);
-    ufm_can_mailbox_init(&p->mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN) |
-                                     UFM_MSG_BIT(UFM_MSG_CARRIER_POSE) | UFM_MSG_BIT(UFM_MSG_CARRIER_RATE) |
-                                     UFM_MSG_BIT(UFM_MSG_PLANT_STATUS));
+    const uint32_t accept = UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN) |
+                            UFM_MSG_BIT(UFM_MSG_CARRIER_POSE) | UFM_MSG_BIT(UFM_MSG_CARRIER_RATE) |
+                            UFM_MSG_BIT(UFM_MSG_PLANT_STATUS);
+    ufm_can_mailbox_init(&p->mb, accept, o->lockstep ? accept : 0); /* lockstep: the plant re-sends its set */
     ufm_can_watch_init(&p->watch, 100000000); /* at most 10 reports of a kind a second */
     p->period = (int64_t)llround(1e9 * p->cfg.ctl.dt);
     return p;

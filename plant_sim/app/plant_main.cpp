@@ -151,9 +151,9 @@ int main(int argc, char **argv)
     if (cli.seed >= 0)
         cfg.sensors.seed = static_cast<uint64_t>(cli.seed);
     const char *spec = cli.can ? cli.can : proc.can;
-    const uint32_t ids[] = {UFM_CAN_ID_TORQUE_CMD, UFM_CAN_ID_CTRL_STATUS};
+    // No id filter: every frame on the bus reaches the mailbox, which counts what is not ours.
     ufm_can_bus_t *bus = nullptr;
-    if (ufm_can_bus_open(spec, ids, 2, &bus, err, sizeof err) != UFM_BUS_OK) {
+    if (ufm_can_bus_open(spec, nullptr, 0, &bus, err, sizeof err) != UFM_BUS_OK) {
         std::fprintf(stderr, "ufm_plant: %s\n", err);
         return 1;
     }

@@ -397,7 +397,8 @@ ufm_plant_node_t *ufm_plant_node_create(const ufm_plant_config_t *cfg, const ufm
     p->dt = 1.0 / p->proc.rate_hz;
     const double duration = p->opt.duration > 0 ? p->opt.duration : p->cfg.scenario.duration;
     p->n_steps = std::llround(std::floor(duration / p->dt + 0.5));
-    ufm_can_mailbox_init(&p->mb, UFM_MSG_BIT(UFM_MSG_TORQUE) | UFM_MSG_BIT(UFM_MSG_CTRL_STATUS));
+    const uint32_t accept = UFM_MSG_BIT(UFM_MSG_TORQUE) | UFM_MSG_BIT(UFM_MSG_CTRL_STATUS);
+    ufm_can_mailbox_init(&p->mb, accept, p->opt.lockstep ? accept : 0);  // lockstep: answers said again
     p->mb.torque.mode = UFM_TORQUE_MODE_SAFE;
     ufm_can_watch_init(&p->watch, 100000000);  // at most 10 reports of a kind a second
     const int64_t period = std::llround(p->dt * 1e9);

@@ -4,10 +4,11 @@
 #include <string.h>
 #include <time.h>
 
-void ufm_can_mailbox_init(ufm_can_mailbox_t *mb, uint32_t accept)
+void ufm_can_mailbox_init(ufm_can_mailbox_t *mb, uint32_t accept, uint32_t resend)
 {
     memset(mb, 0, sizeof *mb);
     mb->accept = accept;
+    mb->resend = resend & accept;
 }
 
 static int slot_of(uint32_t id)
@@ -59,6 +60,10 @@ int ufm_can_mailbox_put(ufm_can_mailbox_t *mb, const ufm_can_frame_t *f)
     case UFM_CAN_E_RANGE: mb->bad_range++; return -1;
     default: mb->unknown_id++; return -1;
     }
+    if ((mb->resend & UFM_MSG_BIT(s)) && mb->seq[s].have && (c & 0x0F) == mb->seq[s].last) {
+        mb->resent[s]++;
+        return -1; /* the peer's retry of what we have: counted apart from the faults */
+    }
     if (ufm_can_seq_update(&mb->seq[s], c) < 0)
         return -1; /* a repeat of the frame we already have, or older data than it (late) */
     switch (s) {
@@ -76,28 +81,27 @@ int ufm_can_mailbox_put(ufm_can_mailbox_t *mb, const ufm_can_frame_t *f)
     return s;
 }
 
-uint64_t ufm_can_mailbox_lost(const ufm_can_mailbox_t *mb)
-{
-    uint64_t n = 0;
-    for (int s = 0; s < UFM_MSG_COUNT; ++s)
-        n += mb->seq[s].lost;
-    return n;
-}
+/* The sum over the slots of one per-slot counter. */
+#define SUM_OVER_SLOTS(mb, field)                                                                  \
+    uint64_t n = 0;                                                                                \
+    for (int s = 0; s < UFM_MSG_COUNT; ++s)                                                        \
+        n += (mb)->field;                                                                          \
+    return n
 
-uint64_t ufm_can_mailbox_late(const ufm_can_mailbox_t *mb)
-{
-    uint64_t n = 0;
-    for (int s = 0; s < UFM_MSG_COUNT; ++s)
-        n += mb->seq[s].late;
-    return n;
-}
+uint64_t ufm_can_mailbox_lost(const ufm_can_mailbox_t *mb) { SUM_OVER_SLOTS(mb, seq[s].lost); }
 
-uint64_t ufm_can_mailbox_repeated(const ufm_can_mailbox_t *mb)
+uint64_t ufm_can_mailbox_late(const ufm_can_mailbox_t *mb) { SUM_OVER_SLOTS(mb, seq[s].late); }
+
+uint64_t ufm_can_mailbox_repeated(const ufm_can_mailbox_t *mb) { SUM_OVER_SLOTS(mb, seq[s].repeated); }
+
+uint64_t ufm_can_mailbox_resent(const ufm_can_mailbox_t *mb) { SUM_OVER_SLOTS(mb, resent[s]); }
+
+uint64_t ufm_can_mailbox_accepted(const ufm_can_mailbox_t *mb) { SUM_OVER_SLOTS(mb, seq[s].received); }
+
+uint64_t ufm_can_mailbox_refused(const ufm_can_mailbox_t *mb)
 {
-    uint64_t n = 0;
-    for (int s = 0; s < UFM_MSG_COUNT; ++s)
-        n += mb->seq[s].repeated;
-    return n;
+    return ufm_can_mailbox_resent(mb) + ufm_can_mailbox_repeated(mb) + ufm_can_mailbox_late(mb) +
+           mb->unknown_id + mb->bad_dlc + mb->bad_crc + mb->bad_range;
 }
 
 int ufm_can_mailbox_drain(ufm_can_mailbox_t *mb, ufm_can_bus_t *bus, ufm_clock_t *clock,
@@ -105,7 +109,7 @@ int ufm_can_mailbox_drain(ufm_can_mailbox_t *mb, ufm_can_bus_t *bus, ufm_clock_t
 {
     int n = 0;
     ufm_can_frame_t f;
-    while (ufm_can_bus_recv(bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
+    while (n < UFM_CAN_DRAIN_MAX && ufm_can_bus_recv(bus, &f, n == 0 ? timeout_ns : 0) == UFM_BUS_OK) {
         const int slot = ufm_can_mailbox_put(mb, &f);
         if (slot >= 0)
             seen_ns[slot] = ufm_clock_now(clock);

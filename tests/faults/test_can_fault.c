@@ -79,7 +79,7 @@ static void run(const char *faults, int n, int64_t pace_ns, run_t *r)
     snprintf(spec, sizeof spec, "fault:%s:%s", faults, inner);
     ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
     memset(r, 0, sizeof *r);
-    ufm_can_mailbox_init(&r->mb, UFM_MSG_BIT(UFM_MSG_JOINTS));
+    ufm_can_mailbox_init(&r->mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
     r->last_index = -1;
     r->in_order = 1;
     r->digest = 1469598103934665603ull;

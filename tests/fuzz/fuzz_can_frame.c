@@ -257,7 +257,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (size < 1)
         return 0;
     ufm_can_mailbox_t mb;
-    ufm_can_mailbox_init(&mb, data[0] & ((1u << UFM_MSG_COUNT) - 1));
+    ufm_can_mailbox_init(&mb, data[0] & ((1u << UFM_MSG_COUNT) - 1), 0);
     /* Sentinel values in the slots, so that a refused frame's write would show. */
     mb.joints.theta[0] = 1.5;
     mb.torque.tau[1] = -2.5;

@@ -39,6 +39,26 @@ def payloads(log: pathlib.Path) -> dict:
     return out
 
 
+def frames_accounted(lg, tag: str) -> list:
+    """Each node's last bus counters: every frame its transport delivered is counted once, and a
+    clean lockstep run refuses none but the plant's re-sends (rx_resent)."""
+    checks = []
+    for node in ("controller", "plant"):
+        b = [m for m in lg["UFM_BUS_STATS"] if m.node == node]
+        if not b:
+            checks.append((f"{tag}: {node} published bus counters", False))
+            continue
+        b = b[-1]
+        faults = {k: getattr(b, k) for k in ("rx_repeated", "rx_late", "rx_unknown_id", "rx_bad_dlc", "rx_bad_crc",
+                                             "rx_bad_range", "rx_lost", "rx_dropped", "rx_malformed", "tx_failed")}
+        counted = b.rx_accepted + b.rx_resent + sum(v for k, v in faults.items() if k not in
+                                                    ("rx_lost", "rx_dropped", "rx_malformed", "tx_failed"))
+        checks.append((f"{tag}: {node}: rx {b.rx} = accepted {b.rx_accepted} + resent {b.rx_resent} + refused "
+                       f"{counted - b.rx_accepted - b.rx_resent}", b.rx > 0 and b.rx == counted))
+        checks.append((f"{tag}: {node}: no frame fault counted {faults}", not any(faults.values())))
+    return checks
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("build")
@@ -82,6 +102,11 @@ def main() -> int:
             lags = {m.cmd_lag for m in lg["UFM_CTRL_STATE"] if m.mode == 1}
             checks.append((f"run {i} the plant's echo says lag 0 in every cycle (lags seen {sorted(lags)})",
                            lags == {0}))
+            checks += frames_accounted(lg, f"run {i}")
+        for name in ("controller", "plant"):
+            text = (out / f"run{i}" / f"{name}.log").read_text() if (out / f"run{i}" / f"{name}.log").exists() else ""
+            bad = [ln for ln in text.splitlines() if "warning:" in ln or "error:" in ln]
+            checks.append((f"run {i}: {name}.log has no warning or error line {bad[:2]}", bool(text) and not bad))
     l1, l2 = out / "run1" / "telemetry.lcmlog", out / "run2" / "telemetry.lcmlog"
     if l1.exists() and l2.exists():
         p1, p2 = payloads(l1), payloads(l2)

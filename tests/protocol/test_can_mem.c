@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "ufm/can_fault.h"
+#include "ufm/can_mailbox.h"
 #include "ufm/can_mem.h"
 #include "ufm_check.h"
 
@@ -136,6 +137,31 @@ START_TEST(test_exchange)
     ck_assert_uint_eq(f.id, 0x7FF);
     ck_assert_uint_eq(f.dlc, 0);
     ck_assert_int_eq(f.t_ns, 1200);
+    ufm_can_bus_close(a);
+    ufm_can_bus_close(b);
+    ufm_can_mem_destroy(w);
+}
+END_TEST
+
+/* A flood cannot hold a node's cycle: one drain takes at most UFM_CAN_DRAIN_MAX frames, and the
+ * rest wait for the next (each counted once, here as unknown ids). */
+START_TEST(test_drain_is_bounded)
+{
+    ufm_can_mem_t *w = wire(512);
+    ufm_vclock_t ca, cb;
+    ufm_vclock_init(&ca, 100);
+    ufm_vclock_init(&cb, 100);
+    ufm_can_bus_t *a = node(w, &ca, "flood", NULL, 0);
+    ufm_can_bus_t *b = node(w, &cb, "node", NULL, 0);
+    for (int i = 0; i < 200; ++i)
+        send_ok(a, 0x000, (uint8_t)i);
+    ufm_can_mailbox_t mb;
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
+    int64_t seen[UFM_MSG_COUNT] = {0};
+    const int want[] = {UFM_CAN_DRAIN_MAX, UFM_CAN_DRAIN_MAX, UFM_CAN_DRAIN_MAX, 200 - 3 * UFM_CAN_DRAIN_MAX, 0};
+    for (size_t k = 0; k < sizeof want / sizeof *want; ++k)
+        ck_assert_int_eq(ufm_can_mailbox_drain(&mb, b, &cb.base, 0, seen), want[k]);
+    ck_assert_uint_eq(mb.unknown_id, 200);
     ufm_can_bus_close(a);
     ufm_can_bus_close(b);
     ufm_can_mem_destroy(w);
@@ -692,6 +718,7 @@ int main(void)
     Suite *s = suite_create("can_mem");
     TCase *tc = tcase_create("wire");
     tcase_add_test(tc, test_exchange);
+    tcase_add_test(tc, test_drain_is_bounded);
     tcase_add_test(tc, test_no_echo);
     tcase_add_test(tc, test_filter);
     tcase_add_test(tc, test_future_stamp_waits);

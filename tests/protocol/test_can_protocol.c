@@ -203,7 +203,7 @@ END_TEST
 START_TEST(test_mailbox_classifies)
 {
     ufm_can_mailbox_t mb;
-    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN));
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN), 0);
     ufm_can_frame_t f, g;
     ufm_msg_torque_t t = {{1, 2}, 1};
     ufm_can_encode_torque(&t, 0, &f);
@@ -247,6 +247,80 @@ START_TEST(test_mailbox_classifies)
 }
 END_TEST
 
+/* Lockstep: a repeat on a resend slot is the peer's retry (resent), elsewhere a fault (repeated). */
+START_TEST(test_mailbox_resend)
+{
+    ufm_can_mailbox_t mb;
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN),
+                         UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_TORQUE));
+    ck_assert_uint_eq(mb.resend, UFM_MSG_BIT(UFM_MSG_JOINTS)); /* only accepted slots */
+    ufm_can_frame_t f, g;
+    ufm_msg_joints_t j = {{1.0, 0.5}, 0};
+    ufm_can_encode_joints(&j, 3, &f);
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), UFM_MSG_JOINTS);
+    for (int i = 0; i < 5; ++i)
+        ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), -1);
+    ck_assert_uint_eq(mb.resent[UFM_MSG_JOINTS], 5);
+    ck_assert_uint_eq(ufm_can_mailbox_resent(&mb), 5);
+    ck_assert_uint_eq(ufm_can_mailbox_repeated(&mb), 0);
+    /* the next counter is new data again; an older one is still late */
+    j.theta[0] = 1.1;
+    ufm_can_encode_joints(&j, 4, &g);
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &g), UFM_MSG_JOINTS);
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), -1);
+    ck_assert_uint_eq(ufm_can_mailbox_late(&mb), 1);
+    ck_assert_double_eq_tol(mb.joints.theta[0], 1.1, 1e-6);
+    /* strain is accepted but not a resend slot: its repeat is a fault */
+    ufm_msg_strain_t st = {{1e-4, -2e-4}, 3};
+    ufm_can_encode_strain(&st, 9, &f);
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), UFM_MSG_STRAIN);
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), -1);
+    ck_assert_uint_eq(ufm_can_mailbox_repeated(&mb), 1);
+    ck_assert_uint_eq(ufm_can_mailbox_resent(&mb), 5);
+}
+END_TEST
+
+/* Every frame put moves exactly one counter by one: accepted or one kind of refusal. */
+START_TEST(test_mailbox_accounts_every_frame)
+{
+    ufm_can_mailbox_t mb;
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS) | UFM_MSG_BIT(UFM_MSG_STRAIN),
+                         UFM_MSG_BIT(UFM_MSG_JOINTS));
+    uint32_t lcg = 12345;
+    uint8_t c = 0;
+    uint64_t kinds[8] = {0};
+    for (int i = 0; i < 4000; ++i) {
+        lcg = lcg * 1664525u + 1013904223u;
+        const unsigned r = lcg >> 24;
+        ufm_can_frame_t f;
+        if (r % 2 == 0) {
+            ufm_msg_joints_t j = {{0.1 * (r % 7), -0.2}, 0};
+            c = (uint8_t)(r % 8 < 5 ? c + 1 : r % 8 == 5 ? c : c - 2); /* new, repeat or late */
+            ufm_can_encode_joints(&j, c, &f);
+        } else {
+            ufm_msg_strain_t st = {{1e-5 * (r % 5), 0.0}, 3};
+            ufm_can_encode_strain(&st, (uint8_t)r, &f);
+        }
+        switch (r % 11) {
+        case 0: f.data[1] ^= 0x10; break;     /* bad CRC */
+        case 1: f.dlc = 3; break;             /* bad length */
+        case 2: f.id = 0x7FF; break;          /* unknown id */
+        case 3: f.id = UFM_CAN_ID_TORQUE_CMD; break; /* known, not ours */
+        default: break;
+        }
+        const uint64_t before = ufm_can_mailbox_accepted(&mb) + ufm_can_mailbox_refused(&mb);
+        const int slot = ufm_can_mailbox_put(&mb, &f);
+        ck_assert_uint_eq(ufm_can_mailbox_accepted(&mb) + ufm_can_mailbox_refused(&mb), before + 1);
+        kinds[slot < 0 ? 0 : 1]++;
+    }
+    ck_assert_uint_eq(ufm_can_mailbox_accepted(&mb), kinds[1]);
+    ck_assert_uint_eq(ufm_can_mailbox_refused(&mb), kinds[0]);
+    /* every kind occurred: the walk covered what it claims */
+    ck_assert(mb.bad_crc > 0 && mb.bad_dlc > 0 && mb.unknown_id > 0);
+    ck_assert(ufm_can_mailbox_resent(&mb) > 0 && ufm_can_mailbox_repeated(&mb) > 0 && ufm_can_mailbox_late(&mb) > 0);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("can_protocol");
@@ -259,6 +333,8 @@ int main(void)
     tcase_add_test(tc, test_malformed_refused);
     tcase_add_test(tc, test_rolling_counter);
     tcase_add_test(tc, test_mailbox_classifies);
+    tcase_add_test(tc, test_mailbox_resend);
+    tcase_add_test(tc, test_mailbox_accounts_every_frame);
     suite_add_tcase(su, tc);
     return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

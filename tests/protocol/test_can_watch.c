@@ -19,7 +19,7 @@ static void joints(ufm_can_mailbox_t *mb, uint8_t counter)
 START_TEST(test_quiet_stream_reports_nothing)
 {
     ufm_can_mailbox_t mb;
-    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS));
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
     ufm_can_watch_t w;
     ufm_can_watch_init(&w, 100);
     ufm_can_report_t r[UFM_WATCH_COUNT];
@@ -34,7 +34,7 @@ END_TEST
 START_TEST(test_batched_not_lost)
 {
     ufm_can_mailbox_t mb;
-    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS));
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
     ufm_can_watch_t w;
     ufm_can_watch_init(&w, 100);
     ufm_can_report_t r[UFM_WATCH_COUNT];
@@ -74,7 +74,7 @@ END_TEST
 START_TEST(test_lost_found_late)
 {
     ufm_can_mailbox_t mb;
-    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS));
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
     ufm_can_watch_t w;
     ufm_can_watch_init(&w, 0);
     ufm_can_report_t r[UFM_WATCH_COUNT];

@@ -2,3 +2,8 @@ add_executable(bench_lcm_codec bench_lcm_codec.c)
 ufm_target_defaults(bench_lcm_codec)
 target_link_libraries(bench_lcm_codec PRIVATE ufm_lcmtypes)
 ufm_add_bench(bench_lcm_codec)
+
+add_executable(bench_can_rx bench_can_rx.c)
+ufm_target_defaults(bench_can_rx)
+target_link_libraries(bench_can_rx PRIVATE ufm_protocol)
+ufm_add_bench(bench_can_rx)

@@ -279,11 +279,8 @@ typedef struct {
 static int start_node(vstack_t *s, int i, char *err, size_t len)
 {
     slot_t *sl = &s->slot[i];
-    static const uint32_t ctl_ids[] = {UFM_CAN_ID_JOINT_ANGLES, UFM_CAN_ID_STRAIN, UFM_CAN_ID_CARRIER_POSE,
-                                       UFM_CAN_ID_CARRIER_RATE, UFM_CAN_ID_PLANT_STATUS};
-    static const uint32_t plant_ids[] = {UFM_CAN_ID_TORQUE_CMD, UFM_CAN_ID_CTRL_STATUS};
-    if (ufm_can_bus_open_mem(s->wire, &sl->vc.base, "mem0", i == CTL ? ctl_ids : plant_ids,
-                             i == CTL ? 5 : 2, &sl->bus, err, len) != UFM_BUS_OK)
+    /* No id filter, as the processes: the mailbox counts every frame that is not the node's. */
+    if (ufm_can_bus_open_mem(s->wire, &sl->vc.base, "mem0", NULL, 0, &sl->bus, err, len) != UFM_BUS_OK)
         return -1;
     if (s->o->faults[i] && ufm_can_bus_wrap_fault(s->o->faults[i], &sl->vc.base, &sl->bus, err, len) != UFM_BUS_OK)
         return -1;
