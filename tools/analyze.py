@@ -31,8 +31,9 @@ def _types():
 
 
 def read_log(path) -> dict:
-    """All messages of the log, decoded, by channel, plus sequence gaps per channel. PATH may be a
-    list of logs (tools/vstack writes one per node and start): their messages are merged in the
+    """All messages of the log, decoded, by channel, plus sequence gaps per channel that the log
+    has ("gaps") and the channels it has not ("absent": a lockstep run publishes no loop timing,
+    for instance; no messages is not no gaps). PATH may be a list of logs (tools/vstack writes one per node and start): their messages are merged in the
     order of their header times, and each log's sequence numbers are checked on their own."""
     import lcm
 
@@ -64,7 +65,8 @@ def read_log(path) -> dict:
     if len(paths) > 1:
         for ch in decoders:
             out[ch].sort(key=lambda m: m.header.t_mono_ns)  # stable: a node's own order is kept
-    out["gaps"] = gaps
+    out["gaps"] = {ch: n for ch, n in gaps.items() if out[ch]}
+    out["absent"] = [ch for ch in decoders if not out[ch]]
     return out
 
 
@@ -214,16 +216,13 @@ def main() -> int:
     if not p.is_dir() and not p.is_file():
         print(f"analyze: no log file {a.log}", file=sys.stderr)
         return 2
-    if p.is_dir():
-        log = read_log(vstack_logs(p))
-        m = metrics(series(log), a.window_start, a.duration)
-        m["seq_gaps"] = log["gaps"]
-    elif a.log.endswith(".csv"):
+    if a.log.endswith(".csv"):
         m = metrics(series_csv(a.log), a.window_start, a.duration)
     else:
-        log = read_log(a.log)
+        log = read_log(vstack_logs(p) if p.is_dir() else a.log)
         m = metrics(series(log), a.window_start, a.duration)
         m["seq_gaps"] = log["gaps"]
+        m["channels_absent"] = log["absent"]
     text = json.dumps(m, indent=2)
     print(text)
     if a.json:

@@ -1,9 +1,14 @@
-"""Starts the plant, the controller and lcm-logger (and a CAN recorder) on one transport, waits for
-the run to end, stops everything cleanly and leaves all logs in one folder. Called by tools/run,
-which first moves into a private network namespace so that multicast stays on this machine.
+"""Starts the plant, the controller and lcm-logger (and a CAN recorder, and lcm-spy) on one
+transport, waits for the run to end, stops everything cleanly and leaves all logs in one folder.
+
+Where it runs: a loopback run moves into a private network namespace first (tools/netns-run), so
+that its multicast CAN and LCM cannot meet another run's. A SocketCAN run needs the host's
+interface (vcan0, can0), so it stays in the host's namespace; LCM's TTL 0 keeps its telemetry on
+this machine, where ./tools/spy sees it.
 
 Folder contents: config.ini (the configuration used), telemetry.lcmlog (lcm-logger), bus.log
-(candump log format), controller.log, plant.log, logger.log, metrics.json (tools/analyze.py).
+(candump log format), controller.log, plant.log, logger.log, spy.log (with --spy), metrics.json
+(tools/analyze.py), run.json (this summary).
 """
 import argparse
 import configparser
@@ -11,6 +16,7 @@ import datetime
 import json
 import os
 import pathlib
+import re
 import shutil
 import signal
 import subprocess
@@ -37,8 +43,26 @@ def parse_args(argv):
     ap.add_argument("--timeout", type=float, default=600.0, help="kill everything after this [s]")
     ap.add_argument("--controller-arg", action="append", default=[], help="extra controller flag")
     ap.add_argument("--plant-arg", action="append", default=[], help="extra plant flag")
+    ap.add_argument("--spy", action="store_true",
+                    help="open lcm-spy on the run's telemetry (headless under xvfb-run without a DISPLAY)")
+    ap.add_argument("--lcm-url", help=f"LCM URL of the telemetry (default: $LCM_DEFAULT_URL, else {LCM_URL})")
     ap.add_argument("--quiet", action="store_true")
     return ap.parse_args(argv)
+
+
+def private_namespace_wanted(a) -> bool:
+    """Loopback runs go into a namespace of their own; SocketCAN runs need the host's interface."""
+    return a.can.startswith("loopback") and os.environ.get("UFM_IN_NETNS") != "1"
+
+
+def spy_command(url: str) -> list:
+    """tools/spy on url: on the display if there is one, else on a virtual one (xvfb-run)."""
+    cmd = [str(ROOT / "tools" / "spy"), f"--lcm-url={url}"]
+    if os.environ.get("DISPLAY"):
+        return cmd
+    if not shutil.which("xvfb-run"):
+        raise SystemExit("run: --spy needs a display (DISPLAY) or xvfb-run (tools/bootstrap installs it)")
+    return ["xvfb-run", "-a", *cmd]
 
 
 def logger_command(build: pathlib.Path, url: str, path: pathlib.Path) -> list:
@@ -69,12 +93,50 @@ def stop(proc, sig=signal.SIGINT, wait=30.0):
         proc.wait()
 
 
+def wait_for_spy(spy, log_path: pathlib.Path, limit_s: float = 60.0):
+    """Until lcm-spy has loaded its types and joined the group (java starts in seconds), so that
+    it sees the run from its first message."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < limit_s and spy.poll() is None:
+        if "LCM types" in log_path.read_text(errors="replace"):
+            time.sleep(0.5)  # the subscription follows the type scan
+            return
+        time.sleep(0.1)
+    print(f"run: lcm-spy not ready after {time.monotonic() - t0:.0f} s ({'exited' if spy.poll() is not None else 'still starting'}):"
+          f" {log_path.read_text(errors='replace').strip()[-300:]}", file=sys.stderr)
+
+
+def end_spy(spy, log_path: pathlib.Path) -> dict:
+    """lcm-spy after the run: on a display the user closes it; headless it is stopped. Returns
+    whether it lived through the run and how many of our LCM types it loaded."""
+    alive = spy.poll() is None
+    if alive and os.environ.get("DISPLAY"):
+        print("run: finished; lcm-spy stays open with the last values: close it to end", file=sys.stderr)
+        try:
+            spy.wait()
+        except KeyboardInterrupt:
+            pass
+    if spy.poll() is None:
+        try:
+            os.killpg(spy.pid, signal.SIGTERM)
+            spy.wait(10)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            os.killpg(spy.pid, signal.SIGKILL)
+            spy.wait()
+    found = re.search(r"Found (\d+) LCM types", log_path.read_text(errors="replace"))
+    return {"alive_through_run": alive, "lcm_types": int(found.group(1)) if found else 0}
+
+
 def _interrupted(signum, frame):
     raise KeyboardInterrupt  # SIGTERM ends a run as Ctrl-C does (a script's background job ignores SIGINT)
 
 
 def main(argv=None) -> int:
-    a = parse_args(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
+    a = parse_args(argv)
+    if private_namespace_wanted(a):
+        netns = str(ROOT / "tools" / "netns-run")
+        os.execv(netns, [netns, sys.executable, str(pathlib.Path(__file__).resolve()), *argv])
     signal.signal(signal.SIGTERM, _interrupted)
     build = pathlib.Path(a.build_dir).resolve()
     ctl_bin = build / "controller" / "app" / "ufm_controller"
@@ -90,7 +152,7 @@ def main(argv=None) -> int:
     out = pathlib.Path(a.out or ROOT / "out" / f"run-{datetime.datetime.now():%Y%m%d-%H%M%S}").resolve()
     out.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(a.config, out / "config.ini")
-    env = dict(os.environ, LCM_DEFAULT_URL=os.environ.get("LCM_DEFAULT_URL", LCM_URL))
+    env = dict(os.environ, LCM_DEFAULT_URL=a.lcm_url or os.environ.get("LCM_DEFAULT_URL", LCM_URL))
     env["PYTHONPATH"] = str(build / "lcmtypes" / "python")
     common = ["--config", str(out / "config.ini"), "--can", a.can]
     if a.lockstep:
@@ -127,6 +189,18 @@ def main(argv=None) -> int:
     if not a.no_record:
         start("recorder", [str(rec_bin), "--can", a.can, "--out", str(out / "bus.log"),
                            "--iface-name", a.can.split(":")[1] if a.can.startswith("socketcan:") else "vcan0"])
+    spy = None
+    if a.spy:
+        # Its own process group: xvfb-run's Xvfb and java end together with it.
+        spy_log = open(out / "spy.log", "w")
+        files.append(spy_log)
+        spy = subprocess.Popen(spy_command(env["LCM_DEFAULT_URL"]), stdout=spy_log, stderr=subprocess.STDOUT,
+                               env=env, cwd=out, start_new_session=True)
+        wait_for_spy(spy, out / "spy.log")
+    if not a.quiet:
+        where = (f"in a private network namespace: see it live with `nsenter -t {os.getpid()} -n ./tools/spy` "
+                 "(root), or run with --spy" if os.environ.get("UFM_IN_NETNS") == "1" else "in the host's network namespace")
+        print(f"run: telemetry on {env['LCM_DEFAULT_URL']}, {where}", file=sys.stderr)
     time.sleep(0.5)  # subscribers first, so the run's first messages are recorded
     if procs["logger"].poll() is not None:
         for f in files:
@@ -186,10 +260,13 @@ def main(argv=None) -> int:
         size = now
     stop(procs.get("recorder"))
     stop(procs["logger"])
+    spy_summary = end_spy(spy, out / "spy.log") if spy else None
     for f in files:
         f.close()
     summary = {"wall_s": round(wall, 3), "rc_plant": rc_plant, "rc_controller": rc_ctl, "can": a.can,
-               "lockstep": a.lockstep, "out": str(out)}
+               "lockstep": a.lockstep, "lcm_url": env["LCM_DEFAULT_URL"], "out": str(out)}
+    if spy_summary:
+        summary["spy"] = spy_summary
     metrics_rc = subprocess.run([sys.executable, str(ROOT / "tools" / "analyze.py"), str(out / "telemetry.lcmlog"),
                                  "--json", str(out / "metrics.json")], env=env, capture_output=True, text=True)
     if metrics_rc.returncode == 0:

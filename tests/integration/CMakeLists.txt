@@ -6,3 +6,11 @@ ufm_command_test(NAME integration_lockstep_loopback
   LABELS integration NETNS TIMEOUT 600)
 set_tests_properties(integration_lockstep_loopback PROPERTIES RUN_SERIAL TRUE
   ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+
+# `tools/run --spy`: lcm-spy under xvfb-run in the run's namespace, on its URL (one short run).
+ufm_command_test(NAME integration_spy
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_spy.py ${CMAKE_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/spy
+  LABELS integration NETNS TIMEOUT 600)
+set_tests_properties(integration_spy PROPERTIES RUN_SERIAL TRUE
+  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
