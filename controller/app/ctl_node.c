@@ -430,8 +430,9 @@ ufm_node_status_t ufm_ctl_node_cycle(ufm_ctl_node_t *p, volatile sig_atomic_t *s
 void ufm_ctl_node_finish(ufm_ctl_node_t *p, int by_signal)
 {
     const double zero[2] = {0.0, 0.0};
-    /* A new counter, so that the plant takes it as the command it is and not as a repeat. */
-    send_torque(p, zero, UFM_TORQUE_MODE_SAFE,
+    /* END: brakes on, and the silence after it is no fault. A new counter, so that the plant
+     * takes it as the command it is and not as a repeat. */
+    send_torque(p, zero, UFM_TORQUE_MODE_END,
                 p->opt.lockstep ? (uint8_t)(p->mb.counter[UFM_MSG_JOINTS] + 1) : p->tx_counter++);
     p->watch.min_interval_ns = 0; /* the last counts, whatever the time since the previous ones */
     report_faults(p);

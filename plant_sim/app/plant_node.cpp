@@ -213,15 +213,19 @@ void publish_bus(Plant *p, int64_t t_mono)
 }
 
 // Brakes follow the command's mode; a missing command is handled by the callers' watchdogs.
+// The controller's END (its run is over) is no fault: said at INFO.
 void apply_mode(Plant *p)
 {
     const int want = p->mb.torque.mode != UFM_TORQUE_MODE_RUN;
-    if (want != p->brakes) {
-        p->brakes = want;
-        event(p, want ? UFM_EVENT_T_SEV_WARN : UFM_EVENT_T_SEV_INFO,
-              want ? UFM_EVENT_T_EV_SAFE_ENTERED : UFM_EVENT_T_EV_SAFE_LEFT,
-              want ? "controller asks for the safe state: brakes on" : "controller running: brakes off");
-    }
+    if (want == p->brakes)
+        return;
+    p->brakes = want;
+    if (!want)
+        event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_LEFT, "controller running: brakes off");
+    else if (p->mb.torque.mode == UFM_TORQUE_MODE_END)
+        event(p, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_SAFE_ENTERED, "controller ended its run: brakes on");
+    else
+        event(p, UFM_EVENT_T_SEV_WARN, UFM_EVENT_T_EV_SAFE_ENTERED, "controller asks for the safe state: brakes on");
 }
 
 int advance(Plant *p, double dt)
@@ -318,12 +322,12 @@ int catch_up(Plant *p, const ufm_cycle_info_t &ci)
 }
 
 // The command watchdog: no torque command within torque_timeout puts the brakes on; commands
-// back, the brakes follow their mode again.
+// back, the brakes follow their mode again. After the controller's END silence is expected.
 void command_watchdog(Plant *p)
 {
     const int64_t timeout = std::llround(p->proc.torque_timeout * 1e9);
     const int64_t age = p->seen_ns[UFM_MSG_TORQUE] ? ufm_clock_now(p->clock) - p->seen_ns[UFM_MSG_TORQUE] : INT64_MAX;
-    if (age <= timeout) {
+    if (age <= timeout || (p->seen_ns[UFM_MSG_TORQUE] && p->mb.torque.mode == UFM_TORQUE_MODE_END)) {
         p->watchdog = 0;
         apply_mode(p);
         return;

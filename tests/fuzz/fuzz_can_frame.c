@@ -97,7 +97,7 @@ static ufm_can_status_t decode_all(const ufm_can_frame_t *f, msg_t *out)
             if (st == UFM_CAN_OK) {
                 REQUIRE(in(m.torque.tau[0], UFM_CAN_TORQUE_CMD_TAU1_MIN, UFM_CAN_TORQUE_CMD_TAU1_MAX));
                 REQUIRE(in(m.torque.tau[1], UFM_CAN_TORQUE_CMD_TAU2_MIN, UFM_CAN_TORQUE_CMD_TAU2_MAX));
-                REQUIRE(m.torque.mode <= UFM_TORQUE_MODE_HOLD);
+                REQUIRE(m.torque.mode <= UFM_TORQUE_MODE_END);
                 check_roundtrip(f, k, ufm_can_encode_torque(&m.torque, c, &g), &g);
             }
             break;

@@ -125,7 +125,7 @@ START_TEST(test_out_of_range_clamped_not_wrapped)
     ufm_msg_torque_t m = {{0, 0}, 9}; /* no such mode: clamped to the last valid one */
     ck_assert_int_eq(ufm_can_encode_torque(&m, 0, &f), UFM_CAN_CLAMPED);
     ck_assert_int_eq(ufm_can_decode_torque(&f, &to, &c), UFM_CAN_OK);
-    ck_assert_uint_eq(to.mode, 2);
+    ck_assert_uint_eq(to.mode, UFM_TORQUE_MODE_END);
 }
 END_TEST
 

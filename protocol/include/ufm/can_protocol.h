@@ -32,7 +32,14 @@ typedef struct {
     int64_t t_ns;     /**< receive (or send) timestamp, CLOCK_REALTIME [ns]; 0 if unknown */
 } ufm_can_frame_t;
 
-typedef enum { UFM_TORQUE_MODE_SAFE = 0, UFM_TORQUE_MODE_RUN = 1, UFM_TORQUE_MODE_HOLD = 2 } ufm_torque_mode_t;
+/** TorqueCmd mode; END: the controller's last command of a run (brakes on, and silence after it
+ *  is no fault). */
+typedef enum {
+    UFM_TORQUE_MODE_SAFE = 0,
+    UFM_TORQUE_MODE_RUN = 1,
+    UFM_TORQUE_MODE_HOLD = 2,
+    UFM_TORQUE_MODE_END = 3
+} ufm_torque_mode_t;
 typedef enum { UFM_NODE_INIT = 0, UFM_NODE_RUN = 1, UFM_NODE_SAFE = 2, UFM_NODE_FAULT = 3 } ufm_node_state_t;
 
 typedef struct { double tau[2]; uint8_t mode; } ufm_msg_torque_t;        /**< [N m] */
