@@ -1,6 +1,7 @@
 /* The fast-subsystem law and its HOSM observer (eqs. 33, 50, 52, 54, corrected as in SPEC): the
  * flexible coordinates measured from the gauges against the quasi-steady deflection xi_bar the
- * slow torque implies. */
+ * slow torque implies. Two forms of the law: damping of that deviation (the composite control of
+ * the singular perturbation approach, Siciliano and Book 1988), and the paper's eq. (54). */
 #include <math.h>
 
 #include "step.h"
@@ -52,6 +53,29 @@ static ufm_ctl_status_t modal_torque(const ufm_ctl_params_t *p, const ufm_slow_t
     return UFM_CTL_OK;
 }
 
+/* The modal command v in fast time (zeta units), which N_qth tau_f realises.
+ * Damping: v = -Kp zeta1 - Kd zeta2_hat. The boundary layer zeta1'' = -N_qq K~ zeta1 + v keeps the
+ * beam's own stiffness and gains the damping Kd (zeta_add = Kd / 2 omega_eps per mode): no
+ * torque is spent against the stiffness, and zeta2_hat needs no sign. s_f holds zeta2_hat.
+ * Paper, eq. (54) corrected (SPEC): v = N_qq K~ zeta1 - C3 zeta2_hat - C4 sgn(s_f), which cancels
+ * the stiffness and slides on s_f = zeta2_hat + C3 zeta1 (eq. 50, e_f = zeta1). */
+static void modal_command(const ufm_ctl_fast_params_t *f, const ufm_ctl_state_t *n, ufm_step_t *w, double v[2])
+{
+    if (f->form == UFM_FAST_DAMPING) {
+        for (int i = 0; i < 2; ++i) {
+            w->sf[i] = n->fobs[i].z1;
+            v[i] = -f->Kp[i] * w->zeta1[i] - f->Kd[i] * n->fobs[i].z1;
+        }
+        return;
+    }
+    double nkz[2];
+    ufm_mul2(w->NK, w->zeta1, nkz);
+    for (int i = 0; i < 2; ++i) {
+        w->sf[i] = n->fobs[i].z1 + f->C3[i] * w->zeta1[i];
+        v[i] = nkz[i] - f->C3[i] * n->fobs[i].z1 - f->C4[i] * ufm_sgn(w->sf[i]);
+    }
+}
+
 ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
                                ufm_step_t *w)
 {
@@ -71,13 +95,8 @@ ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, co
             n->fobs[i].z1 = 0.0;
             n->fobs[i].z2 = 0.0;
         }
-    /* eq. (54) corrected (SPEC): v = N_qq K~ zeta1 - C3 zeta2_hat - C4 sgn(s_f) */
-    double nkz[2], v[2];
-    ufm_mul2(w->NK, w->zeta1, nkz);
-    for (int i = 0; i < 2; ++i) {
-        w->sf[i] = n->fobs[i].z1 + p->fast.C3[i] * w->zeta1[i]; /* eq. (50), e_f = zeta1 */
-        v[i] = nkz[i] - p->fast.C3[i] * n->fobs[i].z1 - p->fast.C4[i] * ufm_sgn(w->sf[i]);
-    }
+    double v[2];
+    modal_command(&p->fast, n, w, v);
     const ufm_ctl_status_t st = modal_torque(p, w->st, v, w->tau_f);
     if (st != UFM_CTL_OK)
         return st;

@@ -68,7 +68,10 @@ static const key_t_ k_keys[] = {
     {"obs.x3_max", P(obs.x3_max), K_D1},
     {"obs.e_from_x1_hat", P(obs.e_from_x1_hat), K_INT},
     {"fast.enabled", P(fast.enabled), K_INT},
+    {"fast.form", P(fast.form), K_INT},
     {"fast.n_modes", P(fast.n_modes), K_INT},
+    {"fast.Kd", P(fast.Kd), K_D2},
+    {"fast.Kp", P(fast.Kp), K_D2},
     {"fast.C3", P(fast.C3), K_D2},
     {"fast.C4", P(fast.C4), K_D2},
     {"fast.L", P(fast.L), K_D1},
@@ -206,6 +209,17 @@ static int chk_pos2(sink_t *k, const char *name, const double v[2])
     return 0;
 }
 
+static int chk_nonneg2(sink_t *k, const char *name, const double v[2])
+{
+    for (int i = 0; i < 2; ++i) {
+        if (isnan(v[i]))
+            return fail(k, "controller parameter %s[%d] is not set", name, i);
+        if (!isfinite(v[i]) || !(v[i] >= 0.0))
+            return fail(k, "controller parameter %s[%d] = %g must be finite and >= 0", name, i, v[i]);
+    }
+    return 0;
+}
+
 static int chk_int(sink_t *k, const char *name, int v, int lo, int hi)
 {
     if (v == -1 && lo > -1)
@@ -332,16 +346,29 @@ static int check_observers(sink_t *k, const ufm_ctl_params_t *p)
     CHK(chk_open(k, "obs.x2_max", p->obs.x2_max, 0.0, inf));
     CHK(chk_open(k, "obs.x3_max", p->obs.x3_max, 0.0, inf));
     CHK(chk_int(k, "obs.e_from_x1_hat", p->obs.e_from_x1_hat, 0, 1));
-    CHK(chk_int(k, "fast.enabled", p->fast.enabled, 0, 1));
-    if (p->fast.enabled) {
-        CHK(chk_int(k, "fast.n_modes", p->fast.n_modes, 1, 2));
-        CHK(chk_pos2(k, "fast.C3", p->fast.C3));
-        CHK(chk_pos2(k, "fast.C4", p->fast.C4));
-        CHK(chk_open(k, "fast.L", p->fast.L, 0.0, inf));
-        CHK(chk_open(k, "fast.zeta2_max", p->fast.zeta2_max, 0.0, inf));
-        CHK(chk_open(k, "fast.zeta3_max", p->fast.zeta3_max, 0.0, inf));
-        CHK(chk_open(k, "fast.tau_max", p->fast.tau_max, 0.0, inf));
+    return 0;
+}
+
+/* The fast law's keys, those of its form only (the other form's may be absent). */
+static int check_fast(sink_t *k, const ufm_ctl_fast_params_t *f)
+{
+    const double inf = INFINITY;
+    CHK(chk_int(k, "fast.enabled", f->enabled, 0, 1));
+    if (!f->enabled)
+        return 0;
+    CHK(chk_int(k, "fast.form", f->form, UFM_FAST_DAMPING, UFM_FAST_PAPER));
+    CHK(chk_int(k, "fast.n_modes", f->n_modes, 1, 2));
+    if (f->form == UFM_FAST_DAMPING) {
+        CHK(chk_pos2(k, "fast.Kd", f->Kd));
+        CHK(chk_nonneg2(k, "fast.Kp", f->Kp));
+    } else {
+        CHK(chk_pos2(k, "fast.C3", f->C3));
+        CHK(chk_pos2(k, "fast.C4", f->C4));
     }
+    CHK(chk_open(k, "fast.L", f->L, 0.0, inf));
+    CHK(chk_open(k, "fast.zeta2_max", f->zeta2_max, 0.0, inf));
+    CHK(chk_open(k, "fast.zeta3_max", f->zeta3_max, 0.0, inf));
+    CHK(chk_open(k, "fast.tau_max", f->tau_max, 0.0, inf));
     return 0;
 }
 #undef CHK
@@ -354,7 +381,8 @@ ufm_ctl_status_t ufm_ctl_params_validate(const ufm_ctl_params_t *p, char *msg, s
     if (!p)
         return fail(&k, "controller parameters: NULL"), UFM_CTL_E_NULL;
     if (check_top(&k, p) || check_ref(&k, &p->ref) || check_law(&k, p) ||
-        (p->law != UFM_CTL_NFSMC && check_sta(&k, &p->sta)) || check_observers(&k, p))
+        (p->law != UFM_CTL_NFSMC && check_sta(&k, &p->sta)) || check_observers(&k, p) ||
+        check_fast(&k, &p->fast))
         return UFM_CTL_E_PARAMS;
     return UFM_CTL_OK;
 }

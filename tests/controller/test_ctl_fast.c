@@ -109,14 +109,38 @@ typedef struct {
     int status;
 } fast_run_t;
 
+static fast_run_t run_params(const ufm_ctl_params_t *pp);
+
+/* The paper's form (eq. 54) with switching gain C4 and observer bound L. */
 static fast_run_t run_L(int enabled, int n_modes, double C4, double L)
 {
     ufm_ctl_params_t p;
     fx_params(&p, UFM_CTL_ANFSMC);
     p.fast.enabled = enabled;
+    p.fast.form = UFM_FAST_PAPER;
     p.fast.n_modes = n_modes;
     p.fast.C4[0] = p.fast.C4[1] = C4;
     p.fast.L = L;
+    return run_params(&p);
+}
+
+/* The damping form with gain Kd on mode 1 (and mode 2 with n_modes = 2). */
+static fast_run_t run_damping(int n_modes, double Kd)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    p.fast.enabled = 1;
+    p.fast.form = UFM_FAST_DAMPING;
+    p.fast.n_modes = n_modes;
+    p.fast.Kd[0] = p.fast.Kd[1] = Kd;
+    return run_params(&p);
+}
+
+static fast_run_t run_params(const ufm_ctl_params_t *pp)
+{
+    ufm_ctl_params_t p = *pp;
+    const int enabled = p.fast.enabled, n_modes = p.fast.n_modes;
+    const double C4 = p.fast.C4[0];
     char msg[256];
     ck_assert_msg(ufm_ctl_params_validate(&p, msg, sizeof msg) == UFM_CTL_OK, "%s", msg);
     ufm_ctl_state_t x;
@@ -230,6 +254,29 @@ START_TEST(test_fast_damps_mode1)
 }
 END_TEST
 
+START_TEST(test_damping_form_damps_mode1)
+{
+    const fast_run_t off = run(0, 1, 0.05);
+    const double Kds[] = {0.05, 0.1, 0.2, 0.4, 0.8};
+    fast_run_t r[5];
+    for (int i = 0; i < 5; ++i) {
+        r[i] = run_damping(1, Kds[i]);
+        printf("fast subsystem, damping form, mode 1, Kd = %.2f: RMS q1 %.3e m (%.2fx slow only), max |theta "
+               "err| on [1.5, 2] s %.2e rad, peak tau %.0f N m, RMS zeta2_hat error %.3f of %.3f, status %d\n",
+               Kds[i], r[i].q1_rms, r[i].q1_rms / off.q1_rms, r[i].th_max_late, r[i].tau_peak, r[i].z2_err_rms,
+               r[i].z2_rms, r[i].status);
+    }
+    const fast_run_t both = run_damping(2, 0.2);
+    printf("fast subsystem, damping form, both modes, Kd = 0.2: RMS q1 %.3e m (%.2fx), status %d\n", both.q1_rms,
+           both.q1_rms / off.q1_rms, both.status);
+    fflush(stdout);
+    ck_assert_int_eq(r[2].status, 0);
+    ck_assert_double_lt(r[2].q1_rms, 0.25 * off.q1_rms);
+    ck_assert_double_lt(r[2].th_max_late, 5e-3);
+    ck_assert_double_lt(r[2].tau_peak, 200.0);
+}
+END_TEST
+
 START_TEST(test_xi_bar_static)
 {
     /* eq. (33) against the static deflection of the full model under a torque: K_q q = -(M^-1
@@ -267,6 +314,7 @@ static Suite *suite(void)
     TCase *tc = tcase_create("fast");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, test_fast_damps_mode1);
+    tcase_add_test(tc, test_damping_form_damps_mode1);
     tcase_add_test(tc, test_xi_bar_static);
     suite_add_tcase(s, tc);
     return s;

@@ -68,12 +68,21 @@ typedef struct {
     int e_from_x1_hat; /**< 1: e = x1_hat - x1d (filtered); 0: e = measured theta - x1d (paper) */
 } ufm_ctl_obs_params_t;
 
+/** Forms of the fast law (ufm_ctl_fast_params_t.form). */
+typedef enum {
+    UFM_FAST_DAMPING = 0, /**< v = -Kp zeta1 - Kd zeta2_hat: damping of the boundary layer */
+    UFM_FAST_PAPER = 1    /**< eq. (54): v = N_qq K~ zeta1 - C3 zeta2_hat - C4 sgn(s_f) */
+} ufm_fast_form_t;
+
 /** Fast subsystem, eqs. (33), (50)-(54). */
 typedef struct {
     int enabled;   /**< 0: tau_fast = 0 (slow law only) */
+    int form;      /**< ufm_fast_form_t */
     int n_modes;   /**< 1: act on mode 1 only (minimum-norm torque), 2: both modes */
-    double C3[2];  /**< surface gain, fast time [1/t_eps] */
-    double C4[2];  /**< switching gain [1/t_eps^2 in zeta units] */
+    double Kd[2];  /**< damping form: gain on zeta2_hat [1/t_eps]; zeta_add = Kd / (2 omega_eps) */
+    double Kp[2];  /**< damping form: gain on zeta1, added stiffness [1/t_eps^2] */
+    double C3[2];  /**< paper form: surface gain, fast time [1/t_eps] */
+    double C4[2];  /**< paper form: switching gain [1/t_eps^2 in zeta units] */
     double L;      /**< fast observer disturbance-rate bound [zeta units / t_eps^3] */
     double zeta2_max; /**< clamp of zeta2_hat */
     double zeta3_max; /**< clamp of zeta3_hat */
