@@ -7,10 +7,18 @@
 #include "step.h"
 #include "ufm/ctl/numeric.h"
 
+/* What the fast observer tracks, less zeta1: the damping form observes the beam itself,
+ * q / eps^2 = zeta1 + xi_bar, whose rate is the beam's (xi_bar follows the slow torque step by
+ * step and would swamp it); the paper's form observes zeta1 (eq. 52). */
+static double observed_base(const ufm_ctl_fast_params_t *f, const ufm_step_t *w, int i)
+{
+    return f->form == UFM_FAST_DAMPING ? w->xi_bar[i] : 0.0;
+}
+
 /* eq. (33): xi_bar = -K~^-1 [N_qq^-1 N_qth (C_r - tau_slow - F_th) + C_f - F_q]; eq. (34):
  * zeta1 = q / eps^2 - xi_bar (a held sample: the observer's prediction, newer than it). */
-static void boundary_layer(const ufm_ctl_state_t *n, const ufm_ctl_input_t *in, const double Nqq_inv[2][2],
-                           ufm_step_t *w)
+static void boundary_layer(const ufm_ctl_fast_params_t *f, const ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
+                           const double Nqq_inv[2][2], ufm_step_t *w)
 {
     const ufm_slow_terms_t *st = w->st;
     const double eps2 = st->eps * st->eps;
@@ -27,7 +35,7 @@ static void boundary_layer(const ufm_ctl_state_t *n, const ufm_ctl_input_t *in, 
     }
     if (in->q_stale && n->primed)
         for (int i = 0; i < 2; ++i)
-            w->zeta1[i] = n->fobs[i].z0;
+            w->zeta1[i] = n->fobs[i].z0 - observed_base(f, w, i);
 }
 
 /* The torque that realises the modal command v: both modes through N_qth^-1, or mode 1 alone
@@ -88,10 +96,10 @@ ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, co
     double Nqq_inv[2][2];
     if (ufm_inv2(w->st->N_qq, Nqq_inv, p->det_tol) != 0)
         return UFM_CTL_E_SINGULAR;
-    boundary_layer(n, in, Nqq_inv, w);
+    boundary_layer(&p->fast, n, in, Nqq_inv, w);
     if (!n->primed)
         for (int i = 0; i < 2; ++i) {
-            n->fobs[i].z0 = w->zeta1[i];
+            n->fobs[i].z0 = w->zeta1[i] + observed_base(&p->fast, w, i);
             n->fobs[i].z1 = 0.0;
             n->fobs[i].z2 = 0.0;
         }
@@ -131,6 +139,6 @@ void ufm_step_fast_observe(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const 
         if (in->q_stale && n->primed)
             ufm_hosm_predict(&limf, &n->fobs[i], dtf, -nkz[i] + nt[i]);
         else
-            ufm_hosm_step(&gf, &limf, &n->fobs[i], dtf, w->zeta1[i], -nkz[i] + nt[i]);
+            ufm_hosm_step(&gf, &limf, &n->fobs[i], dtf, w->zeta1[i] + observed_base(&p->fast, w, i), -nkz[i] + nt[i]);
     }
 }
