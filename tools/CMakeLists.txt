@@ -15,6 +15,11 @@ add_executable(closedloop src/closedloop.cpp)
 ufm_target_defaults(closedloop)
 target_link_libraries(closedloop PRIVATE ufm_ctl_config ufm_plant)
 
+# The controller's model terms at a pose and the boundary layer's modes (docs/fast-subsystem.md).
+add_executable(slow_terms src/slow_terms.c)
+ufm_target_defaults(slow_terms)
+target_link_libraries(slow_terms PRIVATE ufm_model ufm_common)
+
 # Both nodes on virtual clocks and an in-memory bus: the deadline and fault policy, exactly.
 add_executable(vstack src/vstack.c)
 ufm_target_defaults(vstack)
