@@ -3,8 +3,8 @@ tools/closedloop. The modal coordinates q/eps^2 are taken to the eigenvector coo
 eta = V^-1 q/eps^2 of N_qq K~ (from build/tools/slow_terms at the scenario's initial pose), and
 eta_1 is observed by a linear observer of the exactly discretised oscillator
 eta'' = -lambda_1 (eta - (V^-1 xi_bar)_1) + d, d constant, with its three poles at r, 0.97 r and
-0.94 r. Printed: the RMS error of its rate estimate against the truth's (central differences of
-the CSV's q columns) over t >= 0.3 s, for each r. docs/fast-subsystem.md has the figures.
+0.94 r. Printed: the RMS error of its rate estimate against the truth's (the CSV's dq columns)
+over t >= 0.3 s, for each r. docs/fast-subsystem.md has the figures.
 
     python tools/fast_observer.py RUN.csv [--config config/ufm.ini] [--poles 0.3,0.5,0.7]
 """
@@ -50,7 +50,9 @@ def main() -> int:
     eta_meas = (Vi @ np.stack([d["q1_meas"], d["q2_meas"]]) / eps**2)[0]
     eta_true = (Vi @ np.stack([d["q1"], d["q2"]]) / eps**2)[0]
     eta_bar = (Vi @ np.stack([d["xibar1"], d["xibar2"]]))[0]
-    rate_true = np.gradient(eta_true, dt) * eps  # fast time
+    # fast time: eta' = eps d/dt (V^-1 q / eps^2); the truth's modal rates where the CSV has them
+    rate_true = ((Vi @ np.stack([d["dq1"], d["dq2"]]))[0] / eps if "dq1" in d.dtype.names
+                 else np.gradient(eta_true, dt) * eps)
     l1 = lam[0]
     om, h = np.sqrt(l1), dt / eps
     c, s = np.cos(om * h), np.sin(om * h)
