@@ -32,6 +32,10 @@ ufm_cfg_status_t ufm_scenario_load(const char *path, ufm_scenario_t *s, char *er
         {"disturbance", "y_freq", UFM_CFG_DOUBLE, &c->dist_freq[1], 0.0, 1e3},
         {"disturbance", "alpha_amp", UFM_CFG_DOUBLE, &c->dist_amp[2], 0.0, 3.2},
         {"disturbance", "alpha_freq", UFM_CFG_DOUBLE, &c->dist_freq[2], 0.0, 1e3},
+        {"disturbance", "impulse_t", UFM_CFG_DOUBLE, &s->impulse.t, -1.0, 1e6},
+        {"disturbance", "impulse_Ns", UFM_CFG_DOUBLE, &s->impulse.J, 0.0, 1e4},
+        {"disturbance", "impulse_angle", UFM_CFG_DOUBLE, &s->impulse.angle, -10.0, 10.0},
+        {"disturbance", "impulse_width", UFM_CFG_DOUBLE, &s->impulse.width, 1e-6, 1.0},
     };
     memset(s, 0, sizeof *s);
     ufm_cfg_status_t st = ufm_cfg_load(path, keys, sizeof keys / sizeof *keys, err, err_len);

@@ -157,18 +157,44 @@ static ufm_model_status_t solve_locked(const double A[UFM_NDOF][UFM_NDOF], const
     return ufm_spd_solve(UFM_NDOF, (const double (*)[UFM_NDOF])Al, bl, a);
 }
 
+/* J_tip^T f: the tip's inertial velocity is affine in the generalized velocities, so column i of
+ * J_tip is the tip velocity for v = e_i less that for v = 0 (the carrier's part). */
+static void tip_force(const ufm_amm_model_t *md, const double x[UFM_NDOF], const ufm_carrier_t *c,
+                      const double f[2], double Q[UFM_NDOF])
+{
+    memset(Q, 0, UFM_NDOF * sizeof *Q);
+    if (f[0] == 0.0 && f[1] == 0.0) return;
+    double v[UFM_NDOF] = {0}, p[2], pt[2], ptd[2], v0[2], vi[2];
+    ufm_gen_tip(&md->k, x, v, c, 0.0, p, v0, pt, ptd);
+    for (int i = 0; i < UFM_NDOF; ++i) {
+        v[i] = 1.0;
+        ufm_gen_tip(&md->k, x, v, c, 0.0, p, vi, pt, ptd);
+        v[i] = 0.0;
+        Q[i] = (vi[0] - v0[0]) * f[0] + (vi[1] - v0[1]) * f[1];
+    }
+}
+
+void ufm_amm_tip_force(const ufm_amm_model_t *md, const ufm_amm_state_t *s, const ufm_carrier_t *c,
+                       const double f[2], double Q[UFM_NDOF])
+{
+    double x[UFM_NDOF], v[UFM_NDOF];
+    pack(s, x, v);
+    tip_force(md, x, c, f, Q);
+}
+
 ufm_model_status_t ufm_amm_accel(const ufm_amm_model_t *md, const ufm_amm_state_t *s,
                                  const ufm_amm_input_t *u, const ufm_carrier_t *c,
                                  double a[UFM_NDOF], double reaction[2])
 {
     if (!md || !s || !u || !c || !a) return UFM_MODEL_EINVAL;
-    double x[UFM_NDOF], v[UFM_NDOF], f[UFM_NDOF];
+    double x[UFM_NDOF], v[UFM_NDOF], f[UFM_NDOF], q_tip[UFM_NDOF];
     pack(s, x, v);
     ufm_amm_terms_t tm;
     ufm_model_status_t st = ufm_amm_eval(md, x, v, c, &tm);
     if (st != UFM_MODEL_OK) return st;
+    tip_force(md, x, c, u->f_tip, q_tip);
     for (int i = 0; i < UFM_NDOF; ++i)
-        f[i] = (i < 2 ? u->tau[i] : 0.0) + tm.hydro.Q[i] - tm.h[i] - tm.Dv[i];
+        f[i] = (i < 2 ? u->tau[i] : 0.0) + q_tip[i] + tm.hydro.Q[i] - tm.h[i] - tm.Dv[i];
     st = solve_locked((const double (*)[UFM_NDOF])tm.M_tot, f, u->lock, a);
     if (st != UFM_MODEL_OK) return st;
     if (reaction) {
@@ -210,13 +236,13 @@ static ufm_model_status_t eval_terms(const ufm_amm_model_t *md, const double x[U
  * linear oscillator this is the trapezoidal rule, which conserves its energy exactly. */
 static ufm_model_status_t stage(const ufm_amm_model_t *md, const ufm_amm_terms_t *tm,
                                 const double x0[UFM_NDOF], const double v0[UFM_NDOF],
-                                const double xe[UFM_NDOF], const ufm_amm_input_t *u, double dt,
-                                double dv[UFM_NDOF])
+                                const double xe[UFM_NDOF], const ufm_amm_input_t *u,
+                                const double q_tip[UFM_NDOF], double dt, double dv[UFM_NDOF])
 {
     const double (*K)[UFM_N_MODES] = md->k.K;
     double A[UFM_NDOF][UFM_NDOF], b[UFM_NDOF];
     for (int i = 0; i < UFM_NDOF; ++i) {
-        double r = (i < 2 ? u->tau[i] : 0.0) + tm->hydro.Q[i] - tm->h[i];
+        double r = (i < 2 ? u->tau[i] : 0.0) + q_tip[i] + tm->hydro.Q[i] - tm->h[i];
         if (i >= 2) {
             const int m = i - 2;
             double kx = 0.0, kxe = 0.0, kv = 0.0;
@@ -278,31 +304,35 @@ ufm_model_status_t ufm_amm_step(const ufm_amm_model_t *md, ufm_amm_state_t *s,
     pack(s, x0, v0);
     for (int i = 0; i < UFM_NDOF; ++i)
         if (!isfinite(x0[i]) || !isfinite(v0[i])) return UFM_MODEL_ENONFINITE;
-    if (!isfinite(u->tau[0]) || !isfinite(u->tau[1]) || !isfinite(s->t)) return UFM_MODEL_ENONFINITE;
+    if (!isfinite(u->tau[0]) || !isfinite(u->tau[1]) || !isfinite(u->f_tip[0]) || !isfinite(u->f_tip[1]) ||
+        !isfinite(s->t))
+        return UFM_MODEL_ENONFINITE;
     ufm_carrier_t c0, cm;
     ufm_amm_terms_t tp, tc;
+    double q_tip[UFM_NDOF];
 
     ufm_model_status_t st = carrier_at(src, s->t, &c0);
     if (st == UFM_MODEL_OK) st = carrier_at(src, s->t + 0.5 * dt, &cm);
+    if (st == UFM_MODEL_OK) tip_force(md, x0, &c0, u->f_tip, q_tip);
     /* predictor: the structure at the start of the step, the water terms of the previous step's
      * midpoint (O(dt) old, so the midpoint guess is O(dt^2) off); garbage there (a state that was
      * not zeroed) must not poison the step, zeros only cost accuracy in this one step */
     ufm_hydro_t guess = s->water_prev;
     if (!hydro_finite(&guess)) memset(&guess, 0, sizeof guess);
     if (st == UFM_MODEL_OK) st = eval_terms(md, x0, v0, &c0, &guess, &tp);
-    if (st == UFM_MODEL_OK) st = stage(md, &tp, x0, v0, x0, u, dt, dv);
+    if (st == UFM_MODEL_OK) st = stage(md, &tp, x0, v0, x0, u, q_tip, dt, dv);
     if (st != UFM_MODEL_OK) return st;
     midpoint(x0, v0, dv, dt, xm, vm);
     /* corrector sweep 1: everything at the predicted midpoint (the one water evaluation) */
     st = eval_terms(md, xm, vm, &cm, NULL, &tc);
-    if (st == UFM_MODEL_OK) st = stage(md, &tc, x0, v0, xm, u, dt, dv);
+    if (st == UFM_MODEL_OK) st = stage(md, &tc, x0, v0, xm, u, q_tip, dt, dv);
     if (st != UFM_MODEL_OK) return st;
     midpoint(x0, v0, dv, dt, xm, vm);
     /* corrector sweep 2: the structure at the corrected midpoint, the water from sweep 1 (O(dt^2)
      * off, which keeps the step second order) */
     tp.hydro = tc.hydro;
     st = eval_terms(md, xm, vm, &cm, &tp.hydro, &tc);
-    if (st == UFM_MODEL_OK) st = stage(md, &tc, x0, v0, xm, u, dt, dv);
+    if (st == UFM_MODEL_OK) st = stage(md, &tc, x0, v0, xm, u, q_tip, dt, dv);
     if (st != UFM_MODEL_OK) return st;
     double x1[UFM_NDOF], v1[UFM_NDOF];
     for (int i = 0; i < UFM_NDOF; ++i) {

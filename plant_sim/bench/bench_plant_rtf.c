@@ -49,7 +49,7 @@ int main(void)
     const double T = 2.0 * pi;
     const long n = (long)(T / opt.dt);
     ufm_bullet_state_t st;
-    ufm_bullet_input_t in = {{0.0, 0.0}, {0, 0}, {0.0, 0.0}, carrier_at(0.0)};
+    ufm_bullet_input_t in = {{0.0, 0.0}, {0, 0}, {0.0, 0.0}, carrier_at(0.0), {0, 0}};
     const double t0 = now_s();
     const long per_ms = lround(1e-3 / opt.dt);
     for (long i = 0; i < n; ++i) {

@@ -1,7 +1,8 @@
 // The physics behind ufm_plant_t: one table of operations per model, chosen once in
 // ufm_plant_create from [plant] model. The plant keeps what is common (time, the applied input,
 // the carrier, the sensors); a backend keeps its model's state, allocated in create only.
-// Call order: create; per advance begin, step n times, end; truth at any time; destroy.
+// Call order: create; per advance begin, step n times (tip_force between them), end; truth at
+// any time; destroy.
 #ifndef UFM_PLANT_BACKEND_HPP
 #define UFM_PLANT_BACKEND_HPP
 
@@ -25,6 +26,9 @@ struct backend_ops {
     void (*destroy)(void *state);
     /// Holds @p tau [N m] (0 under the brakes) and @p brakes (0/1) for the steps that follow.
     void (*begin)(void *state, const double tau[2], int brakes);
+    /// The force @p f [N] (inertial frame) at the tip for the steps that follow, until set again
+    /// (begin clears it).
+    void (*tip_force)(void *state, const double f[2]);
     /// One fixed step @p dt from time @p t: nullptr, or why the model failed.
     const char *(*step)(void *state, double t, double dt);
     /// After the steps of one advance, @p span = n dt [s]; under the brakes it may replace

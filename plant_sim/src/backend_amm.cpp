@@ -107,6 +107,13 @@ void begin(void *state, const double tau[2], int brakes)
     }
 }
 
+void tip_force(void *state, const double f[2])
+{
+    amm_backend *b = static_cast<amm_backend *>(state);
+    b->u.f_tip[0] = f[0];
+    b->u.f_tip[1] = f[1];
+}
+
 const char *step(void *state, double t, double dt)
 {
     amm_backend *b = static_cast<amm_backend *>(state);
@@ -147,7 +154,7 @@ void truth(const void *state, const ufm_carrier_t *c, ufm_plant_truth_state_t *o
 namespace ufm {
 namespace plant {
 
-const backend_ops backend_amm = {"AMM", create, destroy, begin, step, end, truth};
+const backend_ops backend_amm = {"AMM", create, destroy, begin, tip_force, step, end, truth};
 
 }  // namespace plant
 }  // namespace ufm

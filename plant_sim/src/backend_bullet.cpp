@@ -76,6 +76,13 @@ void begin(void *state, const double tau[2], int brakes)
     b->in.prescribe[0] = b->in.prescribe[1] = brakes;  // rate 0: the brake
 }
 
+void tip_force(void *state, const double f[2])
+{
+    bullet_backend *b = static_cast<bullet_backend *>(state);
+    b->in.f_tip[0] = f[0];
+    b->in.f_tip[1] = f[1];
+}
+
 const char *step(void *state, double t, double dt)
 {
     bullet_backend *b = static_cast<bullet_backend *>(state);
@@ -126,7 +133,7 @@ void truth(const void *state, const ufm_carrier_t *, ufm_plant_truth_state_t *o)
 namespace ufm {
 namespace plant {
 
-const backend_ops backend_bullet = {"Bullet", create, destroy, begin, step, end, truth};
+const backend_ops backend_bullet = {"Bullet", create, destroy, begin, tip_force, step, end, truth};
 
 }  // namespace plant
 }  // namespace ufm

@@ -186,6 +186,12 @@ void apply_loads(ufm_bullet *h, const ufm_bullet_input_t *in)
     }
     for (int j = 0; j < 2; ++j)
         if (!in->prescribe[j]) h->mb->addJointTorque(kLinkArm1 + j, in->tau[j]);
+    if (in->f_tip[0] != 0.0 || in->f_tip[1] != 0.0) {
+        const int tip = h->nb - 1;
+        double x, y;
+        body_point(h, tip, h->blen[tip], &x, &y, nullptr, nullptr);
+        add_point_force(h, tip, x, y, in->f_tip[0], in->f_tip[1]);
+    }
     if (!p.water) return;
     // Morison loads per unit at its midpoint (paper section 5), water at rest: drag
     // -1/2 rho_f C_D D v_n |v_n| (eq. 27, without the OCR's spurious 1/2), added mass
@@ -770,7 +776,7 @@ int ufm_bullet_step(ufm_bullet_t *h, const ufm_bullet_input_t *in)
     if (h->failed) return UFM_BULLET_ENONFINITE;
     if (!carrier_ok(&in->carrier)) return UFM_BULLET_EINVAL;
     for (int j = 0; j < 2; ++j)
-        if (!is_finite(in->tau[j]) || !is_finite(in->rate[j])) return UFM_BULLET_EINVAL;
+        if (!is_finite(in->tau[j]) || !is_finite(in->rate[j]) || !is_finite(in->f_tip[j])) return UFM_BULLET_EINVAL;
     btMultiBody *mb = h->mb;
     const double dt = h->o.dt;
     const int nd = h->ndof;

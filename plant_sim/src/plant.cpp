@@ -2,6 +2,7 @@
 // driven by the scenario's actual carrier motion, with the sensor models. See ufm/plant/plant.h.
 #include "ufm/plant/plant.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -22,7 +23,22 @@ struct ufm_plant {
     double tau_applied[2] = {0.0, 0.0};
     int brakes = 0;
     int failed = 0;
+    long impulse_steps = 0;  // [disturbance] impulse_*: steps of the pulse applied so far
 };
+
+// Steps of the tip impulse's pulse: round(width / dt), at least one.
+static long impulse_length(const ufm_plant_t *p)
+{
+    return std::max(1L, std::lround(p->cfg.scenario.impulse.width / p->dt));
+}
+
+// Whether the step from p->t is one of the pulse's: from the first step with t_imp < t + dt (a
+// time exactly on a step boundary belongs to the step it starts), impulse_length of them.
+static bool impulse_step(const ufm_plant_t *p)
+{
+    const ufm_tip_impulse_t &im = p->cfg.scenario.impulse;
+    return im.t >= 0.0 && im.J > 0.0 && p->impulse_steps < impulse_length(p) && im.t < p->t + p->dt - 1e-12;
+}
 
 extern "C" int ufm_plant_model_parse(const char *s, int *model)
 {
@@ -167,7 +183,20 @@ extern "C" int ufm_plant_advance(ufm_plant_t *p, const double tau[2], int brakes
     p->tau_applied[1] = brakes ? 0.0 : tau[1];
     p->ops->begin(p->model, p->tau_applied, p->brakes);
     for (long k = 0; k < n; ++k) {
+        const bool kick = impulse_step(p);
+        if (kick) {
+            // J over the pulse's steps: the force J / (n dt), in the impulse's direction.
+            const ufm_tip_impulse_t &im = p->cfg.scenario.impulse;
+            const double F = im.J / (static_cast<double>(impulse_length(p)) * p->dt);
+            const double f[2] = {F * std::cos(im.angle), F * std::sin(im.angle)};
+            p->ops->tip_force(p->model, f);
+        }
         const char *why = p->ops->step(p->model, p->t, p->dt);
+        if (kick) {
+            const double none[2] = {0.0, 0.0};
+            p->ops->tip_force(p->model, none);
+            ++p->impulse_steps;
+        }
         if (why) {
             p->failed = 1;
             std::snprintf(err, err_len, "plant: %s step at t = %.6f s: %s", p->ops->name, p->t, why);

@@ -137,7 +137,7 @@ START_TEST(test_locked_reaction)
     s.theta[1] = -0.5;
     ufm_carrier_t c = ut_carrier_still(0, 0, 0.1);
     c.ddx0 = 1.0;
-    ufm_amm_input_t u = {{0, 0}, {1, 1}};
+    ufm_amm_input_t u = {{0, 0}, {1, 1}, {0, 0}};
     double a[4], reac[2], tau[2];
     ck_assert_int_eq(ufm_amm_accel(&md, &s, &u, &c, a, reac), UFM_MODEL_OK);
     ck_assert_double_eq(a[0], 0.0);
@@ -174,7 +174,7 @@ START_TEST(test_constant_velocity_carrier_is_invisible)
         s[k].theta[1] = 0.4;
         s[k].dtheta[0] = 0.5;
         ufm_carrier_src_t src = {ufm_carrier_quad_eval, cs[k]};
-        ufm_amm_input_t u = {{50.0, -20.0}, {0, 0}};
+        ufm_amm_input_t u = {{50.0, -20.0}, {0, 0}, {0, 0}};
         for (int i = 0; i < 4000; ++i) ck_assert_int_eq(ufm_amm_step(&md, &s[k], &u, &src, 5e-4), UFM_MODEL_OK);
     }
     const double d_move = fabs(s[1].theta[0] - s[0].theta[0]) + fabs(s[1].theta[1] - s[0].theta[1]);

@@ -102,7 +102,7 @@ START_TEST(test_free_vibration_frequency)
             s.theta[0] = 2.9;
             s.theta[1] = 0.3;
             s.q[mode] = 1e-3;
-            ufm_amm_input_t u = {{0, 0}, {1, 1}};
+            ufm_amm_input_t u = {{0, 0}, {1, 1}, {0, 0}};
             double prev = s.q[mode], t_first = -1, t_last = -1;
             int crossings = 0;
             const int n = (int)lround(1.0 / dt);
@@ -146,7 +146,7 @@ static void water_run(double dt, double out[4])
     s.theta[1] = 0.26;
     s.dtheta[0] = 1.0;
     s.q[0] = 1e-3;
-    ufm_amm_input_t u = {{150.0, -40.0}, {0, 0}};
+    ufm_amm_input_t u = {{150.0, -40.0}, {0, 0}, {0, 0}};
     const int n = (int)lround(1.0 / dt);
     for (int k = 0; k < n; ++k) ck_assert_int_eq(ufm_amm_step(&md, &s, &u, &src, dt), UFM_MODEL_OK);
     out[0] = s.theta[0];
@@ -190,7 +190,7 @@ START_TEST(test_modal_damping)
         memset(&s, 0, sizeof s);
         s.theta[0] = 3.0;
         s.q[mode] = 1e-3;
-        ufm_amm_input_t u = {{0, 0}, {1, 1}};
+        ufm_amm_input_t u = {{0, 0}, {1, 1}, {0, 0}};
         double peaks[64], prev2 = 0, prev1 = s.q[mode];
         int np = 0;
         const int n = (int)lround((mode == 0 ? 0.4 : 0.05) / dt);
@@ -226,7 +226,7 @@ START_TEST(test_step_ignores_garbage_memory)
     b = a;
     b.water_prev.Q[1] = NAN;
     b.water_prev.M_added[2][2] = INFINITY;
-    ufm_amm_input_t u = {{10, 5}, {0, 0}};
+    ufm_amm_input_t u = {{10, 5}, {0, 0}, {0, 0}};
     ck_assert_int_eq(ufm_amm_step(&md, &a, &u, &src, 5e-4), UFM_MODEL_OK);
     ck_assert_int_eq(ufm_amm_step(&md, &b, &u, &src, 5e-4), UFM_MODEL_OK);
     ck_assert(a.theta[0] == b.theta[0] && a.q[1] == b.q[1] && a.dq[0] == b.dq[0]);

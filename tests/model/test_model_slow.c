@@ -58,7 +58,7 @@ START_TEST(test_slow_equals_amm_at_q0)
         s.theta[1] = th[1];
         s.dtheta[0] = dth[0];
         s.dtheta[1] = dth[1];
-        ufm_amm_input_t u = {{ut_rand(&seed, -100, 100), ut_rand(&seed, -100, 100)}, {0, 0}};
+        ufm_amm_input_t u = {{ut_rand(&seed, -100, 100), ut_rand(&seed, -100, 100)}, {0, 0}, {0, 0}};
         double a[4];
         ck_assert_int_eq(ufm_amm_accel(&md, &s, &u, &c, a, NULL), UFM_MODEL_OK);
         const double f[4] = {u.tau[0] + sl.F_theta[0] - sl.C_r[0], u.tau[1] + sl.F_theta[1] - sl.C_r[1],

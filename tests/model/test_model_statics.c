@@ -37,7 +37,7 @@ START_TEST(test_wet_sag)
     /* and dynamically: released from q = 0 with damping on, settled after 4 s */
     ufm_amm_state_t s = {0};
     s.theta[0] = UT_PI;
-    ufm_amm_input_t u = {{0, 0}, {1, 1}};
+    ufm_amm_input_t u = {{0, 0}, {1, 1}, {0, 0}};
     ufm_carrier_src_t src = {still, &c};
     for (int k = 0; k < 8000; ++k) ck_assert_int_eq(ufm_amm_step(&md, &s, &u, &src, 5e-4), UFM_MODEL_OK);
     ufm_tip_t tip;

@@ -18,3 +18,8 @@ ufm_command_test(NAME model_agreement
   LABELS plant TIMEOUT 300)
 
 ufm_check_test(NAME test_sensors SOURCES test_sensors.c LIBS ufm_plant LABELS unit plant)
+
+# The tip impulse of [disturbance] on both models, against the work-energy theorem.
+ufm_check_test(NAME test_tip_impulse SOURCES test_tip_impulse.c LIBS ufm_plant LABELS plant)
+target_compile_definitions(test_tip_impulse PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
+set_target_properties(test_tip_impulse PROPERTIES LINKER_LANGUAGE CXX)

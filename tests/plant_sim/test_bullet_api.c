@@ -61,7 +61,7 @@ START_TEST(rejects_invalid_inputs)
 
     ck_assert_int_eq(ufm_bullet_create(&p, &o, &init, &h), UFM_BULLET_OK);
     ck_assert_ptr_nonnull(h);
-    ufm_bullet_input_t in = {{NAN, 0}, {0, 0}, {0, 0}, pt_carrier_rest()};
+    ufm_bullet_input_t in = {{NAN, 0}, {0, 0}, {0, 0}, pt_carrier_rest(), {0, 0}};
     ck_assert_int_eq(ufm_bullet_step(h, &in), UFM_BULLET_EINVAL);
     double ang[3] = {0, 0, 0};
     ck_assert_int_eq(ufm_bullet_set_elastic(h, ang, NULL, 3), UFM_BULLET_EINVAL);
@@ -110,7 +110,7 @@ START_TEST(output_frames)
     ck_assert_double_eq_tol(st.ee_task[1], ty, 1e-12);
     ck_assert_double_eq_tol(st.tip_deflection, 0.0, 1e-12);
     /* A positive tau2 turns link 2 counter-clockwise relative to link 1 (theta2 grows). */
-    ufm_bullet_input_t in = {{0, 10.0}, {1, 0}, {0, 0}, c};
+    ufm_bullet_input_t in = {{0, 10.0}, {1, 0}, {0, 0}, c, {0, 0}};
     for (int k = 0; k < 100; ++k) ck_assert_int_eq(ufm_bullet_step(h, &in), UFM_BULLET_OK);
     ufm_bullet_get_state(h, &st);
     printf("after 10 ms of tau2 = +10 N m with joint 1 held: theta2 %.6f (from %.6f), rate %.4f "
@@ -141,7 +141,7 @@ START_TEST(finer_chain_converges)
             (pass ? f20 : f10)[i] = info.chain_freq[i];
             fb[i] = info.beam_freq[i];
         }
-        ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest()};
+        ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest(), {0, 0}};
         for (int k = 0; k < 1000; ++k) ck_assert_int_eq(ufm_bullet_step(h, &in), UFM_BULLET_OK);
         ufm_bullet_destroy(h);
     }
@@ -163,7 +163,7 @@ START_TEST(no_allocation_in_step)
     ck_assert_ptr_nonnull(h);
     const long in_create = g_allocs - at_start;
     ck_assert_int_gt(in_create, 0); /* the counter sees the library's allocations */
-    ufm_bullet_input_t in = {{50.0, -20.0}, {0, 0}, {0, 0}, c};
+    ufm_bullet_input_t in = {{50.0, -20.0}, {0, 0}, {0, 0}, c, {0, 0}};
     ufm_bullet_state_t st;
     double kap;
     const long before = g_allocs;

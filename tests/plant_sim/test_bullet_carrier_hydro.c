@@ -77,7 +77,7 @@ START_TEST(carrier_acceleration_x)
     ufm_bullet_t *h = pt_make(&p, NULL, th1, th2, pt_carrier_rest());
     ck_assert_ptr_nonnull(h);
     ufm_bullet_set_static_deflection(h);
-    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest()};
+    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest(), {0, 0}};
     ufm_bullet_state_t st;
     rod_t rods[2];
     double j1[2], j2[2];
@@ -136,7 +136,7 @@ START_TEST(carrier_constant_rotation)
     ufm_bullet_t *h = pt_make(&p, NULL, th1, th2, pt_carrier_rest());
     ck_assert_ptr_nonnull(h);
     ufm_bullet_set_static_deflection(h);
-    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest()};
+    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest(), {0, 0}};
     ufm_bullet_state_t st;
     double e1 = 0, e2 = 0, d1 = 0, d2 = 0, et = 0;
     const double dt = 1e-4;
@@ -195,7 +195,7 @@ START_TEST(drag_torque_spinning_link1)
     const double W = 1.5, Tr = 0.5;
     ufm_bullet_t *h = pt_make(&p, NULL, 0.0, 0.0, pt_carrier_rest());
     ck_assert_ptr_nonnull(h);
-    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest()};
+    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest(), {0, 0}};
     ufm_bullet_state_t st;
     /* Discrete midpoint sum (paper section 5): unit length ds, normal speed W r at the midpoint,
        force 1/2 rho_f C_D D v^2 ds, moment arm r about the joint. */
@@ -261,7 +261,7 @@ static void check_added_mass(int mode)
         const double r1 = (u + 0.5) * p.l1 / n, r2 = p.l1 + (u + 0.5) * p.l2 / n;
         I_add += ma * (p.l1 / n) * r1 * r1 + ma * (p.l2 / n) * r2 * r2;
     }
-    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest()};
+    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest(), {0, 0}};
     ufm_bullet_state_t st;
     double emax = 0.0;
     for (int k = 1; k <= 6000; ++k) {
@@ -316,7 +316,7 @@ START_TEST(energy_balance_moving_carrier)
     ufm_bullet_state_t st, prev;
     ufm_bullet_get_state(h, &prev);
     const double E0 = prev.energy_total;
-    ufm_bullet_input_t in = {{0, 0}, {0, 0}, {0, 0}, c};
+    ufm_bullet_input_t in = {{0, 0}, {0, 0}, {0, 0}, c, {0, 0}};
     double W_tau = 0.0, W_car = 0.0, err = 0.0, scale = 0.0;
     const double dt = 1e-4;
     const long n = lround(2.0 * PT_PI / dt);

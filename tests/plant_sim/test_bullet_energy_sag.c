@@ -25,7 +25,7 @@ static void swing(int spring_mode, double dt, double T, double *E_drift, double 
     ufm_bullet_state_t st;
     ufm_bullet_get_state(h, &st);
     const double E0 = st.energy_total;
-    ufm_bullet_input_t in = {{0, 0}, {0, 0}, {0, 0}, pt_carrier_rest()};
+    ufm_bullet_input_t in = {{0, 0}, {0, 0}, {0, 0}, pt_carrier_rest(), {0, 0}};
     const long n = lround(T / dt);
     double drift = 0.0, kmax = 0.0, w2 = 0.0;
     for (long k = 0; k < n; ++k) {
@@ -79,7 +79,7 @@ static void check_sag(double m_tip)
     p.m_tip = m_tip;
     ufm_bullet_t *h = pt_make(&p, NULL, 0.0, 0.0, pt_carrier_rest());
     ck_assert_ptr_nonnull(h);
-    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest()};
+    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest(), {0, 0}};
     ufm_bullet_state_t st;
     for (int k = 0; k < 40000; ++k) ck_assert_int_eq(ufm_bullet_step(h, &in), UFM_BULLET_OK);
     ufm_bullet_get_state(h, &st);

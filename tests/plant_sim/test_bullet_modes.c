@@ -27,7 +27,7 @@ static void mode_shape_angles(ufm_bullet_t *h, int i, double amp, double *ang, i
  * or of the modal coordinate q[mode] in w. */
 static void run_free(ufm_bullet_t *h, double *w, int n, int mode)
 {
-    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest()};
+    ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest(), {0, 0}};
     ufm_bullet_state_t st;
     for (int k = 0; k < n; ++k) {
         ck_assert_int_eq(ufm_bullet_step(h, &in), UFM_BULLET_OK);

@@ -15,6 +15,16 @@ extern "C" {
 #endif
 
 /** Everything in [scenario], [carrier] and [disturbance]. */
+/** A kick at the tip, unknown to the controller ([disturbance] impulse_*): the plant applies
+ *  the impulse J in the direction angle (inertial frame, 0 = +X0, pi/2 = +Y0) as a constant force
+ *  over the round(width / h) of its steps h (at least one) from the one that holds time t. */
+typedef struct {
+    double t;      /**< [s]; negative: none */
+    double J;      /**< [N s] */
+    double angle;  /**< [rad] */
+    double width;  /**< the pulse's duration [s] */
+} ufm_tip_impulse_t;
+
 typedef struct {
     double duration;        /**< [s] */
     double window_start;    /**< start of the metrics window [s] */
@@ -24,6 +34,7 @@ typedef struct {
     double circle_phase;    /**< [rad] */
     double theta0_offset[2];/**< initial joint angles minus the reference's [rad] */
     ufm_carrier_motion_t carrier;
+    ufm_tip_impulse_t impulse;
 } ufm_scenario_t;
 
 /** Load and validate the scenario sections from @p path (see ufm_cfg_load for errors). */

@@ -40,6 +40,8 @@ typedef struct {
 typedef struct {
     double tau[2];   /**< joint torques [N m] */
     int lock[2];     /**< non-zero: the joint is held (its rate stays as it is, normally 0) */
+    double f_tip[2]; /**< external force at the tip, inertial frame [N]: its generalized force
+                          J_tip^T f_tip at the start of the step (an impulse spread over it) */
 } ufm_amm_input_t;
 
 /** Hydrodynamic terms (SPEC sections 2-4), summed over the units of each link. Index [0] is
@@ -124,6 +126,10 @@ typedef struct {
  *  along Y0 (0.6 for the paper's circle, SPEC section 3). */
 ufm_model_status_t ufm_amm_tip(const ufm_amm_model_t *model, const ufm_amm_state_t *s,
                                const ufm_carrier_t *c, double task_y_joint1, ufm_tip_t *tip);
+
+/** The generalized force J_tip(s)^T @p f of a force @p f [N] (inertial frame) at the tip. */
+void ufm_amm_tip_force(const ufm_amm_model_t *model, const ufm_amm_state_t *s, const ufm_carrier_t *c,
+                       const double f[2], double Q[UFM_NDOF]);
 
 /** The controller's slow terms (slow_terms.h) at q = 0, qd = 0 for joint angles theta [rad],
  *  rates dtheta [rad/s] and carrier c, by the same code as ufm_amm_eval. */

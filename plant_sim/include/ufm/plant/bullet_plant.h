@@ -85,6 +85,8 @@ typedef struct {
     ufm_carrier_t carrier;  /**< carrier pose and rates at the END of the step (t + dt) [m, rad,
                                  m/s, rad/s]; the accelerations are not used: the path within the
                                  step is the cubic Hermite through both ends */
+    double f_tip[2];        /**< external force at the tip (the end of link 2), inertial frame,
+                                 over this step [N]: an impulse spread over it */
 } ufm_bullet_input_t;
 
 /** Outputs after a step (or after create). */
