@@ -22,6 +22,9 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from vibration import ring_down, vibration  # noqa: E402
+
 
 def _types():
     import lcm  # noqa: F401  (the generated modules need the lcm package only for LCM itself)
@@ -128,6 +131,7 @@ def metrics(s: dict, window_start: float, duration: float) -> dict:
         "E_Y": rms(ey[w]),
         "E_XY": rms(np.hypot(ex, ey)[w]),
         "w_A": rms(s["w_tip"][w]),
+        "w_vib": rms(vibration(s["w_tip"], s["dt"])[w]),
         "tau_rms": rms(tau.ravel()),
         "tau_peak": float(np.max(np.abs(tau))),
         "dtau_rms": rms(dtau.ravel()),
@@ -202,12 +206,23 @@ def safe_entries(log: dict, watchdog: float = 0.02) -> list:
     return out
 
 
+def impulse_metrics(s: dict, t_kick: float) -> dict:
+    """The ring-down of the tip after a kick at t_kick (tools/vibration.py's ring_down), its noise
+    floor the vibration's RMS over the 0.5 s before the kick."""
+    v = vibration(s["w_tip"], s["dt"])
+    before = (s["t"] >= t_kick - 0.5) & (s["t"] < t_kick)
+    floor = rms(v[before]) if np.any(before) else 0.0
+    return ring_down(s["t"], v, t_kick, floor) | {"floor": floor, "t": t_kick}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("log", help="an LCM log, a CSV written by tools/closedloop, or a tools/vstack run's folder")
     ap.add_argument("--window-start", type=float, default=0.3)
     ap.add_argument("--duration", type=float, default=2 * math.pi)
     ap.add_argument("--json", help="write the metrics here as JSON")
+    ap.add_argument("--impulse-t", type=float, default=-1.0,
+                    help="the run's tip impulse time ([disturbance] impulse_t): add its ring-down")
     a = ap.parse_args()
     p = pathlib.Path(a.log)
     if p.is_dir() and not vstack_logs(p):
@@ -216,13 +231,14 @@ def main() -> int:
     if not p.is_dir() and not p.is_file():
         print(f"analyze: no log file {a.log}", file=sys.stderr)
         return 2
-    if a.log.endswith(".csv"):
-        m = metrics(series_csv(a.log), a.window_start, a.duration)
-    else:
-        log = read_log(vstack_logs(p) if p.is_dir() else a.log)
-        m = metrics(series(log), a.window_start, a.duration)
+    log = None if a.log.endswith(".csv") else read_log(vstack_logs(p) if p.is_dir() else a.log)
+    s = series_csv(a.log) if log is None else series(log)
+    m = metrics(s, a.window_start, a.duration)
+    if log is not None:
         m["seq_gaps"] = log["gaps"]
         m["channels_absent"] = log["absent"]
+    if a.impulse_t >= 0:
+        m["impulse"] = impulse_metrics(s, a.impulse_t)
     text = json.dumps(m, indent=2)
     print(text)
     if a.json:
