@@ -1,6 +1,6 @@
 # The control library (pure C11: no clocks, no I/O, no allocation) and the fixed-rate
 # controller process that schedules it (app/).
-add_library(ufm_ctl STATIC src/ctl.c src/guard.c src/predictor.c src/observer.c src/laws.c src/fast.c
+add_library(ufm_ctl STATIC src/ctl.c src/guard.c src/predictor.c src/observer.c src/laws.c src/fast.c src/fast_mode.c
             src/surface.c src/hosm.c src/sta.c src/params.c src/echo.c src/core.c src/supervisor.c)
 ufm_target_defaults(ufm_ctl)
 target_include_directories(ufm_ctl PUBLIC include)

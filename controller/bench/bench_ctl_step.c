@@ -53,7 +53,7 @@ static void bench_params(ufm_ctl_params_t *p, int law)
                                     500.0, UFM_CTL_K2_PROOF};
     p->obs = (ufm_ctl_obs_params_t){10.0, 100.0, 1e4, 1};
     p->fast = (ufm_ctl_fast_params_t){.enabled = 1, .form = UFM_FAST_DAMPING, .n_modes = 2, .Kd = {0.2, 0.2},
-                                      .Kp = {0.0, 0.0}, .C3 = {1, 1}, .C4 = {0.05, 0.05}, .L = 1.0,
+                                      .Kp = {0.0, 0.0}, .obs_pole = 0.7, .C3 = {1, 1}, .C4 = {0.05, 0.05}, .L = 1.0,
                                       .zeta2_max = 1e6, .zeta3_max = 1e6, .tau_max = 200.0};
 }
 

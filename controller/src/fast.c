@@ -1,23 +1,20 @@
-/* The fast-subsystem law and its HOSM observer (eqs. 33, 50, 52, 54, corrected as in SPEC): the
+/* The fast-subsystem law and its observer (eqs. 33, 50, 52, 54, corrected as in SPEC): the
  * flexible coordinates measured from the gauges against the quasi-steady deflection xi_bar the
- * slow torque implies. Two forms of the law: damping of that deviation (the composite control of
- * the singular perturbation approach, Siciliano and Book 1988), and the paper's eq. (54). */
+ * slow torque implies. Two forms ([fast] form):
+ *   damping - the composite control of the singular perturbation approach (Siciliano and Book
+ *     1988): damping of the boundary layer's first mode (fast_mode.c), observed by a linear
+ *     observer of its exact discretisation; its state is fobs[0] = (eta, eta', d);
+ *   paper - eq. (54) with the HOSM observer of eq. (52) per modal coordinate (fobs[i] = zeta1,
+ *     zeta2, zeta3 of mode i), which cancels the beam's stiffness. */
 #include <math.h>
 
 #include "step.h"
 #include "ufm/ctl/numeric.h"
 
-/* What the fast observer tracks, less zeta1: the damping form observes the beam itself,
- * q / eps^2 = zeta1 + xi_bar, whose rate is the beam's (xi_bar follows the slow torque step by
- * step and would swamp it); the paper's form observes zeta1 (eq. 52). */
-static double observed_base(const ufm_ctl_fast_params_t *f, const ufm_step_t *w, int i)
-{
-    return f->form == UFM_FAST_DAMPING ? w->xi_bar[i] : 0.0;
-}
-
 /* eq. (33): xi_bar = -K~^-1 [N_qq^-1 N_qth (C_r - tau_slow - F_th) + C_f - F_q]; eq. (34):
- * zeta1 = q / eps^2 - xi_bar (a held sample: the observer's prediction, newer than it). */
-static void boundary_layer(const ufm_ctl_fast_params_t *f, const ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
+ * zeta1 = q / eps^2 - xi_bar (the paper's form with a held sample: its observer's prediction,
+ * newer than the sample). */
+static void boundary_layer(const ufm_ctl_params_t *p, const ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
                            const double Nqq_inv[2][2], ufm_step_t *w)
 {
     const ufm_slow_terms_t *st = w->st;
@@ -33,55 +30,85 @@ static void boundary_layer(const ufm_ctl_fast_params_t *f, const ufm_ctl_state_t
         for (int j = 0; j < 2; ++j)
             w->NK[i][j] = st->N_qq[i][j] * Kt[j];
     }
-    if (in->q_stale && n->primed)
+    if (p->fast.form == UFM_FAST_PAPER && in->q_stale && n->primed)
         for (int i = 0; i < 2; ++i)
-            w->zeta1[i] = n->fobs[i].z0 - observed_base(f, w, i);
+            w->zeta1[i] = n->fobs[i].z0;
 }
 
-/* The torque that realises the modal command v: both modes through N_qth^-1, or mode 1 alone
- * with the minimum-norm torque giving (N_qth tau_f)_1 = v_1. */
-static ufm_ctl_status_t modal_torque(const ufm_ctl_params_t *p, const ufm_slow_terms_t *st, const double v[2],
-                                     double tau_f[2])
+/* The minimum-norm torque tau with row . tau = v; UFM_CTL_E_SINGULAR if row vanishes against
+ * the scale @p m of the matrix it came from. */
+static ufm_ctl_status_t min_norm(const ufm_ctl_params_t *p, const double row[2], double m, double v, double tau[2])
 {
-    if (p->fast.n_modes == 2) {
-        double Nqth_inv[2][2];
-        if (ufm_inv2(st->N_qth, Nqth_inv, p->det_tol) != 0)
-            return UFM_CTL_E_SINGULAR;
-        ufm_mul2(Nqth_inv, v, tau_f);
-        return UFM_CTL_OK;
-    }
-    const double r0 = st->N_qth[0][0], r1 = st->N_qth[0][1];
-    const double nn = r0 * r0 + r1 * r1;
-    const double m = fmax(fmax(fabs(st->N_qth[0][0]), fabs(st->N_qth[0][1])),
-                          fmax(fabs(st->N_qth[1][0]), fabs(st->N_qth[1][1])));
+    const double nn = row[0] * row[0] + row[1] * row[1];
     if (!(nn > p->det_tol * m * m))
         return UFM_CTL_E_SINGULAR;
-    tau_f[0] = r0 * v[0] / nn;
-    tau_f[1] = r1 * v[0] / nn;
+    tau[0] = row[0] * v / nn;
+    tau[1] = row[1] * v / nn;
     return UFM_CTL_OK;
 }
 
-/* The modal command v in fast time (zeta units), which N_qth tau_f realises.
- * Damping: v = -Kp zeta1 - Kd zeta2_hat. The boundary layer zeta1'' = -N_qq K~ zeta1 + v keeps the
- * beam's own stiffness and gains the damping Kd (zeta_add = Kd / 2 omega_eps per mode): no
- * torque is spent against the stiffness, and zeta2_hat needs no sign. s_f holds zeta2_hat.
- * Paper, eq. (54) corrected (SPEC): v = N_qq K~ zeta1 - C3 zeta2_hat - C4 sgn(s_f), which cancels
- * the stiffness and slides on s_f = zeta2_hat + C3 zeta1 (eq. 50, e_f = zeta1). */
-static void modal_command(const ufm_ctl_fast_params_t *f, const ufm_ctl_state_t *n, ufm_step_t *w, double v[2])
+static double max_abs(const double a[2][2])
 {
-    if (f->form == UFM_FAST_DAMPING) {
-        for (int i = 0; i < 2; ++i) {
-            w->sf[i] = n->fobs[i].z1;
-            v[i] = -f->Kp[i] * w->zeta1[i] - f->Kd[i] * n->fobs[i].z1;
-        }
-        return;
+    return fmax(fmax(fabs(a[0][0]), fabs(a[0][1])), fmax(fabs(a[1][0]), fabs(a[1][1])));
+}
+
+/* Damping: the mode's observer corrected by this step's eta = l . q / eps^2 (none for a held
+ * sample), its state predicted over the periods before the torque acts (the step's horizon),
+ * v = -Kd eta' - Kp (eta - eta_bar), and tau_f the minimum-norm torque with row . tau_f = v. */
+static ufm_ctl_status_t damping_torque(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
+                                       ufm_step_t *w)
+{
+    const ufm_slow_terms_t *st = w->st;
+    ufm_fast_mode_t *m = &w->fm;
+    if (ufm_fast_mode(w->NK, st->N_qth, p->dt / st->eps, p->fast.obs_pole, m) != 0)
+        return UFM_CTL_E_SINGULAR;
+    const double eps2 = st->eps * st->eps;
+    const double y = (m->l[0] * in->q[0] + m->l[1] * in->q[1]) / eps2;
+    w->eta_bar = m->l[0] * w->xi_bar[0] + m->l[1] * w->xi_bar[1];
+    ufm_hosm_t *x = &n->fobs[0];
+    if (!n->primed) {
+        x->z0 = y;
+        x->z1 = x->z2 = 0.0;
+    } else if (!in->q_stale) {
+        const double innov = y - x->z0;
+        x->z0 += m->K[0] * innov;
+        x->z1 += m->K[1] * innov;
+        x->z2 += m->K[2] * innov;
     }
-    double nkz[2];
+    double xp[3] = {x->z0, x->z1, x->z2};
+    for (int j = 0; j < w->horizon; ++j)
+        ufm_fast_mode_predict(m, xp, m->lambda * w->eta_bar);
+    w->sf[0] = xp[1];
+    const double v = -p->fast.Kd[0] * xp[1] - p->fast.Kp[0] * (xp[0] - w->eta_bar);
+    return min_norm(p, m->row, max_abs(st->N_qth), v, w->tau_f);
+}
+
+/* Paper, eq. (54) corrected (SPEC): v = N_qq K~ zeta1 - C3 zeta2_hat - C4 sgn(s_f), sliding on
+ * s_f = zeta2_hat + C3 zeta1 (eq. 50, e_f = zeta1); the torque through N_qth^-1 for both modes,
+ * or the minimum-norm one giving (N_qth tau_f)_1 = v_1 for mode 1 alone. */
+static ufm_ctl_status_t paper_torque(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, ufm_step_t *w)
+{
+    const ufm_ctl_fast_params_t *f = &p->fast;
+    if (!n->primed)
+        for (int i = 0; i < 2; ++i) {
+            n->fobs[i].z0 = w->zeta1[i];
+            n->fobs[i].z1 = 0.0;
+            n->fobs[i].z2 = 0.0;
+        }
+    double nkz[2], v[2];
     ufm_mul2(w->NK, w->zeta1, nkz);
     for (int i = 0; i < 2; ++i) {
         w->sf[i] = n->fobs[i].z1 + f->C3[i] * w->zeta1[i];
         v[i] = nkz[i] - f->C3[i] * n->fobs[i].z1 - f->C4[i] * ufm_sgn(w->sf[i]);
     }
+    if (f->n_modes == 2) {
+        double Nqth_inv[2][2];
+        if (ufm_inv2(w->st->N_qth, Nqth_inv, p->det_tol) != 0)
+            return UFM_CTL_E_SINGULAR;
+        ufm_mul2(Nqth_inv, v, w->tau_f);
+        return UFM_CTL_OK;
+    }
+    return min_norm(p, w->st->N_qth[0], max_abs(w->st->N_qth), v[0], w->tau_f);
 }
 
 ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
@@ -91,21 +118,14 @@ ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, co
         w->tau_f[i] = w->zeta1[i] = w->xi_bar[i] = w->sf[i] = 0.0;
         w->NK[i][0] = w->NK[i][1] = 0.0;
     }
+    w->eta_bar = 0.0;
     if (!p->fast.enabled)
         return UFM_CTL_OK;
     double Nqq_inv[2][2];
     if (ufm_inv2(w->st->N_qq, Nqq_inv, p->det_tol) != 0)
         return UFM_CTL_E_SINGULAR;
-    boundary_layer(&p->fast, n, in, Nqq_inv, w);
-    if (!n->primed)
-        for (int i = 0; i < 2; ++i) {
-            n->fobs[i].z0 = w->zeta1[i] + observed_base(&p->fast, w, i);
-            n->fobs[i].z1 = 0.0;
-            n->fobs[i].z2 = 0.0;
-        }
-    double v[2];
-    modal_command(&p->fast, n, w, v);
-    const ufm_ctl_status_t st = modal_torque(p, w->st, v, w->tau_f);
+    boundary_layer(p, n, in, Nqq_inv, w);
+    const ufm_ctl_status_t st = p->fast.form == UFM_FAST_DAMPING ? damping_torque(p, n, in, w) : paper_torque(p, n, w);
     if (st != UFM_CTL_OK)
         return st;
     for (int i = 0; i < 2; ++i)
@@ -114,7 +134,8 @@ ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, co
 }
 
 /* eq. (52) in fast time with the stiffness on zeta1 (SPEC): input -N_qq K~ zeta1 + N_qth tau_f,
- * tau_f the part of the applied torque beyond the slow law; a held gauge sample: predicted. */
+ * tau_f the part of the applied torque beyond the slow law; a held gauge sample: predicted. The
+ * damping form's observer: its state one period on under lambda eta_bar + row . tau_f. */
 void ufm_step_fast_observe(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
                            ufm_step_t *w)
 {
@@ -127,10 +148,17 @@ void ufm_step_fast_observe(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const 
         w->zh[1][i] = n->fobs[i].z1;
         w->zh[2][i] = n->fobs[i].z2;
     }
+    const double tf_app[2] = {w->tau[0] - w->tau_slow[0], w->tau[1] - w->tau_slow[1]};
+    if (p->fast.form == UFM_FAST_DAMPING) {
+        double x[3] = {n->fobs[0].z0, n->fobs[0].z1, n->fobs[0].z2};
+        const double u = w->fm.row[0] * tf_app[0] + w->fm.row[1] * tf_app[1];
+        ufm_fast_mode_predict(&w->fm, x, w->fm.lambda * w->eta_bar + u);
+        n->fobs[0] = (ufm_hosm_t){x[0], ufm_clamp_sym(x[1], p->fast.zeta2_max), ufm_clamp_sym(x[2], p->fast.zeta3_max)};
+        return;
+    }
     ufm_hosm_gains_t gf;
     ufm_hosm_gains(p->fast.L, &gf);
     const ufm_hosm_limits_t limf = {p->fast.zeta2_max, p->fast.zeta3_max};
-    const double tf_app[2] = {w->tau[0] - w->tau_slow[0], w->tau[1] - w->tau_slow[1]};
     const double dtf = p->dt / w->st->eps;
     double nkz[2], nt[2];
     ufm_mul2(w->NK, w->zeta1, nkz);
@@ -139,6 +167,6 @@ void ufm_step_fast_observe(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const 
         if (in->q_stale && n->primed)
             ufm_hosm_predict(&limf, &n->fobs[i], dtf, -nkz[i] + nt[i]);
         else
-            ufm_hosm_step(&gf, &limf, &n->fobs[i], dtf, w->zeta1[i] + observed_base(&p->fast, w, i), -nkz[i] + nt[i]);
+            ufm_hosm_step(&gf, &limf, &n->fobs[i], dtf, w->zeta1[i], -nkz[i] + nt[i]);
     }
 }

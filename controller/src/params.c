@@ -72,6 +72,7 @@ static const key_t_ k_keys[] = {
     {"fast.n_modes", P(fast.n_modes), K_INT},
     {"fast.Kd", P(fast.Kd), K_D2},
     {"fast.Kp", P(fast.Kp), K_D2},
+    {"fast.obs_pole", P(fast.obs_pole), K_D1},
     {"fast.C3", P(fast.C3), K_D2},
     {"fast.C4", P(fast.C4), K_D2},
     {"fast.L", P(fast.L), K_D1},
@@ -361,6 +362,7 @@ static int check_fast(sink_t *k, const ufm_ctl_fast_params_t *f)
     if (f->form == UFM_FAST_DAMPING) {
         CHK(chk_pos2(k, "fast.Kd", f->Kd));
         CHK(chk_nonneg2(k, "fast.Kp", f->Kp));
+        CHK(chk_open(k, "fast.obs_pole", f->obs_pole, 0.0, 1.0));
     } else {
         CHK(chk_pos2(k, "fast.C3", f->C3));
         CHK(chk_pos2(k, "fast.C4", f->C4));

@@ -6,6 +6,17 @@
 
 #include "ufm/ctl/ctl.h"
 
+/* The boundary layer's first mode (fast_mode.c): eta = l . zeta obeys
+ * eta'' = -lambda (eta - l . xi_bar) + row . tau_f + d in fast time. */
+typedef struct {
+    double lambda;   /* smaller eigenvalue of N_qq K~ [1/t_eps^2] */
+    double l[2];     /* its left eigenvector, unit length */
+    double row[2];   /* l N_qth: eta'' per N m at each joint */
+    double Ad[3][3]; /* (eta, eta', d) over one period */
+    double bf[3];    /* their response to a forcing held over it */
+    double K[3];     /* the observer's gain, filter form */
+} ufm_fast_mode_t;
+
 typedef struct {
     /* inputs (guard.c) */
     const ufm_slow_terms_t *st;
@@ -33,6 +44,8 @@ typedef struct {
     double tau_f[2], zeta1[2], xi_bar[2], sf[2];
     double NK[2][2];           /* N_qq K~ */
     double zh[3][2];           /* fast observer estimates before their update */
+    ufm_fast_mode_t fm;        /* damping form: the mode it acts on */
+    double eta_bar;            /* damping form: l . xi_bar */
     /* guard (guard.c) */
     double tau_cmd[2], tau[2], dsat[2];
     int any_sat;
@@ -71,5 +84,12 @@ ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, co
                                ufm_step_t *w);
 void ufm_step_fast_observe(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
                            ufm_step_t *w);
+
+/* fast_mode.c: the mode of N_qq K~ (@p NK) with the smaller eigenvalue, its discretisation over
+ * @p h (fast time) and observer gain for poles at @p pole (0.97, 0.94 of it); -1 if NK has no
+ * real positive spectrum. */
+int ufm_fast_mode(const double NK[2][2], const double Nqth[2][2], double h, double pole, ufm_fast_mode_t *m);
+/* x = (eta, eta', d) one period on under the forcing @p f = lambda eta_bar + row . tau_f. */
+void ufm_fast_mode_predict(const ufm_fast_mode_t *m, double x[3], double f);
 
 #endif

@@ -10,6 +10,8 @@
  * is nearly singular here and mode 2 is at a third of Nyquist), and C4 = 1 against SPEC's 0.05
  * (the stiffness term of eq. (54) cancels the elastic force, so zeta1 returns to 0 only through
  * C4 sgn(s_f), at C4 / eps per second).
+ * The damping form (test_damping_form_damps_mode1, Kd = 0.2): the same 4x cut, the joints within
+ * 5e-3 rad, 200 N m, and its mode observer's rate within 10 % (RMS) of the truth's eta'.
  * This toy arm does not settle the SPEC section 5 question for the real plant; it exercises the
  * law and shows the trend. */
 #include <check.h>
@@ -136,6 +138,27 @@ static fast_run_t run_damping(int n_modes, double Kd)
     return run_params(&p);
 }
 
+/* The left eigenvector of N_qq K~'s smaller eigenvalue by inverse iteration on its transpose
+ * (independent of the library's closed form), unit length. */
+static void low_left_eigenvector(const ufm_slow_terms_t *st, double l[2])
+{
+    const double e2 = st->eps * st->eps;
+    double a[2][2], ainv[2][2];
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j)
+            a[j][i] = st->N_qq[i][j] * e2 * st->K_q[j]; /* the transpose */
+    ck_assert_int_eq(ufm_inv2(a, ainv, 1e-12), 0);
+    l[0] = 1.0;
+    l[1] = 0.3;
+    for (int k = 0; k < 200; ++k) {
+        double y[2];
+        ufm_mul2(ainv, l, y);
+        const double n = hypot(y[0], y[1]);
+        l[0] = y[0] / n;
+        l[1] = y[1] / n;
+    }
+}
+
 static fast_run_t run_params(const ufm_ctl_params_t *pp)
 {
     ufm_ctl_params_t p = *pp;
@@ -147,6 +170,11 @@ static fast_run_t run_params(const ufm_ctl_params_t *pp)
     ufm_ctl_init(&p, &x);
     ufm_slow_terms_t st;
     build_model(&st);
+    /* the observed rate: the paper form's zeta2 of mode 1, the damping form's eta' */
+    double l[2] = {1.0, 0.0};
+    if (p.fast.form == UFM_FAST_DAMPING)
+        low_left_eigenvector(&st, l);
+    double z2_err_other = 0.0; /* against the opposite sign (an eigenvector's sign is free) */
     const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
     double y[8] = {3.0, 0.3, Q0[0], Q0[1], 0, 0, 0, 0};
     const int sub = 100;
@@ -178,10 +206,12 @@ static fast_run_t run_params(const ufm_ctl_params_t *pp)
             ++nw;
         }
         if (enabled && t >= 0.1) {
-            /* zeta2 = eps xidot = qdot / eps (xi_bar quasi-constant here) */
-            const double d = out.zeta2_hat[0] - y[6] / eps;
+            /* zeta2 = eps xidot = qdot / eps (xi_bar quasi-constant here); eta' = l . qdot / eps */
+            const double z2 = (l[0] * y[6] + l[1] * y[7]) / eps;
+            const double d = out.zeta2_hat[0] - z2, d_other = out.zeta2_hat[0] + z2;
             r.z2_err_rms += d * d;
-            r.z2_rms += y[6] / eps * y[6] / eps;
+            z2_err_other += d_other * d_other;
+            r.z2_rms += z2 * z2;
             ++nz;
         }
         for (int i = 0; i < 2; ++i) {
@@ -207,7 +237,7 @@ static fast_run_t run_params(const ufm_ctl_params_t *pp)
         }
     }
     r.q1_rms = sqrt(r.q1_rms / nw);
-    r.z2_err_rms = nz ? sqrt(r.z2_err_rms / nz) : 0.0;
+    r.z2_err_rms = nz ? sqrt(fmin(r.z2_err_rms, z2_err_other) / nz) : 0.0;
     r.z2_rms = nz ? sqrt(r.z2_rms / nz) : 0.0;
     return r;
 }
@@ -271,6 +301,8 @@ START_TEST(test_damping_form_damps_mode1)
            both.q1_rms / off.q1_rms, both.status);
     fflush(stdout);
     ck_assert_int_eq(r[2].status, 0);
+    /* the mode's observer: its rate within 10 % (RMS) of the truth's eta' = l . qdot / eps */
+    ck_assert_double_lt(r[2].z2_err_rms, 0.10 * r[2].z2_rms);
     ck_assert_double_lt(r[2].q1_rms, 0.25 * off.q1_rms);
     ck_assert_double_lt(r[2].th_max_late, 5e-3);
     ck_assert_double_lt(r[2].tau_peak, 200.0);

@@ -70,7 +70,7 @@ typedef struct {
 
 /** Forms of the fast law (ufm_ctl_fast_params_t.form). */
 typedef enum {
-    UFM_FAST_DAMPING = 0, /**< v = -Kp zeta1 - Kd zeta2_hat: damping of the boundary layer */
+    UFM_FAST_DAMPING = 0, /**< v = -Kd eta' - Kp (eta - eta_bar) on the boundary layer's first mode */
     UFM_FAST_PAPER = 1    /**< eq. (54): v = N_qq K~ zeta1 - C3 zeta2_hat - C4 sgn(s_f) */
 } ufm_fast_form_t;
 
@@ -79,8 +79,10 @@ typedef struct {
     int enabled;   /**< 0: tau_fast = 0 (slow law only) */
     int form;      /**< ufm_fast_form_t */
     int n_modes;   /**< 1: act on mode 1 only (minimum-norm torque), 2: both modes */
-    double Kd[2];  /**< damping form: gain on zeta2_hat [1/t_eps]; zeta_add = Kd / (2 omega_eps) */
-    double Kp[2];  /**< damping form: gain on zeta1, added stiffness [1/t_eps^2] */
+    double Kd[2];  /**< damping form: gain on the first boundary-layer mode's rate eta' [1/t_eps]
+                        ([0]; [1] unused): zeta_add = Kd / (2 sqrt(lambda)) */
+    double Kp[2];  /**< damping form: gain on eta - eta_bar, added stiffness [1/t_eps^2] ([0]) */
+    double obs_pole; /**< damping form: the mode observer's poles r, 0.97 r, 0.94 r per period */
     double C3[2];  /**< paper form: surface gain, fast time [1/t_eps] */
     double C4[2];  /**< paper form: switching gain [1/t_eps^2 in zeta units] */
     double L;      /**< fast observer disturbance-rate bound [zeta units / t_eps^3] */
