@@ -64,11 +64,15 @@ def ring_down(t: np.ndarray, v: np.ndarray, t_kick: float, floor: float) -> dict
     value after the kick and stays there for HOLD_S (later bursts are not this kick's). The ring
     is the span from that highest value to where |v| falls below 5 floors for HOLD_S, fitted by least squares (scipy's curve_fit) with a damped sinusoid
     A exp(-sigma t) sin(w_d t + phi); its start from the ring's zero crossings (w_d) and the
-    decay of its half-cycles' peaks (sigma). zeta_eff = sigma / sqrt(sigma^2 + w_d^2). No ring
-    (None) when the peak is not 10 floors high or the ring has fewer than 3 half-cycles."""
+    decay of its half-cycles' peaks (sigma). zeta_eff = sigma / sqrt(sigma^2 + w_d^2)
+    ("zeta_method": "fit"). A ring too damped for three half-cycles above the noise gives its
+    damping by the decrement of its first half-cycle, delta = ln(|v_0| / |v_1|) of the two first
+    extremes of opposite sign: zeta_eff = delta / sqrt(pi^2 + delta^2), exact for one damped
+    mode ("half-cycle"). No ring (None) when the peak is not 10 floors high or |v| never changes
+    sign above the noise."""
     from scipy.optimize import curve_fit
 
-    none = {"zeta_eff": None, "settle_s": None, "f_d": None, "peak": None, "n_half_cycles": 0}
+    none = {"zeta_eff": None, "zeta_method": None, "settle_s": None, "f_d": None, "peak": None, "n_half_cycles": 0}
     after = t >= t_kick
     ta, va = t[after], v[after]
     if len(va) < 5:
@@ -83,8 +87,10 @@ def ring_down(t: np.ndarray, v: np.ndarray, t_kick: float, floor: float) -> dict
     i1 = _last_above_before_quiet(np.abs(va), 5.0 * floor, i0, hold)
     seg_t, seg_v = ta[i0:i1 + 1] - ta[i0], va[i0:i1 + 1]
     k = np.nonzero(np.signbit(seg_v[:-1]) != np.signbit(seg_v[1:]))[0]
-    if len(k) < 3:
+    if len(k) == 0:
         return out
+    if len(k) < 3:
+        return out | half_cycle(seg_t, seg_v, k, ta, va, i0)
     tz = seg_t[k] - seg_v[k] * (seg_t[k + 1] - seg_t[k]) / (seg_v[k + 1] - seg_v[k])
     w0 = np.pi * (len(tz) - 1) / float(tz[-1] - tz[0])
     edges = np.concatenate([[0], k + 1, [len(seg_v)]])
@@ -101,8 +107,33 @@ def ring_down(t: np.ndarray, v: np.ndarray, t_kick: float, floor: float) -> dict
     except RuntimeError:
         return out
     w_d = abs(w_d)
-    out.update(f_d=float(w_d / (2 * np.pi)), zeta_eff=float(sigma / np.hypot(sigma, w_d)), n_half_cycles=len(env))
+    out.update(f_d=float(w_d / (2 * np.pi)), zeta_eff=float(sigma / np.hypot(sigma, w_d)), zeta_method="fit",
+               n_half_cycles=len(env))
     return out
+
+
+def _extreme(t: np.ndarray, v: np.ndarray, j: int) -> tuple:
+    """The extreme near sample j, by the parabola through it and its neighbours: (time, |value|)."""
+    if j <= 0 or j >= len(v) - 1:
+        return float(t[j]), float(abs(v[j]))
+    a, b, c = v[j - 1], v[j], v[j + 1]
+    den = a - 2 * b + c
+    x = 0.5 * (a - c) / den if den != 0.0 else 0.0
+    return float(t[j] + x * (t[j + 1] - t[j])), float(abs(b - 0.25 * (a - c) * x))
+
+
+def half_cycle(seg_t: np.ndarray, seg_v: np.ndarray, k: np.ndarray, t_all: np.ndarray, v_all: np.ndarray,
+               i0: int) -> dict:
+    """The first half-cycle's decrement of a ring from its peak (seg_v[0], sample i0 of v_all)
+    whose sign changes after the samples k: the extreme after the first change against the peak,
+    both refined by a parabola, and the damped frequency from their distance (half a period)."""
+    end = k[1] + 1 if len(k) > 1 else len(seg_v)
+    j = k[0] + 1 + int(np.argmax(np.abs(seg_v[k[0] + 1:end])))
+    t0, a0 = _extreme(t_all, v_all, i0)
+    t1, a1 = _extreme(t_all, v_all, i0 + j)
+    delta = float(np.log(a0 / a1))
+    return {"zeta_eff": delta / float(np.hypot(np.pi, delta)), "zeta_method": "half-cycle",
+            "f_d": float(0.5 / (t1 - t0)), "n_half_cycles": 2}
 
 
 def main() -> int:

@@ -2,9 +2,11 @@
 sinusoid of stated damping ratio and frequency, riding on a slow trend with sensor-sized noise,
 kicked at a stated time. Stated: zeta_eff within 3 % of the true ratio (0.02, 0.1 at 27.2 and
 125 Hz) and the damped frequency within 1 %; at zeta 0.3 within 5 % and 7 %, since a ring that
-short reaches down to the 5 Hz that split the quasi-static part off; settle_s within one
-half-period of the analytic time to 10 % of the peak, w_vib within 2 % of the sinusoid's own RMS (5 % at zeta 0.3, whose ring reaches down to
-the 5 Hz of the quasi-static part), and no ring-down found in a signal that has none.    check_vibration.py"""
+short reaches down to the 5 Hz that split the quasi-static part off; at zeta 0.6 (125 Hz: too
+damped for the fit, the first half-cycle's decrement, whose second extreme the 5 Hz split bends
+too) within 10 % and 15 %; settle_s within one half-period of the analytic time to 10 % of the
+peak; w_vib within 2 % of the sinusoid's own RMS (5 % at zeta 0.3); and no ring-down found in a
+signal that has none.    check_vibration.py"""
 import pathlib
 import sys
 
@@ -30,7 +32,7 @@ def kicked(zeta: float, f_n: float, t_kick: float = 3.0, amp: float = 3e-3, nois
 
 def main() -> int:
     checks = []
-    for zeta, f_n in ((0.02, 27.2), (0.1, 27.2), (0.3, 27.2), (0.1, 125.0)):
+    for zeta, f_n in ((0.02, 27.2), (0.1, 27.2), (0.3, 27.2), (0.1, 125.0), (0.6, 125.0)):
         t, w, ring = kicked(zeta, f_n)
         v = vibration(w, DT)
         floor = float(np.sqrt(np.mean(v[(t > 1.0) & (t < 2.9)] ** 2)))
@@ -40,9 +42,9 @@ def main() -> int:
         peak_t = np.arctan(np.sqrt(1 - zeta**2) / zeta) / (2 * np.pi * f_d)
         env_peak = np.exp(-zeta * 2 * np.pi * f_n * peak_t) * np.sin(2 * np.pi * f_d * peak_t)
         t_settle = np.log(1.0 / (0.1 * env_peak)) / (zeta * 2 * np.pi * f_n)
-        print(f"zeta {zeta}, f_n {f_n} Hz: found zeta_eff {r['zeta_eff']}, f_d {r['f_d']} (true {f_d:.3f}), "
+        print(f"zeta {zeta}, f_n {f_n} Hz: found zeta_eff {r['zeta_eff']} ({r['zeta_method']}), f_d {r['f_d']} (true {f_d:.3f}), "
               f"settle {r['settle_s']} s (envelope {t_settle:.4f} s), {r['n_half_cycles']} half-cycles, floor {floor:.2e}")
-        tol_z, tol_f = (0.05, 0.07) if zeta >= 0.3 else (0.03, 0.01)
+        tol_z, tol_f = {0.3: (0.05, 0.07), 0.6: (0.10, 0.15)}.get(zeta, (0.03, 0.01))
         checks.append((f"zeta {zeta} at {f_n} Hz: zeta_eff {r['zeta_eff']} within {tol_z:.0%}",
                        r["zeta_eff"] is not None and abs(r["zeta_eff"] - zeta) <= tol_z * zeta))
         checks.append((f"zeta {zeta} at {f_n} Hz: f_d {r['f_d']} within {tol_f:.0%} of {f_d:.3f}",
