@@ -94,11 +94,11 @@ def series(log: dict) -> dict:
         p = truth_by_k.get(k)
         if p is None:
             continue
-        rows.append((m.header.t_sim, *m.theta_ref, *p.theta, *m.ee_ref, *p.ee_task, p.w_tip, p.q[0], p.q[1],
+        rows.append((m.header.t_sim, *m.theta_ref, *p.theta, *m.ee_ref, *p.ee_task, p.w_tip, p.w_qs, p.q[0], p.q[1],
                      *m.tau_cmd, *m.tau_slow, *m.tau_fast, *m.x1_hat, *m.x2_hat, *m.x3_hat, *m.K1,
                      *m.s, *m.dtheta_ref, *p.dtheta, m.zeta_hat[0][0], m.zeta_hat[0][1], m.zeta_hat[1][0],
                      m.zeta_hat[1][1], *m.q_meas, *m.theta_meas))
-    names = ["t", "th1_ref", "th2_ref", "th1", "th2", "x_ref", "y_ref", "x", "y", "w_tip", "q1", "q2",
+    names = ["t", "th1_ref", "th2_ref", "th1", "th2", "x_ref", "y_ref", "x", "y", "w_tip", "w_qs", "q1", "q2",
              "tau1", "tau2", "tau_slow1", "tau_slow2", "tau_fast1", "tau_fast2", "x1h1", "x1h2", "x2h1",
              "x2h2", "x3h1", "x3h2", "K1_1", "K1_2", "s1", "s2", "dth1_ref", "dth2_ref", "dth1", "dth2",
              "z1h1", "z2h1", "z1h2", "z2h2", "q1_meas", "q2_meas", "th1_meas", "th2_meas"]
@@ -131,7 +131,8 @@ def metrics(s: dict, window_start: float, duration: float) -> dict:
         "E_Y": rms(ey[w]),
         "E_XY": rms(np.hypot(ex, ey)[w]),
         "w_A": rms(s["w_tip"][w]),
-        "w_vib": rms(vibration(s["w_tip"], s["dt"])[w]),
+        "w_vib": rms(tip_vibration(s)[w]) if "w_qs" in s else None,
+        "w_vib_lp": rms(vibration(s["w_tip"], s["dt"])[w]),
         "tau_rms": rms(tau.ravel()),
         "tau_peak": float(np.max(np.abs(tau))),
         "dtau_rms": rms(dtau.ravel()),
@@ -206,10 +207,16 @@ def safe_entries(log: dict, watchdog: float = 0.02) -> list:
     return out
 
 
+def tip_vibration(s: dict) -> np.ndarray:
+    """The tip's deflection less its quasi-steady part (the plant's w_qs where the run has it,
+    else w_tip less its 5 Hz low-pass: tools/vibration.py says why both)."""
+    return s["w_tip"] - s["w_qs"] if "w_qs" in s else vibration(s["w_tip"], s["dt"])
+
+
 def impulse_metrics(s: dict, t_kick: float) -> dict:
     """The ring-down of the tip after a kick at t_kick (tools/vibration.py's ring_down), its noise
     floor the vibration's RMS over the 0.5 s before the kick."""
-    v = vibration(s["w_tip"], s["dt"])
+    v = tip_vibration(s)
     before = (s["t"] >= t_kick - 0.5) & (s["t"] < t_kick)
     floor = rms(v[before]) if np.any(before) else 0.0
     return ring_down(s["t"], v, t_kick, floor) | {"floor": floor, "t": t_kick}

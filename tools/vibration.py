@@ -1,11 +1,15 @@
 """The tip's vibration, from the plant's truth: where it is (RMS by frequency band), how much of
 it there is over the paper's window (w_vib), and how a kick rings down (zeta_eff, settle_s).
 
-w_vib is the RMS of the tip deflection w_tip less its quasi-static part, which is w_tip through a
-zero-phase low-pass (4th-order Butterworth, forward and backward) at 5 Hz: well below the arm's
-first mode (27.2 Hz with the joints clamped, 125 Hz in the boundary layer; tools/slow_terms) and
-well above the scenario's slow motion (the circle at 1 rad/s, the carrier's disturbance at 1
-rad/s). w_A of eq. (88) is the RMS of w_tip itself, which the wet static sag dominates.
+w_vib is the RMS of the tip deflection w_tip less its quasi-steady part w_qs, which the plant
+computes for the truth's joint state, applied torque and carrier from the AMM model (eq. 33: the
+deflection at which the flexible coordinates would not accelerate): what is left is the boundary
+layer, the fast subsystem's own motion. w_vib_lp is the RMS of w_tip less its zero-phase low-pass
+at 5 Hz (4th-order Butterworth, forward and backward; well below the modes, 27.2 Hz clamped and
+125 Hz in the boundary layer, tools/slow_terms; well above the scenario's motion at 1 rad/s): it
+also counts the deflection that follows the torque quasi-statically between 5 Hz and the mode,
+which no fast law can take out (docs/fast-subsystem.md). w_A of eq. (88) is the RMS of w_tip
+itself, which the wet static sag dominates.
 
     python tools/vibration.py RUN.csv|LOG... [--window-start 0.3] [--bands 0,8,20,35,100,500]
 """
@@ -146,13 +150,13 @@ def main() -> int:
     ap.add_argument("--bands", default="0,8,20,35,100,500", help="band edges [Hz]")
     a = ap.parse_args()
     edges = [float(v) for v in a.bands.split(",")]
-    print("run | w_vib | " + " | ".join(f"{lo:g}-{hi:g} Hz" for lo, hi in zip(edges[:-1], edges[1:])))
+    print("run | w_vib | w_vib_lp | bands of w_tip: " + " | ".join(f"{lo:g}-{hi:g} Hz" for lo, hi in zip(edges[:-1], edges[1:])))
     for run in a.runs:
         s = series_csv(run) if run.endswith(".csv") else series(read_log(run))
         w = s["t"] >= a.window_start - 1e-9
-        v = vibration(s["w_tip"], s["dt"])
-        print(f"{run} | {np.sqrt(np.mean(v[w] ** 2)):.2e} | " +
-              " | ".join(f"{x:.2e}" for x in band_rms(s["w_tip"][w], s["dt"], edges)))
+        lp = np.sqrt(np.mean(vibration(s["w_tip"], s["dt"])[w] ** 2))
+        qs = f"{np.sqrt(np.mean((s['w_tip'] - s['w_qs'])[w] ** 2)):.2e}" if "w_qs" in s else "-"
+        print(f"{run} | {qs} | {lp:.2e} | " + " | ".join(f"{x:.2e}" for x in band_rms(s["w_tip"][w], s["dt"], edges)))
     return 0
 
 

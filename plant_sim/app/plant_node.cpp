@@ -200,6 +200,7 @@ void publish_truth(Plant *p, int64_t t_mono)
         m.carrier_rate[i] = tr.carrier_rate[i];
     }
     m.w_tip = tr.w_tip;
+    m.w_qs = tr.w_qs;
     m.energy = tr.energy;
     ufm_tel_plant_truth(p->tel, &m);
 }

@@ -9,6 +9,7 @@
 #include <new>
 
 #include "backend.hpp"
+#include "ufm/amm.h"
 #include "ufm/arm_config.h"
 #include "ufm/plant/bullet_plant.h"
 #include "ufm/reference.h"
@@ -24,7 +25,27 @@ struct ufm_plant {
     int brakes = 0;
     int failed = 0;
     long impulse_steps = 0;  // [disturbance] impulse_*: steps of the pulse applied so far
+    ufm_amm_model_t qs;      // the AMM model, for the quasi-steady deflection of the truth
 };
+
+// w(l2) of the quasi-steady deflection q_bar (phi_i(l2) = 1): with the joints free under tau,
+// eq. (33), K_q q_bar = -[N_qq^-1 N_qth (C_r - tau - F_th) + C_f - F_q]; braked, the joints do
+// not accelerate and K_q q_bar = F_q - C_f. NaN if the model cannot be evaluated there.
+static double quasi_static_tip(const ufm_plant_t *p, const ufm_plant_truth_state_t *o, const ufm_carrier_t *c)
+{
+    ufm_slow_terms_t st;
+    if (ufm_slow_terms_fill(&p->qs, o->theta, o->dtheta, c, &st) != UFM_MODEL_OK)
+        return NAN;
+    double t2[2] = {0.0, 0.0};
+    if (!o->brakes) {
+        const double r[2] = {st.C_r[0] - o->tau_applied[0] - st.F_theta[0], st.C_r[1] - o->tau_applied[1] - st.F_theta[1]};
+        const double t1[2] = {st.N_qth[0][0] * r[0] + st.N_qth[0][1] * r[1], st.N_qth[1][0] * r[0] + st.N_qth[1][1] * r[1]};
+        const double det = st.N_qq[0][0] * st.N_qq[1][1] - st.N_qq[0][1] * st.N_qq[1][0];
+        t2[0] = (st.N_qq[1][1] * t1[0] - st.N_qq[0][1] * t1[1]) / det;
+        t2[1] = (-st.N_qq[1][0] * t1[0] + st.N_qq[0][0] * t1[1]) / det;
+    }
+    return -(t2[0] + st.C_f[0] - st.F_q[0]) / st.K_q[0] - (t2[1] + st.C_f[1] - st.F_q[1]) / st.K_q[1];
+}
 
 // Steps of the tip impulse's pulse: round(width / dt), at least one.
 static long impulse_length(const ufm_plant_t *p)
@@ -149,6 +170,11 @@ extern "C" ufm_plant_t *ufm_plant_create(const ufm_plant_config_t *c, const doub
     }
     p->cfg = *c;
     ufm_sensors_init(&c->sensors, &p->sensor_state);
+    if (ufm_amm_init(&p->cfg.arm, &p->qs) != UFM_MODEL_OK) {
+        std::snprintf(err, err_len, "plant: the AMM model of [arm] is not valid");
+        delete p;
+        return nullptr;
+    }
     p->ops = ops;
     p->model = ops->create(&p->cfg, theta0, &p->dt, err, err_len);
     if (!p->model) {
@@ -224,6 +250,7 @@ extern "C" void ufm_plant_truth(const ufm_plant_t *p, ufm_plant_truth_state_t *o
     o->tau_applied[1] = p->tau_applied[1];
     o->brakes = p->brakes;
     p->ops->truth(p->model, &c, o);
+    o->w_qs = quasi_static_tip(p, o, &c);
 }
 
 extern "C" void ufm_plant_sense(ufm_plant_t *p, ufm_plant_sensed_t *out)

@@ -23,3 +23,8 @@ ufm_check_test(NAME test_sensors SOURCES test_sensors.c LIBS ufm_plant LABELS un
 ufm_check_test(NAME test_tip_impulse SOURCES test_tip_impulse.c LIBS ufm_plant LABELS plant)
 target_compile_definitions(test_tip_impulse PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
 set_target_properties(test_tip_impulse PROPERTIES LINKER_LANGUAGE CXX)
+
+# The truth's quasi-steady tip deflection (w_qs) on both models.
+ufm_check_test(NAME test_quasi_static SOURCES test_quasi_static.c LIBS ufm_plant LABELS plant)
+target_compile_definitions(test_quasi_static PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
+set_target_properties(test_quasi_static PROPERTIES LINKER_LANGUAGE CXX)

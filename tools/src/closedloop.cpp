@@ -264,7 +264,7 @@ int main(int argc, char **argv)
     }
     std::fprintf(f, "t,th1_ref,th2_ref,th1,th2,x_ref,y_ref,x,y,w_tip,q1,q2,tau1,tau2,tau_slow1,tau_slow2,"
                     "tau_fast1,tau_fast2,x1h1,x1h2,x2h1,x2h2,x3h1,x3h2,K1_1,K1_2,s1,s2,dth1_ref,dth2_ref,"
-                    "dth1,dth2,z1h1,z2h1,z1h2,z2h2,q1_meas,q2_meas,th1_meas,th2_meas,zeta1_1,zeta1_2,xibar1,xibar2,x1s1,x1s2,horizon,sample,dq1,dq2\n");
+                    "dth1,dth2,z1h1,z2h1,z1h2,z2h2,q1_meas,q2_meas,th1_meas,th2_meas,zeta1_1,zeta1_2,xibar1,xibar2,x1s1,x1s2,horizon,sample,dq1,dq2,w_qs\n");
     const double dt = ccfg.ctl.dt;
     const double T = duration > 0 ? duration : pcfg.scenario.duration;
     const long n = std::lround(std::floor(T / dt + 0.5));
@@ -336,7 +336,7 @@ int main(int argc, char **argv)
         ufm_ctl_core_q(&core, se.strain, q_meas);
         std::fprintf(f, "%.6f,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
                         "%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,"
-                        "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%d,%ld,%.6g,%.6g\n",
+                        "%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%.6g,%.6g,%.6g,%.6g,%.10g,%.10g,%d,%ld,%.6g,%.6g,%.6g\n",
                      t, rt.theta[0], rt.theta[1], tr.theta[0], tr.theta[1], ee_ref[0], ee_ref[1],
                      tr.ee_task[0], tr.ee_task[1], tr.w_tip, tr.q[0], tr.q[1], tau[0], tau[1], o.tau_slow[0],
                      o.tau_slow[1], o.tau_fast[0], o.tau_fast[1], o.x1_hat[0], o.x1_hat[1], o.x2_hat[0],
@@ -344,7 +344,7 @@ int main(int argc, char **argv)
                      rt.dtheta[0], rt.dtheta[1], tr.dtheta[0], tr.dtheta[1], o.zeta1_hat[0],
                      o.zeta2_hat[0], o.zeta1_hat[1], o.zeta2_hat[1], q_meas[0], q_meas[1], se.theta[0],
                      se.theta[1], o.zeta1[0], o.zeta1[1], o.xi_bar[0], o.xi_bar[1], o.x1_hat_s[0], o.x1_hat_s[1], o.horizon, used,
-                     tr.dq[0], tr.dq[1]);
+                     tr.dq[0], tr.dq[1], tr.w_qs);
         cmd[k % kRing][0] = tau[0];
         cmd[k % kRing][1] = tau[1];
         ufm_echo_sent(&delays, static_cast<uint8_t>(k & 0x0F));

@@ -53,6 +53,10 @@ typedef struct {
     double theta[2], dtheta[2];  /**< [rad], [rad/s] */
     double q[2], dq[2];     /**< modal coordinates [m], rates [m/s] */
     double w_tip;           /**< w(l2) [m] */
+    double w_qs;            /**< w(l2) of the quasi-steady deflection for this joint state, torque
+                                 and carrier (eq. 33 of the AMM model with the applied torque; the
+                                 static one with the joints braked) [m]: w_tip - w_qs is the
+                                 boundary layer's, the vibration */
     double ee_task[2];      /**< end effector in the carrier-fixed task frame [m] */
     double ee_world[2];     /**< end effector in the inertial frame [m] */
     double carrier[3], carrier_rate[3];
