@@ -54,7 +54,9 @@ static double max_abs(const double a[2][2])
 
 /* Damping: the mode's observer corrected by this step's eta = l . q / eps^2 (none for a held
  * sample), its state predicted over the periods before the torque acts (the step's horizon),
- * v = -Kd eta' - Kp (eta - eta_bar), and tau_f the minimum-norm torque with row . tau_f = v. */
+ * v = -Kd eta'_mean - Kp (eta - eta_bar), and tau_f the minimum-norm torque with row . tau_f = v.
+ * eta'_mean is the free motion's mean rate over the period the torque is held: the rate at its
+ * start lags by half a period, 22 degrees at 125 Hz and 1 kHz (docs/fast-subsystem.md). */
 static ufm_ctl_status_t damping_torque(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
                                        ufm_step_t *w)
 {
@@ -78,8 +80,10 @@ static ufm_ctl_status_t damping_torque(const ufm_ctl_params_t *p, ufm_ctl_state_
     double xp[3] = {x->z0, x->z1, x->z2};
     for (int j = 0; j < w->horizon; ++j)
         ufm_fast_mode_predict(m, xp, m->lambda * w->eta_bar);
-    w->sf[0] = xp[1];
-    const double v = -p->fast.Kd[0] * xp[1] - p->fast.Kp[0] * (xp[0] - w->eta_bar);
+    double x1[3] = {xp[0], xp[1], xp[2]};
+    ufm_fast_mode_predict(m, x1, m->lambda * w->eta_bar);
+    w->sf[0] = (x1[0] - xp[0]) / (p->dt / st->eps); /* eta'_mean */
+    const double v = -p->fast.Kd[0] * w->sf[0] - p->fast.Kp[0] * (xp[0] - w->eta_bar);
     return min_norm(p, m->row, max_abs(st->N_qth), v, w->tau_f);
 }
 
