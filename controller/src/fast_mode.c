@@ -38,7 +38,9 @@ static int solve3(const double a[3][3], const double y[3], double x[3])
 }
 
 /* The smaller eigenvalue of a = [[p, b], [c, s]] (real spectrum) and its left eigenvector
- * (c, lambda - p) or (lambda - s, b), the better conditioned one, scaled to unit length. */
+ * (c, lambda - p) or (lambda - s, b), the better conditioned one, scaled to unit length with
+ * l[1] > 0 (l[0] > 0 if l[1] = 0): the same sign from step to step, for the observer's state is
+ * in that coordinate. */
 static int low_mode(const double a[2][2], double *lambda, double l[2])
 {
     const double tr = a[0][0] + a[1][1], det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
@@ -52,8 +54,9 @@ static int low_mode(const double a[2][2], double *lambda, double l[2])
     const double n = nu >= nv ? nu : nv;
     if (!(*lambda > 0.0) || !(n > 0.0))
         return -1;
-    l[0] = best[0] / n;
-    l[1] = best[1] / n;
+    const double sign = (best[1] > 0.0 || (best[1] == 0.0 && best[0] > 0.0)) ? 1.0 : -1.0;
+    l[0] = sign * best[0] / n;
+    l[1] = sign * best[1] / n;
     return 0;
 }
 

@@ -21,6 +21,8 @@ target_link_options(test_ctl_guards PRIVATE -Wl,--wrap=malloc -Wl,--wrap=calloc
                     -Wl,--wrap=realloc -Wl,--wrap=free)
 ufm_check_test(NAME test_ctl_fast SOURCES test_ctl_fast.c LIBS ufm_ctl_test_fixture
                LABELS controller TIMEOUT 300)
+# ... and the algebra of the private fast_mode.c (controller/src/step.h).
+target_include_directories(test_ctl_fast PRIVATE ${PROJECT_SOURCE_DIR}/controller/src)
 # Lost encoder samples: the observer predicts through them.
 ufm_check_test(NAME test_ctl_loss SOURCES test_ctl_loss.c LIBS ufm_ctl_test_fixture
                LABELS controller faults TIMEOUT 120)

@@ -21,6 +21,7 @@
 #include <string.h>
 
 #include "fixture.h"
+#include "step.h" /* the private fast_mode.c, whose algebra test_fast_mode checks */
 #include "ufm/ctl/numeric.h"
 #include "ufm_check.h"
 
@@ -309,6 +310,72 @@ START_TEST(test_damping_form_damps_mode1)
 }
 END_TEST
 
+/* fast_mode.c on the test arm's N_qq K~: l is a unit left eigenvector of the smaller eigenvalue
+ * with l[1] > 0; the observer's error dynamics Ad (I - K C) have exactly the requested poles; Ad
+ * and bf propagate the oscillator as a fine Runge-Kutta integration does. */
+START_TEST(test_fast_mode)
+{
+    ufm_slow_terms_t st;
+    build_model(&st);
+    const double e2 = st.eps * st.eps, h = 1e-3 / st.eps, r = 0.7;
+    double NK[2][2];
+    for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j)
+            NK[i][j] = st.N_qq[i][j] * e2 * st.K_q[j];
+    ufm_fast_mode_t m;
+    ck_assert_int_eq(ufm_fast_mode(NK, st.N_qth, h, r, &m), 0);
+    const double tr = NK[0][0] + NK[1][1], det = NK[0][0] * NK[1][1] - NK[0][1] * NK[1][0];
+    ck_assert_double_eq_tol(m.lambda, 0.5 * tr - sqrt(0.25 * tr * tr - det), 1e-12 * tr);
+    for (int j = 0; j < 2; ++j)
+        ck_assert_double_eq_tol(m.l[0] * NK[0][j] + m.l[1] * NK[1][j], m.lambda * m.l[j], 1e-10 * tr);
+    ck_assert_double_eq_tol(hypot(m.l[0], m.l[1]), 1.0, 1e-14);
+    ck_assert_double_gt(m.l[1], 0.0);
+    /* E = Ad (I - K C), C = (1, 0, 0): its characteristic polynomial's coefficients */
+    double E[3][3];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            E[i][j] = m.Ad[i][j];
+    for (int i = 0; i < 3; ++i) {
+        double s = 0.0;
+        for (int k = 0; k < 3; ++k)
+            s += m.Ad[i][k] * m.K[k];
+        E[i][0] = m.Ad[i][0] - s; /* column 0 of Ad (I - K C) */
+    }
+    const double p[3] = {r, 0.97 * r, 0.94 * r};
+    const double c2 = p[0] + p[1] + p[2], c1 = p[0] * p[1] + p[1] * p[2] + p[0] * p[2], c0 = p[0] * p[1] * p[2];
+    const double trE = E[0][0] + E[1][1] + E[2][2];
+    const double m2 = (E[0][0] * E[1][1] - E[0][1] * E[1][0]) + (E[0][0] * E[2][2] - E[0][2] * E[2][0]) +
+                      (E[1][1] * E[2][2] - E[1][2] * E[2][1]);
+    const double dE = E[0][0] * (E[1][1] * E[2][2] - E[1][2] * E[2][1]) - E[0][1] * (E[1][0] * E[2][2] - E[1][2] * E[2][0]) +
+                      E[0][2] * (E[1][0] * E[2][1] - E[1][1] * E[2][0]);
+    ck_assert_double_eq_tol(trE, c2, 1e-9);
+    ck_assert_double_eq_tol(m2, c1, 1e-9);
+    ck_assert_double_eq_tol(dE, c0, 1e-9);
+    /* one period of eta'' = -lambda eta + f + d from (1, 0.5, 0.3), f = 0.2: RK4 at h / 2000 */
+    double x[3] = {1.0, 0.5, 0.3}, y[2] = {1.0, 0.5};
+    ufm_fast_mode_predict(&m, x, 0.2);
+    const int n = 2000;
+    for (int k = 0; k < n; ++k) {
+        const double dt = h / n;
+        double k1[2], k2[2], k3[2], k4[2], yt[2];
+#define RHS(v, out) ((out)[0] = (v)[1], (out)[1] = -m.lambda * (v)[0] + 0.2 + 0.3)
+        RHS(y, k1);
+        yt[0] = y[0] + 0.5 * dt * k1[0]; yt[1] = y[1] + 0.5 * dt * k1[1];
+        RHS(yt, k2);
+        yt[0] = y[0] + 0.5 * dt * k2[0]; yt[1] = y[1] + 0.5 * dt * k2[1];
+        RHS(yt, k3);
+        yt[0] = y[0] + dt * k3[0]; yt[1] = y[1] + dt * k3[1];
+        RHS(yt, k4);
+#undef RHS
+        for (int i = 0; i < 2; ++i)
+            y[i] += dt / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    }
+    ck_assert_double_eq_tol(x[0], y[0], 1e-10);
+    ck_assert_double_eq_tol(x[1], y[1], 1e-10);
+    ck_assert_double_eq_tol(x[2], 0.3, 1e-15);
+}
+END_TEST
+
 START_TEST(test_xi_bar_static)
 {
     /* eq. (33) against the static deflection of the full model under a torque: K_q q = -(M^-1
@@ -347,6 +414,7 @@ static Suite *suite(void)
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, test_fast_damps_mode1);
     tcase_add_test(tc, test_damping_form_damps_mode1);
+    tcase_add_test(tc, test_fast_mode);
     tcase_add_test(tc, test_xi_bar_static);
     suite_add_tcase(s, tc);
     return s;
