@@ -132,7 +132,6 @@ def metrics(s: dict, window_start: float, duration: float) -> dict:
         "E_XY": rms(np.hypot(ex, ey)[w]),
         "w_A": rms(s["w_tip"][w]),
         "w_vib": rms(tip_vibration(s)[w]) if "w_qs" in s else None,
-        "w_vib_lp": rms(vibration(s["w_tip"], s["dt"])[w]),
         "tau_rms": rms(tau.ravel()),
         "tau_peak": float(np.max(np.abs(tau))),
         "dtau_rms": rms(dtau.ravel()),

@@ -147,8 +147,8 @@ def check_lockstep(work, checks):
                    still >= 0.8 * (t_up - t_down) and rx[k] <= t_up and rx[k + 1] >= t_down))
     bs = last_bus_stats(ev_d)
     tf = {n: m.tx_failed for n, m in bs.items()}
-    rep = {n: m.rx_repeated for n, m in bs.items()}
-    print(f"lockstep: frames refused while down {tf}, repeated sets/commands received {rep}")
+    rep = {n: m.rx_resent for n, m in bs.items()}
+    print(f"lockstep: frames refused while down {tf}, re-sent sets/commands received {rep}")
     checks.append((f"lockstep: the plant's re-sent sensor sets were refused while down ({tf.get('plant')})",
                    tf.get("plant", 0) > 0))
     codes = [(e.node, e.code) for e in lg_d["UFM_EVENTS"]]

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # vcan stack test: the two processes on a real vcan0 inside a virtual machine (tools/vm-run).
-# In one boot: the transport test (test_can_bus) on socketcan:vcan0, then the paper's scenario in
-# lockstep over vcan0 with lcm-logger (tools/run_stack.py) while candump -L records the bus.
-# Then, on the host: the run ended well (both processes exit 0, finite, reaches 2 pi, no log
-# gaps) and `python -m cantools decode protocol/ufm.dbc` decodes every recorded frame.
+# In one boot: the transport test (test_can_bus) on socketcan:vcan0; the paper's scenario in
+# lockstep over vcan0 by `./tools/run` as the README gives it, while candump -L records the bus and
+# cangen/cansend put foreign frames on it; the same scenario on the loopback bus; and tools/run as
+# a user (uid 65534) over vcan0 and on loopback. Then, on the host (check_stack.py): the runs
+# ended well, every frame is accounted for by candump and by each node's counters, cantools
+# decodes every frame of ours, and the vcan0 run is the loopback run's bit for bit.
 # usage: vcan_stack.sh VM_RUN BUILD_DIR PYTHON DBC WORKDIR
 set -euo pipefail
 vm_run=$1 build=$2 python=$3 dbc=$4 work=$5

@@ -2,7 +2,8 @@
 # In-VM half of the vcan stack test (see vcan_stack.sh). Usage: vcan_stack_guest.sh WORK BUILD PYTHON ROOT
 set -euo pipefail
 work=$1 build=$2 python=$3 root=$4
-say() { printf 'vcan_stack_guest: %s\n' "$*"; }
+duration=2.0 # [s] of mission time: what the checks need (check_stack.py's DURATION), not the whole circle
+say() { printf 'vcan_stack_guest: [%3d s] %s\n' "$SECONDS" "$*"; }
 die() { printf 'vcan_stack_guest: FAIL: %s\n' "$*" >&2; exit 1; }
 ip -br link show dev vcan0 | grep -q UP || die "vcan0 is not up"
 
@@ -14,13 +15,42 @@ UFM_TEST_CAN_SPEC=socketcan:vcan0 CK_VERBOSITY=normal "$build/tests/protocol/tes
 candump -L -d -r 16777216 vcan0 > "$work/bus.log" &
 dump=$!
 sleep 1
-say "the scenario in lockstep over vcan0"
+say "the scenario in lockstep over vcan0, as the README gives it, with foreign traffic from can-utils"
 # The AMM plant: the transport is what is under test here, and under TCG the Bullet plant takes
 # the run from 60 s to 160 s (over 420 s beside stress-ng); Bullet in lockstep over the loopback
 # bus is integration_lockstep_loopback's.
-"$python" "$root/tools/run_stack.py" --lockstep --no-rt --quiet --no-record --can socketcan:vcan0 \
-  --model amm --build-dir "$build" --out "$work/run" --timeout 360 || say "run_stack exited $? (the host checks why)"
+"$root/tools/run" --lockstep --no-rt --quiet --no-record --can socketcan:vcan0 --duration "$duration" \
+  --model amm --build-dir "$build" --out "$work/run" --timeout 360 > "$work/run.out" 2>&1 &
+run=$!
+# Once both nodes run: 50 frames of an id nobody uses, a flood of 200 of id 0x000, 4 JointAngles
+# of a wrong length and 4 with a bad CRC (CRC-8 of seven zero bytes is 0x0A). Lockstep: none of
+# them may change the run. The host check expects exactly these counts (injected.txt).
+for _ in $(seq 600); do
+  grep -q "first sensor frames" "$work/run/controller.log" 2>/dev/null && break
+  sleep 0.1
+done
+cangen vcan0 -I 7FF -L 8 -D i -n 50 -g 1
+cangen vcan0 -I 0 -L 8 -D r -n 200 -g 0
+for _ in 1 2 3 4; do cansend vcan0 110#0102; cansend vcan0 110#00000000000000FF; done
+printf 'unknown_7ff 50\nunknown_000 200\njoints_bad_dlc 4\njoints_bad_crc 4\n' > "$work/injected.txt"
+wait "$run" || say "tools/run exited $? (the host checks why)"
 sleep 0.5
 kill -INT "$dump" 2>/dev/null || true
 wait "$dump" 2>/dev/null || true
 say "candump recorded $(wc -l < "$work/bus.log") frames"
+
+say "the same scenario on the loopback bus (tools/run's private namespace), for comparison"
+"$root/tools/run" --lockstep --no-rt --quiet --no-record --model amm --duration "$duration" --build-dir "$build" \
+  --out "$work/loopback" --timeout 360 > "$work/loopback.out" 2>&1 || say "tools/run on loopback exited $? (the host checks why)"
+
+# As a user: over vcan0 in the host's namespace, and on loopback in a user namespace. Into the
+# guest's own /tmp (the shared folder does not keep a user's ownership), copied out afterwards.
+user_out=$(mktemp -d /tmp/vcan_user.XXXXXX)
+chmod 777 "$user_out"
+as_user() { setpriv --reuid=65534 --regid=65534 --clear-groups env HOME=/tmp "$@"; }
+say "as a user (uid 65534): 0.5 s over vcan0, 0.5 s on loopback"
+as_user "$root/tools/run" --lockstep --quiet --no-record --can socketcan:vcan0 --model amm --duration 0.5 \
+  --build-dir "$build" --out "$user_out/vcan" --timeout 300 > "$user_out/vcan.out" 2>&1 || say "as a user over vcan0: exit $?"
+as_user "$root/tools/run" --lockstep --quiet --no-record --model amm --duration 0.5 \
+  --build-dir "$build" --out "$user_out/loopback" --timeout 300 > "$user_out/loopback.out" 2>&1 || say "as a user on loopback: exit $?"
+cp -r "$user_out" "$work/user"
