@@ -328,8 +328,10 @@ def check_realtime(dbc, work, checks):
     cfg.read(d / "config.ini")
     tau_max = max(float(x) for x in cfg["ctl"]["tau_max"].split())
     torque = [s for _, n, s in frames if n == "TorqueCmd"]
-    bad = [s for s in torque if not (all(math.isfinite(s[k]) and abs(s[k]) <= tau_max + 1e-3 for k in ("tau1", "tau2"))
-                                     and s["mode"] in (0, 1, 2))]
+    # SAFE, RUN, HOLD; END (3) only as the controller's last command of the run
+    bad = [s for i, s in enumerate(torque)
+           if not (all(math.isfinite(s[k]) and abs(s[k]) <= tau_max + 1e-3 for k in ("tau1", "tau2"))
+                   and s["mode"] in ((0, 1, 2, 3) if i == len(torque) - 1 else (0, 1, 2)))]
     r0, r1 = flap["down"]["real1"], flap["up"]["real0"]
     during = sum(1 for t, _, _ in frames if r0 + 0.01 < t < r1)
     after_up = sum(1 for t, _, _ in frames if t > r1)
