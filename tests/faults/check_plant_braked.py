@@ -3,11 +3,13 @@ on the plant's receive side only; its sensor frames still reach the controller),
 the loopback bus with the AMM plant, in a private network namespace. Asserted, as no stall of the
 machine can change it:
   - the plant's command watchdog puts the brakes on (at least once, else the run proves nothing);
-  - the controller learns of it from the plant's status (sent when the brakes change) and enters
-    its safe state for it (EV_PLANT_BRAKED);
+  - each such braking finds the controller in its safe state or puts it there (the status it is
+    sent when the brakes change reaches it in its next cycle, whatever the host does);
   - no telemetry gaps, all finite, the run exits 0.
-Printed as measured (the host's scheduling decides them): that the controller was told of each
-braking within 5 ms, that every safe state was left again (a loaded host can keep recover_frames
+Printed as measured (the host's scheduling decides them): that it was the plant's status that put
+the controller there (EV_PLANT_BRAKED) - a stall of the machine can have put it in its safe state
+for a diverged estimate before the first burst, as a CI run did - and told within 5 ms, that every
+safe state was left again (a loaded host can keep recover_frames
 fresh sets in a row from coming), no diverged estimate (EV_ESTIMATE: the observers had predicted motion under
 torque the plant never got), the joint error after 1 s. tests/timing/check_policy.py runs the same
 faults in virtual time and asserts them exactly (its plant_braked case).
@@ -57,7 +59,14 @@ def main() -> int:
     print(f"plant command timeouts {len(braked)}, controller told {len(told)}, lags "
           f"{[None if x is None else round(x * 1e-6, 2) for x in lags]} ms; E_XY {m['E_XY']:.4f} m, "
           f"max |e| after 1 s {err:.4f} rad, gaps {lg['gaps']}")
+    # the controller's mode at each braking, from its own events on the same monotonic clock
+    marks = sorted((e.header.t_mono_ns, e.code) for e in ctl if e.code in (EV_SAFE_ENTERED, EV_SAFE_LEFT))
+    def covered(b: int) -> bool:
+        before = [c for t, c in marks if t <= b]
+        return (bool(before) and before[-1] == EV_SAFE_ENTERED) or any(t > b for t in entries)
     for desc, ok in (
+            (f"the controller was told by the plant's status ({len(told)} times) and entered its safe state",
+             len(told) >= 1 and entered >= 1),
             (f"the controller was told each time within 5 ms ({[None if x is None else round(x * 1e-6, 2) for x in lags]} ms)",
              all(x is not None and x <= 5_000_000 for x in lags) and len(told) == len(braked)),
             (f"every safe state of the controller left ({left} of {entered})",
@@ -68,8 +77,8 @@ def main() -> int:
     checks = [
         ("run exits 0", r.returncode == 0),
         (f"the plant braked on its command watchdog ({len(braked)} times)", len(braked) >= 1),
-        (f"the controller was told by the plant's status ({len(told)} times) and entered its safe state",
-         len(told) >= 1 and entered >= 1),
+        (f"each braking found the controller in its safe state or put it there ({entered} entries)",
+         all(covered(b) for b in braked)),
         ("finite", m["finite"]),
         ("no telemetry gaps", sum(lg["gaps"].values()) == 0),
     ]
