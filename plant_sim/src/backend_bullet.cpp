@@ -12,8 +12,6 @@ struct bullet_backend {
     const ufm_plant_config_t *cfg;
     ufm_bullet_t *bullet;
     ufm_bullet_input_t in;
-    double q_prev[2];
-    double dq_est[2];  // modal rates by differencing over one advance (the chain has no modal rates)
 };
 
 // The chain at theta0 on the carrier's pose at t = 0, optionally settled in its static deflection.
@@ -59,10 +57,6 @@ void *create(const ufm_plant_config_t *cfg, const double theta0[2], double *dt, 
         destroy(b);
         return nullptr;
     }
-    ufm_bullet_state_t bs;
-    ufm_bullet_get_state(b->bullet, &bs);
-    b->q_prev[0] = bs.q[0];
-    b->q_prev[1] = bs.q[1];
     *dt = cfg->plant.dt_bullet;
     return b;
 }
@@ -92,19 +86,15 @@ const char *step(void *state, double t, double dt)
     return st == UFM_BULLET_OK ? nullptr : ufm_bullet_strerror(st);
 }
 
-void end(void *state, double span, double tau_applied[2])
+void end(void *state, double, double tau_applied[2])
 {
     bullet_backend *b = static_cast<bullet_backend *>(state);
+    if (!b->in.prescribe[0])
+        return;
     ufm_bullet_state_t bs;
     ufm_bullet_get_state(b->bullet, &bs);
-    if (b->in.prescribe[0]) {
-        tau_applied[0] = bs.tau_joint[0];
-        tau_applied[1] = bs.tau_joint[1];
-    }
-    for (int i = 0; i < 2; ++i) {
-        b->dq_est[i] = span > 0.0 ? (bs.q[i] - b->q_prev[i]) / span : 0.0;
-        b->q_prev[i] = bs.q[i];
-    }
+    tau_applied[0] = bs.tau_joint[0];
+    tau_applied[1] = bs.tau_joint[1];
 }
 
 void truth(const void *state, const ufm_carrier_t *, ufm_plant_truth_state_t *o)
@@ -116,7 +106,7 @@ void truth(const void *state, const ufm_carrier_t *, ufm_plant_truth_state_t *o)
         o->theta[j] = bs.theta[j];
         o->dtheta[j] = bs.dtheta[j];
         o->q[j] = bs.q[j];
-        o->dq[j] = b->dq_est[j];
+        o->dq[j] = bs.dq[j];
         o->ee_task[j] = bs.ee_task[j];
         o->ee_world[j] = bs.ee_inertial[j];
     }

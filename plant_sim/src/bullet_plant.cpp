@@ -356,16 +356,24 @@ void fill_state(const ufm_bullet *hc, ufm_bullet_state_t *st)
     st->ee_inertial[0] = ex;
     st->ee_inertial[1] = ey;
 
-    double rhs[2] = {0.0, 0.0};
+    // q and its rate by the same projection; w' = (v - v_j) . n - omega_r (x - x_j) . u_r, as
+    // the normal n turns with the root tangent u_r.
+    const double jvx = h->pvx[r], jvy = h->pvy[r], wr = h->om[r], urx = h->ux[r], ury = h->uy[r];
+    double rhs[2] = {0.0, 0.0}, rhs_d[2] = {0.0, 0.0};
     for (int i = 0; i < h->npts; ++i) {
-        double x, y;
-        body_point(h, h->pbody[i], h->poff[i], &x, &y, nullptr, nullptr);
+        double x, y, vx, vy;
+        body_point(h, h->pbody[i], h->poff[i], &x, &y, &vx, &vy);
         const double w = (x - jx) * nx + (y - jy) * ny;
-        rhs[0] += h->pw[i] * h->pphi[0][i] * w;
-        rhs[1] += h->pw[i] * h->pphi[1][i] * w;
+        const double dw = (vx - jvx) * nx + (vy - jvy) * ny - wr * ((x - jx) * urx + (y - jy) * ury);
+        for (int m = 0; m < 2; ++m) {
+            rhs[m] += h->pw[i] * h->pphi[m][i] * w;
+            rhs_d[m] += h->pw[i] * h->pphi[m][i] * dw;
+        }
     }
-    st->q[0] = h->ninv[0][0] * rhs[0] + h->ninv[0][1] * rhs[1];
-    st->q[1] = h->ninv[1][0] * rhs[0] + h->ninv[1][1] * rhs[1];
+    for (int m = 0; m < 2; ++m) {
+        st->q[m] = h->ninv[m][0] * rhs[0] + h->ninv[m][1] * rhs[1];
+        st->dq[m] = h->ninv[m][0] * rhs_d[0] + h->ninv[m][1] * rhs_d[1];
+    }
 
     // Task frame: carrier-fixed axes X0 = [cos a, -sin a], Y0 = [sin a, cos a], origin
     // task_y_joint1 below joint 1 along Y0 (SPEC section 3).

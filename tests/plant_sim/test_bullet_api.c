@@ -151,6 +151,73 @@ START_TEST(finer_chain_converges)
 }
 END_TEST
 
+/* RMS difference between dq and the central difference of q over two steps, relative to it, for
+ * each mode, on a ringing arm (a uniform curvature released in water, joint 1 turning under a
+ * torque, the carrier moving) stepped at dt for 0.3 s. */
+static void modal_rate_error(double dt, double rel[2])
+{
+    ufm_arm_params_t p = ufm_spec_arm_params();
+    ufm_bullet_options_t o;
+    ufm_bullet_default_options(&o);
+    o.dt = dt;
+    ufm_carrier_t c = pt_carrier_rest();
+    ufm_bullet_t *h = pt_make(&p, &o, PT_PI - 0.3, 0.4, c);
+    ck_assert_ptr_nonnull(h);
+    double ang[10], rate[10];
+    for (int e = 0; e < 10; ++e) {
+        ang[e] = 3e-4; /* mostly mode 1 */
+        rate[e] = 0.0;
+    }
+    ck_assert_int_eq(ufm_bullet_set_elastic(h, ang, rate, 10), UFM_BULLET_OK);
+    ufm_bullet_input_t in = {{30.0, -5.0}, {0, 0}, {0, 0}, c, {0, 0}};
+    const int n = (int)lround(0.3 / dt);
+    double qm[2][2] = {{0, 0}, {0, 0}}, dqm[2] = {0, 0}; /* q two and one steps back, dq one back */
+    double e2[2] = {0, 0}, r2[2] = {0, 0};
+    for (int k = 0; k < n; ++k) {
+        const double t = (k + 1) * dt;
+        in.carrier.x0 = -0.1 * t;
+        in.carrier.alpha = 0.05 * t;
+        in.carrier.dx0 = -0.1;
+        in.carrier.dalpha = 0.05;
+        ck_assert_int_eq(ufm_bullet_step(h, &in), UFM_BULLET_OK);
+        ufm_bullet_state_t st;
+        ufm_bullet_get_state(h, &st);
+        for (int m = 0; m < 2; ++m) {
+            if (k >= 2) {
+                const double cd = (st.q[m] - qm[0][m]) / (2.0 * dt);
+                e2[m] += (dqm[m] - cd) * (dqm[m] - cd);
+                r2[m] += cd * cd;
+            }
+            qm[0][m] = qm[1][m];
+            qm[1][m] = st.q[m];
+            dqm[m] = st.dq[m];
+        }
+    }
+    for (int m = 0; m < 2; ++m) {
+        ck_assert_double_gt(r2[m], 0.0);
+        rel[m] = sqrt(e2[m] / r2[m]);
+    }
+    ufm_bullet_destroy(h);
+}
+
+/* The modal rates are the modal coordinates' time derivative: their difference from q's central
+ * difference is a few per cent of the rate and shrinks with the step (the difference's own error,
+ * (omega dt)^2 / 6 on the chain's higher modes, and the implicit spring step's). */
+START_TEST(modal_rate_is_the_derivative)
+{
+    double coarse[2], fine[2];
+    modal_rate_error(1e-4, coarse);
+    modal_rate_error(5e-5, fine);
+    for (int m = 0; m < 2; ++m)
+        printf("mode %d: dq against q's central difference: %.3g of it at dt = 1e-4 s, %.3g at 5e-5 s\n",
+               m + 1, coarse[m], fine[m]);
+    for (int m = 0; m < 2; ++m) {
+        ck_assert_double_lt(coarse[m], 0.05);
+        ck_assert_double_lt(fine[m], 0.6 * coarse[m]);
+    }
+}
+END_TEST
+
 #ifndef UFM_SANITIZED
 /* Only ufm_bullet_create allocates: a scenario-like run (water on, moving carrier, torques, a held
  * joint switching on and off) makes no allocation in step or get_state. */
@@ -196,6 +263,7 @@ int main(void)
     tcase_add_test(tc, rejects_invalid_inputs);
     tcase_add_test(tc, output_frames);
     tcase_add_test(tc, finer_chain_converges);
+    tcase_add_test(tc, modal_rate_is_the_derivative);
 #ifndef UFM_SANITIZED
     tcase_add_test(tc, no_allocation_in_step);
 #else

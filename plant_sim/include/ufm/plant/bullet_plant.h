@@ -107,6 +107,7 @@ typedef struct {
     double q[UFM_N_MODES];      /**< modal coordinates: mass-weighted least-squares projection of the
                                      deflection onto the clamped-free-with-tip-mass mode shapes,
                                      phi_i(l2) = 1 (SPEC section 3) [m] */
+    double dq[UFM_N_MODES];     /**< their rates, the same projection of the points' velocities [m/s] */
     double ee_inertial[2];      /**< end effector (tip of link 2) in the inertial frame [m] */
     double ee_task[2];          /**< end effector in the carrier-fixed task frame [m] */
     double energy_kinetic;      /**< kinetic energy of the arm in the inertial frame [J] */
