@@ -3,7 +3,7 @@
  * squared frequencies in fast time t/eps, its modes with the joints free under the frozen torque;
  * beside them the modes with the joints clamped (M_qq^-1 K_q).
  *
- *   slow_terms --config FILE [--theta TH1,TH2]      (default: the scenario's start, SPEC's 0.6,-1.775)
+ *   slow_terms --config FILE [--theta TH1,TH2]      (default: the plant's start in the scenario)
  *
  * Prints one JSON object. */
 #define _DEFAULT_SOURCE
@@ -14,6 +14,9 @@
 
 #include "ufm/amm.h"
 #include "ufm/arm_config.h"
+#include "ufm/config.h"
+#include "ufm/reference.h"
+#include "ufm/scenario.h"
 
 /* Square roots of the eigenvalues of a 2x2 matrix with a real, positive spectrum (a product of
  * two symmetric positive definite ones), ascending. */
@@ -30,10 +33,31 @@ static void print_2x2(const char *name, const double m[2][2], const char *sep)
     printf("  \"%s\": [[%.6g, %.6g], [%.6g, %.6g]]%s\n", name, m[0][0], m[0][1], m[1][0], m[1][1], sep);
 }
 
+/* The plant's start: the reference at t = 0 plus [scenario]'s initial offsets (as the plant). */
+static int start_pose(const char *config, const ufm_arm_params_t *ap, double th[2], char *err, size_t n)
+{
+    static ufm_scenario_t s;
+    double elbow = 1.0;
+    const ufm_cfg_key_t keys[] = {{"ref", "elbow", UFM_CFG_DOUBLE, &elbow, -1.0, 1.0}};
+    if (ufm_scenario_load(config, &s, err, n) != UFM_CFG_OK || ufm_cfg_load(config, keys, 1, err, n) != UFM_CFG_OK)
+        return -1;
+    const ufm_ref_params_t rp = {s.task_y_joint1, s.circle_x, s.circle_y, s.circle_r, s.circle_rate,
+                                 s.circle_phase, ap->l1, ap->l2, elbow};
+    if (ufm_ref_check(&rp) != UFM_REF_OK) {
+        snprintf(err, n, "%s: the reference circle is not reachable by the arm", config);
+        return -1;
+    }
+    ufm_ref_t r0;
+    ufm_reference(&rp, 0.0, &r0);
+    th[0] = r0.theta[0] + s.theta0_offset[0];
+    th[1] = r0.theta[1] + s.theta0_offset[1];
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     const char *config = NULL;
-    double th[2] = {0.6, -1.775};
+    double th[2] = {NAN, NAN};
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--config") == 0 && i + 1 < argc) {
             config = argv[++i];
@@ -55,6 +79,10 @@ int main(int argc, char **argv)
     static ufm_amm_model_t model;
     char err[512];
     if (ufm_arm_params_load(config, &ap, err, sizeof err) != UFM_CFG_OK) {
+        fprintf(stderr, "slow_terms: %s\n", err);
+        return 2;
+    }
+    if (isnan(th[0]) && start_pose(config, &ap, th, err, sizeof err) != 0) {
         fprintf(stderr, "slow_terms: %s\n", err);
         return 2;
     }
