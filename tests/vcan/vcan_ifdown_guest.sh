@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # In-VM half of the vcan interface-down test (see vcan_ifdown.sh), as root with a real vcan0.
 #   1. can_ifdown_probe: what a raw socket sees while vcan0 goes down and up (probe.txt);
-#   2. the stack in lockstep over vcan0, clean (ls_clean), then with vcan0 down for 0.5 s from
-#      simulated t = 1 s (ls_down): the re-sends must ride through it;
+#   2. the stack in lockstep over vcan0 with vcan0 down for 0.5 s from simulated t = 1 s
+#      (ls_down): the re-sends must ride through it (vcan_ifdown.sh runs the clean run on the
+#      host's loopback bus: a lockstep run is the same bits on either);
 #   3. the stack in real time over vcan0 with vcan0 down for 1 s, 1.5 s after the controller
 #      started (rt_down): both watchdogs must trip and both sides recover.
 # Each run's folder (tools/run_stack.py) and when vcan0 was down (NAME.flap.json, ifflap.py) end
 # up in WORK for the host's check_ifdown.py. A run that goes wrong is the host's to judge; this
 # script fails only when it cannot do its part.
-# Usage: vcan_ifdown_guest.sh WORK BUILD PYTHON ROOT PROBE
+# Usage: vcan_ifdown_guest.sh BUILD PYTHON ROOT PROBE WORK (run by vcan_guests.sh)
 set -euo pipefail
-work=$1 build=$2 python=$3 root=$4 probe=$5
+build=$1 python=$2 root=$3 probe=$4 work=$5
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 say() { printf 'vcan_ifdown_guest: %s\n' "$*"; }
 die() { printf 'vcan_ifdown_guest: FAIL: %s\n' "$*" >&2; exit 1; }
@@ -85,10 +86,7 @@ flap_wait() {
 
 # Lockstep with the AMM plant: what rides through is the transport's re-sending, whatever the
 # model, and the Bullet model makes each run three times as long under TCG.
-say "2a. lockstep over vcan0, clean"
-stack ls_clean --lockstep --no-rt --no-record --model amm --config "$work/lockstep.ini" --duration 1.5 --timeout 240
-
-say "2b. lockstep over vcan0, down for 0.5 s from t_sim = 1 s"
+say "2. lockstep over vcan0, down for 0.5 s from t_sim = 1 s"
 flap ls_down --at-sim 1.0 --down 0.5 --timeout 240
 stack ls_down --lockstep --no-rt --no-record --model amm --config "$work/lockstep.ini" --duration 1.5 --timeout 240
 flap_wait ls_down

@@ -1,33 +1,29 @@
 #!/usr/bin/env bash
-# vcan stack test: the two processes on a real vcan0 inside a virtual machine (tools/vm-run).
-# In one boot: the transport test (test_can_bus) on socketcan:vcan0; the paper's scenario in
-# lockstep over vcan0 by `./tools/run` as the README gives it, while candump -L records the bus and
-# cangen/cansend put foreign frames on it; the same scenario on the loopback bus; and tools/run as
-# a user (uid 65534) over vcan0 and on loopback. Then, on the host (check_stack.py): the runs
-# ended well, every frame is accounted for by candump and by each node's counters, cantools
-# decodes every frame of ours, and the vcan0 run is the loopback run's bit for bit.
-# usage: vcan_stack.sh VM_RUN BUILD_DIR PYTHON DBC WORKDIR
+# vcan stack test: the two processes on a real vcan0. In the VM of vcan_vm.sh
+# (vcan_stack_guest.sh): the transport test (test_can_bus) on socketcan:vcan0; the paper's
+# scenario in lockstep over vcan0 by `./tools/run` as the README gives it, while candump -L
+# records the bus and cangen/cansend put foreign frames on it; and tools/run as a user (uid 65534)
+# over vcan0 and on loopback. Here, on the host: the same scenario on the loopback bus, then
+# check_stack.py: the runs ended well, every frame is accounted for by candump and by each node's
+# counters, cantools decodes every frame of ours, and the vcan0 run is the loopback run's bit for
+# bit.
+# usage: vcan_stack.sh BUILD_DIR PYTHON DBC WORKDIR      (WORKDIR: the fixture's vcan_stack folder)
 set -euo pipefail
-vm_run=$1 build=$2 python=$3 dbc=$4 work=$5
+build=$1 python=$2 dbc=$3 work=$4
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(cd "$here/../.." && pwd)
 say() { printf 'vcan_stack: %s\n' "$*"; }
 die() { printf 'vcan_stack: FAIL: %s\n' "$*" >&2; exit 1; }
-
-rm -rf "$work"
-mkdir -p "$work"
-t0=$SECONDS
-status=0
-"$vm_run" --ro --rwdir "$work" --timeout 900 --env PYTHONPATH="$build/lcmtypes/python" -- \
-  bash "$here/vcan_stack_guest.sh" "$work" "$build" "$python" "$root" || status=$?
-case $status in
-  0) ;;
-  124) die "the VM timed out (tools/vm-run status 124)" ;;
-  125|126|127) die "the VM with vcan0 could not be started or set up here (tools/vm-run status $status)" ;;
-  *) die "a check inside the VM failed (status $status): see above" ;;
-esac
-say "VM part passed in $((SECONDS - t0)) s"
+. "$here/vcan_part.sh"
+guest_part vcan_stack "$work"
+cat "$work/guest.log"
 [ -s "$work/bus.log" ] || die "no candump log came back from the VM"
+# The guest's run over vcan0 (vcan_stack_guest.sh): the same arguments but the bus.
+duration=$(sed -n 's/^duration=\([0-9.]*\).*/\1/p' "$here/vcan_stack_guest.sh")
+say "the same scenario on the loopback bus, on the host ($duration s)"
+rm -rf "$work/loopback"
+"$root/tools/run" --lockstep --no-rt --quiet --no-record --model amm --duration "$duration" --build-dir "$build" \
+  --out "$work/loopback" --timeout 120 > "$work/loopback.out" 2>&1 || say "tools/run on loopback exited $? (checked below)"
 PYTHONPATH="$build/lcmtypes/python" "$python" "$here/check_stack.py" "$dbc" "$work" ||
   die "the run over vcan0 or its candump log did not check out"
-say "OK in $((SECONDS - t0)) s"
+say "OK"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# In-VM half of the vcan stack test (see vcan_stack.sh). Usage: vcan_stack_guest.sh WORK BUILD PYTHON ROOT
+# In-VM half of the vcan stack test (see vcan_stack.sh; run by vcan_guests.sh in the VM of
+# vcan_vm.sh). Usage: vcan_stack_guest.sh BUILD PYTHON ROOT WORK
 set -euo pipefail
-work=$1 build=$2 python=$3 root=$4
+build=$1 python=$2 root=$3 work=$4
 duration=2.0 # [s] of mission time: what the checks need (check_stack.py's DURATION), not the whole circle
 say() { printf 'vcan_stack_guest: [%3d s] %s\n' "$SECONDS" "$*"; }
 die() { printf 'vcan_stack_guest: FAIL: %s\n' "$*" >&2; exit 1; }
@@ -38,10 +39,6 @@ sleep 0.5
 kill -INT "$dump" 2>/dev/null || true
 wait "$dump" 2>/dev/null || true
 say "candump recorded $(wc -l < "$work/bus.log") frames"
-
-say "the same scenario on the loopback bus (tools/run's private namespace), for comparison"
-"$root/tools/run" --lockstep --no-rt --quiet --no-record --model amm --duration "$duration" --build-dir "$build" \
-  --out "$work/loopback" --timeout 360 > "$work/loopback.out" 2>&1 || say "tools/run on loopback exited $? (the host checks why)"
 
 # As a user: over vcan0 in the host's namespace, and on loopback in a user namespace. Into the
 # guest's own /tmp (the shared folder does not keep a user's ownership), copied out afterwards.

@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# The in-VM half of the vcan smoke test (run by vcan_smoke.sh through tools/vm-run, as root, with
-# a real vcan0). Usage: vcan_guest.sh WORKDIR PROBE FRAMES
+# The in-VM half of the vcan smoke test (run by vcan_guests.sh in the VM of vcan_vm.sh, as root,
+# with a real vcan0). Usage: vcan_smoke_guest.sh PROBE FRAMES WORKDIR
 #   1. can_raw_probe opens a PF_CAN raw socket with SO_TIMESTAMP on vcan0 and must receive a frame
 #      that cansend sends;
 #   2. candump -L vcan0 records the frames of FRAMES sent with cansend; the log must hold exactly
 #      those frames, in order, in candump's log format "(1609779922.655421) vcan0 100#40420F00".
 # Writes WORKDIR/candump.log for the host to decode. Any failure fails the script.
 set -euo pipefail
-work=$1 probe=$2 frames_file=$3
-say() { printf 'vcan_guest: %s\n' "$*"; }
-die() { printf 'vcan_guest: FAIL: %s\n' "$*" >&2; exit 1; }
+probe=$1 frames_file=$2 work=$3
+say() { printf 'vcan_smoke_guest: %s\n' "$*"; }
+die() { printf 'vcan_smoke_guest: FAIL: %s\n' "$*" >&2; exit 1; }
 
 ip -br link show dev vcan0 | grep -q UP || die "vcan0 is not up"
 
