@@ -19,6 +19,29 @@ int ufm_ctl_law_parse(const char *name)
     return -1;
 }
 
+/* "ANFSMC NFSMC" (spaces or commas), or "none": a bit per law (ufm_ctl_params_t.fast.laws). */
+static int parse_law_list(const char *value, int *mask)
+{
+    char buf[UFM_CFG_STRLEN];
+    if (strlen(value) >= sizeof buf)
+        return -1;
+    snprintf(buf, sizeof buf, "%s", value);
+    *mask = 0;
+    int words = 0, none = 0;
+    char *save = NULL;
+    for (char *w = strtok_r(buf, " \t,", &save); w; w = strtok_r(NULL, " \t,", &save), ++words) {
+        if (strcasecmp(w, "none") == 0) {
+            none = 1;
+            continue;
+        }
+        const int law = ufm_ctl_law_parse(w);
+        if (law < 0)
+            return -1;
+        *mask |= 1 << law;
+    }
+    return words > 0 && !(none && *mask) ? 0 : -1;
+}
+
 /* Sections whose keys are the library's "<section>.<key>" names; [ctl] maps to bare names. */
 static const char *const k_sections[] = {"ctl", "ref", "anfsmc", "nftsmc", "iftsmc", "nfsmc", "sta", "obs", "fast"};
 
@@ -72,6 +95,14 @@ static int on_lib_pair(void *user, const char *section, const char *key, const c
             return 1;
         }
         v[0] = law;
+        n = 1;
+    } else if (strcmp(name, "fast.laws") == 0) {
+        int mask = 0;
+        if (parse_law_list(value, &mask) != 0) {
+            lib_fail(ld, UFM_CFG_E_VALUE, section, key, "expected law names (ANFSMC NFTSMC IFTSMC NFSMC) or none");
+            return 1;
+        }
+        v[0] = mask;
         n = 1;
     } else {
         const char *s = value;

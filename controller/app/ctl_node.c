@@ -115,7 +115,7 @@ static void publish_state(proc_t *p, const double tau_sent[2], int64_t t_mono)
     m.header.t_sim = p->t_run;
     m.law = (int8_t)p->cfg.ctl.law;
     m.mode = (int8_t)p->sup.mode;
-    m.fast_enabled = (int8_t)p->cfg.ctl.fast.enabled;
+    m.fast_enabled = (int8_t)ufm_ctl_fast_on(&p->cfg.ctl);
     m.sensors_stale = (int8_t)(p->sup.mode == UFM_SUP_RUN ? p->stale : 0);
     m.cmd_lag = (int8_t)(p->sup.mode == UFM_SUP_RUN ? p->core.out.lag : -1);
     const ufm_ctl_output_t *o = &p->core.out;

@@ -52,7 +52,7 @@ static void bench_params(ufm_ctl_params_t *p, int law)
     p->sta = (ufm_ctl_sta_params_t){20.0, 2.0, 0.02, 1.0, 4.0, 200.0, 30.0, 1.0, 1.0, 0.2,
                                     500.0, UFM_CTL_K2_PROOF};
     p->obs = (ufm_ctl_obs_params_t){10.0, 100.0, 1e4, 1};
-    p->fast = (ufm_ctl_fast_params_t){.enabled = 1, .form = UFM_FAST_DAMPING, .n_modes = 2, .Kd = {0.2, 0.2},
+    p->fast = (ufm_ctl_fast_params_t){.enabled = 1, .laws = (1 << UFM_CTL_N_LAWS) - 1, .form = UFM_FAST_DAMPING, .n_modes = 2, .Kd = {0.2, 0.2},
                                       .Kp = {0.0, 0.0}, .obs_pole = 0.7, .C3 = {1, 1}, .C4 = {0.05, 0.05}, .L = 1.0,
                                       .zeta2_max = 1e6, .zeta3_max = 1e6, .tau_max = 200.0};
 }
@@ -263,9 +263,9 @@ int main(int argc, char **argv)
                      (double)imax / (double)imin, nsteps);
         else
             snprintf(instr, sizeof instr, "\"instr_min\": null, \"instr_max\": null");
-        printf("{\"bench\": \"controller_step\", \"law\": \"%s\", \"fast\": true, \"steps\": %d, "
+        printf("{\"bench\": \"controller_step\", \"law\": \"%s\", \"fast\": %s, \"steps\": %d, "
                "\"ns_median\": %d, \"ns_p99\": %d, \"ns_max\": %d, %s, \"errors\": %ld}\n",
-               ufm_ctl_law_name(law), N, ns[N / 2], ns[(long)(N * 0.99)], ns[N - 1], instr, bad);
+               ufm_ctl_law_name(law), ufm_ctl_fast_on(&r.p) ? "true" : "false", N, ns[N / 2], ns[(long)(N * 0.99)], ns[N - 1], instr, bad);
         fflush(stdout);
         status |= bad != 0;
     }

@@ -6,6 +6,11 @@
 #include "step.h"
 #include "ufm/ctl/sta.h"
 
+int ufm_ctl_fast_on(const ufm_ctl_params_t *p)
+{
+    return p->fast.enabled == 1 && p->law >= 0 && p->law < UFM_CTL_N_LAWS && ((p->fast.laws >> p->law) & 1);
+}
+
 const char *ufm_ctl_law_name(int law)
 {
     switch (law) {
@@ -81,6 +86,8 @@ static void commit(ufm_ctl_state_t *n, const ufm_step_t *w)
     memmove(n->u_hist[1], n->u_hist[0], sizeof n->u_hist - sizeof n->u_hist[0]);
     n->u_hist[0][0] = w->u[0];
     n->u_hist[0][1] = w->u[1];
+    memmove(n->f_hist + 1, n->f_hist, sizeof n->f_hist - sizeof n->f_hist[0]);
+    n->f_hist[0] = w->f_mode;
     if (n->n_hist < UFM_CTL_HIST)
         n->n_hist++;
     n->n_steps++;

@@ -52,11 +52,31 @@ static double max_abs(const double a[2][2])
     return fmax(fmax(fabs(a[0][0]), fabs(a[0][1])), fmax(fabs(a[1][0]), fabs(a[1][1])));
 }
 
-/* Damping: the mode's observer corrected by this step's eta = l . q / eps^2 (none for a held
- * sample), its state predicted over the periods before the torque acts (the step's horizon),
- * v = -Kd eta'_mean - Kp (eta - eta_bar), and tau_f the minimum-norm torque with row . tau_f = v.
- * eta'_mean is the free motion's mean rate over the period the torque is held: the rate at its
- * start lags by half a period, 22 degrees at 125 Hz and 1 kHz (docs/fast-subsystem.md). */
+/* The mode's forcing under the command of age @p age: older than any step, this step's
+ * quasi-steady one (the fast law's torque then was zero). */
+static double f_of_age(const ufm_ctl_state_t *n, int age, double f_none)
+{
+    if (age < n->n_hist)
+        return n->f_hist[age];
+    return n->n_hist == UFM_CTL_HIST ? n->f_hist[UFM_CTL_HIST - 1] : f_none;
+}
+
+/* The filter-form correction x += K (y - eta) by the gauges' q (y = l . q / eps^2). */
+static void mode_correct(const ufm_fast_mode_t *m, double eps2, const double q[2], double x[3])
+{
+    const double innov = (m->l[0] * q[0] + m->l[1] * q[1]) / eps2 - x[0];
+    for (int k = 0; k < 3; ++k)
+        x[k] += m->K[k] * innov;
+}
+
+/* Damping: the mode's observer keeps its estimate at the newest sample's time, as the slow
+ * observer does (observer.c): with each fresh encoder sample it runs over the same periods under
+ * the forcing of the same commands, corrected by the gauges of the sample before at the first;
+ * then, corrected by this sample's gauges, it is predicted over the periods before the torque
+ * acts (the step's horizon), v = -Kd eta'_mean - Kp (eta - eta_bar), and tau_f the minimum-norm
+ * torque with row . tau_f = v. eta'_mean is the free motion's mean rate over the period the
+ * torque is held: the rate at its start lags by half a period, 22 degrees at 125 Hz and 1 kHz
+ * (docs/fast-subsystem.md). */
 static ufm_ctl_status_t damping_torque(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
                                        ufm_step_t *w)
 {
@@ -65,24 +85,36 @@ static ufm_ctl_status_t damping_torque(const ufm_ctl_params_t *p, ufm_ctl_state_
     if (ufm_fast_mode(w->NK, st->N_qth, p->dt / st->eps, p->fast.obs_pole, m) != 0)
         return UFM_CTL_E_SINGULAR;
     const double eps2 = st->eps * st->eps;
-    const double y = (m->l[0] * in->q[0] + m->l[1] * in->q[1]) / eps2;
     w->eta_bar = m->l[0] * w->xi_bar[0] + m->l[1] * w->xi_bar[1];
-    ufm_hosm_t *x = &n->fobs[0];
+    const double f_none = m->lambda * w->eta_bar;
+    double x[3] = {n->fobs[0].z0, n->fobs[0].z1, n->fobs[0].z2};
     if (!n->primed) {
-        x->z0 = y;
-        x->z1 = x->z2 = 0.0;
-    } else if (!in->q_stale) {
-        const double innov = y - x->z0;
-        x->z0 += m->K[0] * innov;
-        x->z1 += m->K[1] * innov;
-        x->z2 += m->K[2] * innov;
+        x[0] = (m->l[0] * in->q[0] + m->l[1] * in->q[1]) / eps2;
+        x[1] = x[2] = 0.0;
     }
-    double xp[3] = {x->z0, x->z1, x->z2};
-    for (int j = 0; j < w->horizon; ++j)
-        ufm_fast_mode_predict(m, xp, m->lambda * w->eta_bar);
+    for (int r = w->gap - 1; r >= 0; --r) {
+        if (r == w->gap - 1 && n->q_s_fresh)
+            mode_correct(m, eps2, n->q_s, x);
+        ufm_fast_mode_predict(m, x, f_of_age(n, ufm_age_before_sample(n, w, r), f_none));
+    }
+    if (!n->primed || w->gap > 0) {
+        n->q_s[0] = in->q[0];
+        n->q_s[1] = in->q[1];
+        n->q_s_fresh = !in->q_stale;
+    }
+    n->fobs[0] = (ufm_hosm_t){x[0], ufm_clamp_sym(x[1], p->fast.zeta2_max), ufm_clamp_sym(x[2], p->fast.zeta3_max)};
+    double xp[3] = {n->fobs[0].z0, n->fobs[0].z1, n->fobs[0].z2};
+    if (n->q_s_fresh)
+        mode_correct(m, eps2, n->q_s, xp);
+    for (int k = 0; k < 3; ++k)
+        w->zh[k][0] = xp[k]; /* the estimate at the sample's time */
+    for (int r = 0; r < w->horizon; ++r)
+        ufm_fast_mode_predict(m, xp, f_of_age(n, w->horizon - 1 - r, f_none));
     double x1[3] = {xp[0], xp[1], xp[2]};
-    ufm_fast_mode_predict(m, x1, m->lambda * w->eta_bar);
+    ufm_fast_mode_predict(m, x1, f_none);
     w->sf[0] = (x1[0] - xp[0]) / (p->dt / st->eps); /* eta'_mean */
+    if (n->unsteady > 0)
+        return UFM_CTL_OK; /* tau_f = 0; the observer runs on */
     const double v = -p->fast.Kd[0] * w->sf[0] - p->fast.Kp[0] * (xp[0] - w->eta_bar);
     return min_norm(p, m->row, max_abs(st->N_qth), v, w->tau_f);
 }
@@ -121,9 +153,10 @@ ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, co
     for (int i = 0; i < 2; ++i) {
         w->tau_f[i] = w->zeta1[i] = w->xi_bar[i] = w->sf[i] = 0.0;
         w->NK[i][0] = w->NK[i][1] = 0.0;
+        w->zh[0][i] = w->zh[1][i] = w->zh[2][i] = 0.0;
     }
     w->eta_bar = 0.0;
-    if (!p->fast.enabled)
+    if (!ufm_ctl_fast_on(p))
         return UFM_CTL_OK;
     double Nqq_inv[2][2];
     if (ufm_inv2(w->st->N_qq, Nqq_inv, p->det_tol) != 0)
@@ -139,26 +172,23 @@ ufm_ctl_status_t ufm_step_fast(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, co
 
 /* eq. (52) in fast time with the stiffness on zeta1 (SPEC): input -N_qq K~ zeta1 + N_qth tau_f,
  * tau_f the part of the applied torque beyond the slow law; a held gauge sample: predicted. The
- * damping form's observer: its state one period on under lambda eta_bar + row . tau_f. */
+ * damping form's observer ran in damping_torque; the forcing of this step's torque,
+ * lambda eta_bar + row . tau_f, joins its history. */
 void ufm_step_fast_observe(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
                            ufm_step_t *w)
 {
-    for (int k = 0; k < 3; ++k)
-        w->zh[k][0] = w->zh[k][1] = 0.0;
-    if (!p->fast.enabled)
+    w->f_mode = 0.0;
+    if (!ufm_ctl_fast_on(p))
         return;
+    const double tf_app[2] = {w->tau[0] - w->tau_slow[0], w->tau[1] - w->tau_slow[1]};
+    if (p->fast.form == UFM_FAST_DAMPING) {
+        w->f_mode = w->fm.lambda * w->eta_bar + w->fm.row[0] * tf_app[0] + w->fm.row[1] * tf_app[1];
+        return;
+    }
     for (int i = 0; i < 2; ++i) {
         w->zh[0][i] = n->fobs[i].z0;
         w->zh[1][i] = n->fobs[i].z1;
         w->zh[2][i] = n->fobs[i].z2;
-    }
-    const double tf_app[2] = {w->tau[0] - w->tau_slow[0], w->tau[1] - w->tau_slow[1]};
-    if (p->fast.form == UFM_FAST_DAMPING) {
-        double x[3] = {n->fobs[0].z0, n->fobs[0].z1, n->fobs[0].z2};
-        const double u = w->fm.row[0] * tf_app[0] + w->fm.row[1] * tf_app[1];
-        ufm_fast_mode_predict(&w->fm, x, w->fm.lambda * w->eta_bar + u);
-        n->fobs[0] = (ufm_hosm_t){x[0], ufm_clamp_sym(x[1], p->fast.zeta2_max), ufm_clamp_sym(x[2], p->fast.zeta3_max)};
-        return;
     }
     ufm_hosm_gains_t gf;
     ufm_hosm_gains(p->fast.L, &gf);

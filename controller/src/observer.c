@@ -35,12 +35,20 @@ void ufm_obs_period(const ufm_hosm_gains_t *g, const ufm_hosm_limits_t *lim, ufm
     }
 }
 
-/* Seeded by the first sample; with each fresh one, run from the last sample to it. Counted back
- * from this sample, period r had the command of age base + r, the period before the sample
- * (r = 0) the echo's; an echo held_j periods older than usual acted over the held_j periods
- * before too; over skipped releases the plant held the newest command. */
+/* Counted back from this step's sample, period r had the command of age base + r, the period
+ * before the sample (r = 0) the echo's; an echo held_j periods older than usual acted over the
+ * held_j periods before too; over skipped releases the plant held the newest command. */
+int ufm_age_before_sample(const ufm_ctl_state_t *n, const ufm_step_t *w, int r)
+{
+    const int held_for = w->periods - 1;
+    return r <= w->held_j || r == 0 ? n->lag : (n->base + r > held_for ? n->base + r - held_for : 0);
+}
+
+/* Seeded by the first sample; with each fresh one, run from the last sample to it (w->gap
+ * periods, each under the command of its age). */
 void ufm_step_correct(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in, ufm_step_t *w)
 {
+    w->gap = 0;
     if (!n->primed) {
         for (int i = 0; i < 2; ++i) {
             n->obs[i].z0 = in->theta[i];
@@ -53,15 +61,13 @@ void ufm_step_correct(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_c
     }
     if (in->theta_stale)
         return;
-    const int held_for = w->periods - 1;
     int gap = in->delay.sample_gap > 0 ? in->delay.sample_gap : n->since;
     if (gap > UFM_CTL_MAX_SKIP)
         gap = UFM_CTL_MAX_SKIP;
-    for (int r = gap - 1; r >= 0; --r) {
-        const int age = r <= w->held_j || r == 0 ? n->lag : (n->base + r > held_for ? n->base + r - held_for : 0);
+    for (int r = gap - 1; r >= 0; --r)
         ufm_obs_period(&w->g, &w->lim, n->obs, p->dt, r == gap - 1 ? n->theta_s : NULL,
-                       ufm_u_of_age(n, age, w->u_none));
-    }
+                       ufm_u_of_age(n, ufm_age_before_sample(n, w, r), w->u_none));
+    w->gap = gap;
     n->theta_s[0] = in->theta[0];
     n->theta_s[1] = in->theta[1];
     n->since = 0;

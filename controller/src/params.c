@@ -68,6 +68,7 @@ static const key_t_ k_keys[] = {
     {"obs.x3_max", P(obs.x3_max), K_D1},
     {"obs.e_from_x1_hat", P(obs.e_from_x1_hat), K_INT},
     {"fast.enabled", P(fast.enabled), K_INT},
+    {"fast.laws", P(fast.laws), K_INT},
     {"fast.form", P(fast.form), K_INT},
     {"fast.n_modes", P(fast.n_modes), K_INT},
     {"fast.Kd", P(fast.Kd), K_D2},
@@ -355,7 +356,8 @@ static int check_fast(sink_t *k, const ufm_ctl_fast_params_t *f)
 {
     const double inf = INFINITY;
     CHK(chk_int(k, "fast.enabled", f->enabled, 0, 1));
-    if (!f->enabled)
+    CHK(chk_int(k, "fast.laws", f->laws, 0, (1 << UFM_CTL_N_LAWS) - 1));
+    if (!f->enabled || f->laws == 0)
         return 0;
     CHK(chk_int(k, "fast.form", f->form, UFM_FAST_DAMPING, UFM_FAST_PAPER));
     CHK(chk_int(k, "fast.n_modes", f->n_modes, 1, 2));

@@ -5,8 +5,8 @@
 
 /* The usual shift: the commonest of the window (the later on a tie), counted in bins around this
  * one; one further off than the echo's range is not counted. Returns its bin, UFM_CTL_LAG_MAX
- * being this shift. */
-static int usual_shift(const ufm_ctl_state_t *n, long long shift)
+ * being this shift; *all: every shift of the window is it. */
+static int usual_shift(const ufm_ctl_state_t *n, long long shift, int *all)
 {
     int count[2 * UFM_CTL_LAG_MAX + 1] = {0};
     for (int k = 0; k < n->n_shifts; ++k) {
@@ -19,6 +19,7 @@ static int usual_shift(const ufm_ctl_state_t *n, long long shift)
     for (int v = 0; v <= 2 * UFM_CTL_LAG_MAX; ++v)
         if (count[v] >= count[best])
             best = v;
+    *all = count[best] == n->n_shifts;
     return best;
 }
 
@@ -31,8 +32,10 @@ void ufm_step_delays(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ct
     const ufm_ctl_delay_t *d = &in->delay;
     w->predicts = ufm_ctl_predicts(n, in);
     w->periods = 1 + (d->skipped > 0 ? (d->skipped < UFM_CTL_MAX_SKIP ? d->skipped : UFM_CTL_MAX_SKIP) : 0);
-    if (d->skipped > 0)
+    if (d->skipped > 0) {
         n->n_shifts = 0; /* the commands stopped while the samples went on */
+        n->unsteady = UFM_CTL_STEADY_MIN;
+    }
     n->since = n->since + w->periods < UFM_CTL_MAX_SKIP ? n->since + w->periods : UFM_CTL_MAX_SKIP;
     if (!n->primed || in->theta_stale)
         return;
@@ -42,7 +45,9 @@ void ufm_step_delays(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ct
         n->shift_next = (n->shift_next + 1) % UFM_CTL_LAG_WINDOW;
         if (n->n_shifts < UFM_CTL_LAG_WINDOW)
             n->n_shifts++;
-        const int best = usual_shift(n, d->echo_shift);
+        int all = 0;
+        const int best = usual_shift(n, d->echo_shift, &all);
+        n->unsteady = !all ? UFM_CTL_STEADY_MIN : (n->unsteady > 0 ? n->unsteady - 1 : 0);
         /* shift - usual periods more than usual from the command that acted to this sample: an
          * older command held (lost on its way, or late), or a sample late by as many */
         a = d->applied_lag;

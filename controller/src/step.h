@@ -17,6 +17,12 @@ typedef struct {
     double K[3];     /* the observer's gain, filter form */
 } ufm_fast_mode_t;
 
+/* Echoes in a row with a window of one shift before the damping form acts again after one that
+ * differed or a skip: at its 125-140 Hz mode one period of unknown delay is 45-50 degrees of
+ * phase, which turns damping into excitation (docs/fast-subsystem.md); while the delay varies
+ * it leaves the mode to its structural damping. Without echoes the assumed delay stands. */
+#define UFM_CTL_STEADY_MIN 32
+
 typedef struct {
     /* inputs (guard.c) */
     const ufm_slow_terms_t *st;
@@ -29,6 +35,7 @@ typedef struct {
     int predicts;              /* ufm_ctl_predicts of this step */
     int periods;               /* periods since the last step: 1 + skipped releases */
     int held_j;                /* periods the echo's command acted beyond its usual one */
+    int gap;                   /* periods the slow observer ran to this step's sample (observer.c) */
     /* the estimate for the law (predictor.c) */
     int horizon;               /* periods predicted ahead of the newest sample */
     ufm_hosm_t pr[2];          /* the slow observer predicted over them */
@@ -46,6 +53,7 @@ typedef struct {
     double zh[3][2];           /* fast observer estimates before their update */
     ufm_fast_mode_t fm;        /* damping form: the mode it acts on */
     double eta_bar;            /* damping form: l . xi_bar */
+    double f_mode;             /* damping form: this step's forcing of the mode, for f_hist */
     /* guard (guard.c) */
     double tau_cmd[2], tau[2], dsat[2];
     int any_sat;
@@ -63,6 +71,7 @@ int ufm_step_finite(const ufm_step_t *w, const ufm_ctl_state_t *n);
 /* observer.c */
 void ufm_model_accel(const double Minv[2][2], const ufm_slow_terms_t *st, const double tau[2], double u[2]);
 const double *ufm_u_of_age(const ufm_ctl_state_t *x, int age, const double u_none[2]);
+int ufm_age_before_sample(const ufm_ctl_state_t *n, const ufm_step_t *w, int r);
 void ufm_obs_period(const ufm_hosm_gains_t *g, const ufm_hosm_limits_t *lim, ufm_hosm_t z[2], double dt,
                     const double *f, const double u[2]);
 void ufm_step_correct(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in, ufm_step_t *w);

@@ -29,3 +29,6 @@ ufm_check_test(NAME test_ctl_loss SOURCES test_ctl_loss.c LIBS ufm_ctl_test_fixt
 # Torque commands lost or late on their way to the plant: its echo corrects the observer.
 ufm_check_test(NAME test_ctl_echo SOURCES test_ctl_echo.c LIBS ufm_ctl_test_fixture
                LABELS controller faults TIMEOUT 120)
+# The controller's configuration loader (controller/app/ctl_config.c) on config/ufm.ini variants.
+ufm_check_test(NAME test_ctl_config SOURCES test_ctl_config.c LIBS ufm_ctl_config LABELS controller unit)
+target_compile_definitions(test_ctl_config PRIVATE UFM_CONFIG="${PROJECT_SOURCE_DIR}/config/ufm.ini")

@@ -45,7 +45,7 @@ void fx_params(ufm_ctl_params_t *p, int law)
      * sits far above alpha_a and K1 climbs to ~115 with saturating chatter (measured). */
     p->obs = (ufm_ctl_obs_params_t){.L = 10.0, .x2_max = 100.0, .x3_max = 1e4,
                                     .e_from_x1_hat = 1};
-    p->fast = (ufm_ctl_fast_params_t){.enabled = 0, .form = UFM_FAST_DAMPING, .n_modes = 1,
+    p->fast = (ufm_ctl_fast_params_t){.enabled = 0, .laws = (1 << UFM_CTL_N_LAWS) - 1, .form = UFM_FAST_DAMPING, .n_modes = 1,
                                       .Kd = {0.2, 0.2}, .Kp = {0.0, 0.0}, .obs_pole = 0.7,
                                       .C3 = {1.0, 1.0},
                                       .C4 = {0.05, 0.05}, .L = 1.0, .zeta2_max = 1e6,

@@ -110,7 +110,16 @@ static void rhs(const double y[8], const double tau[2], double dy[8])
 typedef struct {
     double q1_rms, th_max, th_max_late, tau_peak, z2_err_rms, z2_rms;
     int status;
+    int fast_from;          /* first step after unsteady_to with a nonzero fast torque (-1: none) */
+    int fast_in_unsteady;   /* steps in [unsteady_from, unsteady_to + 90) with a nonzero one */
+    int fast_before;        /* steps in [200, unsteady_from) with a nonzero one */
 } fast_run_t;
+
+/* The loop of run_params: each command acts lag periods after it is computed (the echo says
+ * so); over [unsteady_from, unsteady_to) the echo's shift alternates by one period. */
+static struct {
+    int lag, unsteady_from, unsteady_to;
+} g_loop = {0, -1, -1};
 
 static fast_run_t run_params(const ufm_ctl_params_t *pp);
 
@@ -180,11 +189,14 @@ static fast_run_t run_params(const ufm_ctl_params_t *pp)
     double y[8] = {3.0, 0.3, Q0[0], Q0[1], 0, 0, 0, 0};
     const int sub = 100;
     const double h = p.dt / sub, eps = st.eps;
-    fast_run_t r = {0, 0, 0, 0, 0, 0, 0};
+    fast_run_t r = {0, 0, 0, 0, 0, 0, 0, -1, 0, 0};
     int nw = 0, nz = 0;
+    double tau_acting[2] = {0.0, 0.0}, tau_sent[2] = {0.0, 0.0}; /* lag 1: the command before */
     for (int k = 0; k < 2000; ++k) {
         const double t = k * p.dt;
         ufm_ctl_input_t in = {.t = t, .slow = &st, .ref = &ref};
+        in.delay.applied_lag = g_loop.lag;
+        in.delay.echo_shift = 1 + g_loop.lag + (k >= g_loop.unsteady_from && k < g_loop.unsteady_to ? (k & 1) : 0);
         in.theta[0] = y[0];
         in.theta[1] = y[1];
         in.q[0] = y[2];
@@ -206,6 +218,21 @@ static fast_run_t run_params(const ufm_ctl_params_t *pp)
             r.q1_rms += y[2] * y[2];
             ++nw;
         }
+        const int fast = out.tau_fast[0] != 0.0 || out.tau_fast[1] != 0.0;
+        if (fast && k >= 200 && k < g_loop.unsteady_from)
+            r.fast_before++;
+        if (fast && k > g_loop.unsteady_from && k < g_loop.unsteady_to + 90)
+            r.fast_in_unsteady++;
+        if (fast && g_loop.unsteady_to >= 0 && k >= g_loop.unsteady_to && r.fast_from < 0)
+            r.fast_from = k;
+        const double *acting = out.tau;
+        if (g_loop.lag == 1) {
+            tau_acting[0] = tau_sent[0];
+            tau_acting[1] = tau_sent[1];
+            tau_sent[0] = out.tau[0];
+            tau_sent[1] = out.tau[1];
+            acting = tau_acting;
+        }
         if (enabled && t >= 0.1) {
             /* zeta2 = eps xidot = qdot / eps (xi_bar quasi-constant here); eta' = l . qdot / eps */
             const double z2 = (l[0] * y[6] + l[1] * y[7]) / eps;
@@ -223,13 +250,13 @@ static fast_run_t run_params(const ufm_ctl_params_t *pp)
         }
         for (int j = 0; j < sub; ++j) {
             double k1[8], k2[8], k3[8], k4[8], yt[8];
-            rhs(y, out.tau, k1);
+            rhs(y, acting, k1);
             for (int m = 0; m < 8; ++m) yt[m] = y[m] + 0.5 * h * k1[m];
-            rhs(yt, out.tau, k2);
+            rhs(yt, acting, k2);
             for (int m = 0; m < 8; ++m) yt[m] = y[m] + 0.5 * h * k2[m];
-            rhs(yt, out.tau, k3);
+            rhs(yt, acting, k3);
             for (int m = 0; m < 8; ++m) yt[m] = y[m] + h * k3[m];
-            rhs(yt, out.tau, k4);
+            rhs(yt, acting, k4);
             for (int m = 0; m < 8; ++m) y[m] += h / 6.0 * (k1[m] + 2 * k2[m] + 2 * k3[m] + k4[m]);
         }
         if (!isfinite(y[2]) || fabs(y[2]) > 1.0) {
@@ -307,6 +334,48 @@ START_TEST(test_damping_form_damps_mode1)
     ck_assert_double_lt(r[2].q1_rms, 0.25 * off.q1_rms);
     ck_assert_double_lt(r[2].th_max_late, 5e-3);
     ck_assert_double_lt(r[2].tau_peak, 200.0);
+}
+END_TEST
+
+/* A period of delay between command and plant, told by the echo: the mode's observer runs at
+ * the sample's time and predicts over the delay (fast.c), so the damping form still damps the
+ * mode and still estimates its rate. */
+START_TEST(test_damping_form_through_a_delay)
+{
+    const fast_run_t off = run(0, 1, 0.05);
+    g_loop.lag = 1;
+    const fast_run_t off1 = run(0, 1, 0.05), on1 = run_damping(1, 0.2);
+    g_loop.lag = 0;
+    printf("fast subsystem, damping form, Kd = 0.2, one period of delay: RMS q1 %.3e m (%.2fx slow only at that delay, "
+           "%.3e m), RMS zeta2_hat error %.3f of %.3f, max |theta err| on [1.5, 2] s %.2e rad, status %d\n",
+           on1.q1_rms, on1.q1_rms / off1.q1_rms, off1.q1_rms, on1.z2_err_rms, on1.z2_rms, on1.th_max_late, on1.status);
+    fflush(stdout);
+    ck_assert_int_eq(off.status, 0);
+    ck_assert_int_eq(on1.status, 0);
+    ck_assert_double_lt(on1.q1_rms, 0.25 * off1.q1_rms);
+    ck_assert_double_lt(on1.z2_err_rms, 0.10 * on1.z2_rms);
+    ck_assert_double_lt(on1.th_max_late, 5e-3);
+}
+END_TEST
+
+/* While the echo's shift varies the delay is not known to a period, and the damping form gives
+ * no torque: from the first echo that differs (step 601: the odd steps differ) to the
+ * UFM_CTL_STEADY_MIN'th (32nd) echo after the last one (699) has left the 64-echo window,
+ * 699 + 64 + 31 = 794; then it acts again. */
+START_TEST(test_damping_form_waits_for_a_steady_delay)
+{
+    g_loop.unsteady_from = 600;
+    g_loop.unsteady_to = 700;
+    const fast_run_t r = run_damping(1, 0.2);
+    g_loop.unsteady_from = g_loop.unsteady_to = -1;
+    printf("fast subsystem, damping form, the echo's shift varying over steps 600-699: fast torque at %d steps of "
+           "200-599, %d of 601-789, again from step %d (expected 794)\n",
+           r.fast_before, r.fast_in_unsteady, r.fast_from);
+    fflush(stdout);
+    ck_assert_int_eq(r.status, 0);
+    ck_assert_int_eq(r.fast_before, 400);
+    ck_assert_int_eq(r.fast_in_unsteady, 0);
+    ck_assert_int_eq(r.fast_from, 794);
 }
 END_TEST
 
@@ -414,6 +483,8 @@ static Suite *suite(void)
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, test_fast_damps_mode1);
     tcase_add_test(tc, test_damping_form_damps_mode1);
+    tcase_add_test(tc, test_damping_form_through_a_delay);
+    tcase_add_test(tc, test_damping_form_waits_for_a_steady_delay);
     tcase_add_test(tc, test_fast_mode);
     tcase_add_test(tc, test_xi_bar_static);
     suite_add_tcase(s, tc);

@@ -48,6 +48,13 @@ typedef struct {
     double u_hist[UFM_CTL_HIST][2]; /**< the model acceleration of each step's torque (eq. 46's
                                          input), newest first [rad/s^2] */
     int n_hist;           /**< entries of u_hist set since init */
+    double f_hist[UFM_CTL_HIST]; /**< damping form: the fast mode's forcing lambda eta_bar +
+                                      row . tau_f of each step's torque, newest first (fast_mode.c) */
+    double q_s[2];        /**< the gauges' modal coordinates at theta_s's time; fobs[0] is the
+                               mode's estimate then, before it is corrected by them [m] */
+    int q_s_fresh;        /**< 0: the gauges had no new sample with theta_s */
+    int unsteady;         /**< fresh echoes to go, each with a window of one shift, before the
+                               delay counts as steady again (0: steady; the damping form acts) */
     double theta_s[2];    /**< the newest encoder sample; obs is the estimate at its time, before
                                it is corrected by it [rad] */
     int since;            /**< periods since that sample */
@@ -155,6 +162,9 @@ ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
 
 /** Display name of a law ("ANFSMC", ...), "?" if out of range. */
 const char *ufm_ctl_law_name(int law);
+
+/** 1 if p's law adds the fast law to its slow torque (fast.enabled, and the law in fast.laws). */
+int ufm_ctl_fast_on(const ufm_ctl_params_t *p);
 
 #ifdef __cplusplus
 }

@@ -76,7 +76,8 @@ typedef enum {
 
 /** Fast subsystem, eqs. (33), (50)-(54). */
 typedef struct {
-    int enabled;   /**< 0: tau_fast = 0 (slow law only) */
+    int enabled;   /**< 0: tau_fast = 0 for every law (slow law only) */
+    int laws;      /**< the laws that add it to their slow torque: bit l for ufm_ctl_law_t l */
     int form;      /**< ufm_fast_form_t */
     int n_modes;   /**< 1: act on mode 1 only (minimum-norm torque), 2: both modes */
     double Kd[2];  /**< damping form: gain on the first boundary-layer mode's rate eta' [1/t_eps]

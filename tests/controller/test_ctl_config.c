@@ -1,0 +1,93 @@
+/* The controller's configuration loader on [fast] laws: law names (spaces or commas, any case)
+ * become the bit mask the library tests with ufm_ctl_fast_on, "none" none; an unknown name, an
+ * empty list or "none" beside a name is refused with a message naming the key. Each case is
+ * config/ufm.ini with that one line changed. */
+#define _DEFAULT_SOURCE /* mkstemp */
+#include <check.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ctl_config.h"
+#include "ufm_check.h"
+
+#ifndef UFM_CONFIG
+#error "UFM_CONFIG must name config/ufm.ini"
+#endif
+
+/* config/ufm.ini with its "laws = ..." line replaced by "laws = @p value"; the load's status. */
+static ufm_cfg_status_t load_with(const char *value, ufm_ctl_config_t *c, char *err, size_t n)
+{
+    FILE *in = fopen(UFM_CONFIG, "r");
+    ck_assert_ptr_nonnull(in);
+    char path[] = "/tmp/ufm_ctl_config_XXXXXX";
+    const int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    FILE *out = fdopen(fd, "w");
+    char line[1024];
+    int replaced = 0;
+    while (fgets(line, sizeof line, in)) {
+        if (strncmp(line, "laws = ", 7) == 0) {
+            fprintf(out, "laws = %s\n", value);
+            ++replaced;
+        } else {
+            fputs(line, out);
+        }
+    }
+    fclose(in);
+    fclose(out);
+    ck_assert_int_eq(replaced, 1);
+    const ufm_cfg_status_t st = ufm_ctl_config_load(path, c, err, n);
+    remove(path);
+    return st;
+}
+
+START_TEST(laws_by_name)
+{
+    static ufm_ctl_config_t c;
+    char err[512] = "";
+    ck_assert_int_eq(load_with("ANFSMC", &c, err, sizeof err), UFM_CFG_OK);
+    ck_assert_int_eq(c.ctl.fast.laws, 1 << UFM_CTL_ANFSMC);
+    c.ctl.law = UFM_CTL_ANFSMC;
+    ck_assert_int_eq(ufm_ctl_fast_on(&c.ctl), 1);
+    c.ctl.law = UFM_CTL_NFSMC;
+    ck_assert_int_eq(ufm_ctl_fast_on(&c.ctl), 0);
+    ck_assert_int_eq(load_with("nfsmc, ANFSMC  IFTSMC", &c, err, sizeof err), UFM_CFG_OK);
+    ck_assert_int_eq(c.ctl.fast.laws, (1 << UFM_CTL_ANFSMC) | (1 << UFM_CTL_NFSMC) | (1 << UFM_CTL_IFTSMC));
+    ck_assert_int_eq(load_with("none", &c, err, sizeof err), UFM_CFG_OK);
+    ck_assert_int_eq(c.ctl.fast.laws, 0);
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law) {
+        c.ctl.law = law;
+        ck_assert_int_eq(ufm_ctl_fast_on(&c.ctl), 0);
+    }
+    /* and fast.enabled = 0 turns it off for a law in the list */
+    ck_assert_int_eq(load_with("ANFSMC", &c, err, sizeof err), UFM_CFG_OK);
+    c.ctl.law = UFM_CTL_ANFSMC;
+    c.ctl.fast.enabled = 0;
+    ck_assert_int_eq(ufm_ctl_fast_on(&c.ctl), 0);
+}
+END_TEST
+
+START_TEST(laws_refused)
+{
+    static ufm_ctl_config_t c;
+    const char *bad[] = {"ANFSMCX", "none ANFSMC", "", "ANFSMC SMC"};
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; ++i) {
+        char err[512] = "";
+        const ufm_cfg_status_t st = load_with(bad[i], &c, err, sizeof err);
+        printf("laws = '%s': %s\n", bad[i], err);
+        ck_assert_int_eq(st, UFM_CFG_E_VALUE);
+        ck_assert_ptr_nonnull(strstr(err, "[fast] laws"));
+    }
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("ctl_config");
+    TCase *tc = tcase_create("fast_laws");
+    tcase_add_test(tc, laws_by_name);
+    tcase_add_test(tc, laws_refused);
+    suite_add_tcase(s, tc);
+    return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
+}
