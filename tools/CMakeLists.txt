@@ -19,6 +19,9 @@ target_link_libraries(closedloop PRIVATE ufm_ctl_config ufm_plant)
 add_executable(slow_terms src/slow_terms.c)
 ufm_target_defaults(slow_terms)
 target_link_libraries(slow_terms PRIVATE ufm_model ufm_common)
+add_executable(mode_shapes src/mode_shapes.c)
+ufm_target_defaults(mode_shapes)
+target_link_libraries(mode_shapes PRIVATE ufm_model ufm_common)
 
 # Both nodes on virtual clocks and an in-memory bus: the deadline and fault policy, exactly.
 add_executable(vstack src/vstack.c)

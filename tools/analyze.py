@@ -97,11 +97,11 @@ def series(log: dict) -> dict:
         rows.append((m.header.t_sim, *m.theta_ref, *p.theta, *m.ee_ref, *p.ee_task, p.w_tip, p.w_qs, p.q[0], p.q[1],
                      *m.tau_cmd, *m.tau_slow, *m.tau_fast, *m.x1_hat, *m.x2_hat, *m.x3_hat, *m.K1,
                      *m.s, *m.dtheta_ref, *p.dtheta, m.zeta_hat[0][0], m.zeta_hat[0][1], m.zeta_hat[1][0],
-                     m.zeta_hat[1][1], *m.q_meas, *m.theta_meas))
+                     m.zeta_hat[1][1], *m.q_meas, *m.theta_meas, *p.dq))
     names = ["t", "th1_ref", "th2_ref", "th1", "th2", "x_ref", "y_ref", "x", "y", "w_tip", "w_qs", "q1", "q2",
              "tau1", "tau2", "tau_slow1", "tau_slow2", "tau_fast1", "tau_fast2", "x1h1", "x1h2", "x2h1",
              "x2h2", "x3h1", "x3h2", "K1_1", "K1_2", "s1", "s2", "dth1_ref", "dth2_ref", "dth1", "dth2",
-             "z1h1", "z2h1", "z1h2", "z2h2", "q1_meas", "q2_meas", "th1_meas", "th2_meas"]
+             "z1h1", "z2h1", "z1h2", "z2h2", "q1_meas", "q2_meas", "th1_meas", "th2_meas", "dq1", "dq2"]
     a = np.array(rows)
     return {n: a[:, i] for i, n in enumerate(names)} | {"dt": dt}
 
@@ -210,6 +210,36 @@ def tip_vibration(s: dict) -> np.ndarray:
     """The tip's deflection less its quasi-steady part (the plant's w_qs where the run has it,
     else w_tip less its 5 Hz low-pass: tools/vibration.py says why both)."""
     return s["w_tip"] - s["w_qs"] if "w_qs" in s else vibration(s["w_tip"], s["dt"])
+
+
+def fast_mode_terms(config: str, build_dir: str) -> dict:
+    """The boundary layer's first mode at the plant's start pose (build/tools/slow_terms): its left
+    eigenvector l of N_qq K~ (unit, l[1] > 0, as the controller's fast_mode.c takes it), eps and
+    its frequency. Over the paper's circle l turns by less than 0.4 degrees."""
+    import subprocess
+
+    d = json.loads(subprocess.run([str(pathlib.Path(build_dir) / "tools" / "slow_terms"), "--config", config],
+                                  capture_output=True, text=True, check=True).stdout)
+    a = np.array(d["N_qq_Ktilde"])
+    w, v = np.linalg.eig(a.T)
+    i = int(np.argmin(w.real))
+    l = v[:, i].real / np.linalg.norm(v[:, i].real)
+    l = l if l[1] > 0 else -l
+    return {"l": l, "eps": d["eps"], "hz": d["boundary_layer_hz"][0]}
+
+
+def fast_observer(s: dict, terms: dict, t0: float = 0.3) -> dict:
+    """The damping form's observer against the truth from t0 on: eta = l . q / eps^2 and its
+    fast-time rate eta' = l . dq / eps (the series' z1h1, z2h1), each error's RMS relative to the
+    truth's RMS (eta about its mean, the part that vibrates), with the truth arrays."""
+    l, eps = terms["l"], terms["eps"]
+    eta = (l[0] * s["q1"] + l[1] * s["q2"]) / eps ** 2
+    rate = (l[0] * s["dq1"] + l[1] * s["dq2"]) / eps
+    w = s["t"] >= t0
+    e_eta, e_rate = s["z1h1"] - eta, s["z2h1"] - rate
+    return {"eta_err_rel": rms(e_eta[w]) / float(np.std(eta[w])), "rate_err_rel": rms(e_rate[w]) / rms(rate[w]),
+            "eta_err": rms(e_eta[w]), "rate_err": rms(e_rate[w]), "rate_rms": rms(rate[w]), "t0": t0,
+            "eta": eta, "rate": rate}
 
 
 def impulse_metrics(s: dict, t_kick: float) -> dict:

@@ -6,7 +6,7 @@ eta'' = -lambda_1 (eta - (V^-1 xi_bar)_1) + d, d constant, with its three poles 
 0.94 r. Printed: the RMS error of its rate estimate against the truth's (the CSV's dq columns)
 over t >= 0.3 s, for each r. docs/fast-subsystem.md has the figures.
 
-    python tools/fast_observer.py RUN.csv [--config config/ufm.ini] [--poles 0.3,0.5,0.7]
+    python tools/fast_observer.py RUN.csv [--config config/ufm.ini] [--poles 0.3,0.5,0.7] [--bound]
 """
 import argparse
 import json
@@ -35,6 +35,7 @@ def main() -> int:
     ap.add_argument("--config", default=str(ROOT / "config" / "ufm.ini"))
     ap.add_argument("--build-dir", default=str(ROOT / "build"))
     ap.add_argument("--poles", default="0.3,0.5,0.7")
+    ap.add_argument("--bound", action="store_true", help="also the causal least-squares estimator's error")
     a = ap.parse_args()
     terms = json.loads(subprocess.run([str(pathlib.Path(a.build_dir) / "tools" / "slow_terms"), "--config", a.config],
                                       capture_output=True, text=True, check=True).stdout)
@@ -70,7 +71,27 @@ def main() -> int:
             est[k] = x[1]
             x = Ad @ x + Bd * eta_bar[k]
         print(f"poles {r:.2f}: rate error RMS {np.sqrt(np.mean((est - rate_true)[win] ** 2)):.2f}")
+    if a.bound:
+        print(causal_bound(eta_meas, np.stack([d["tau1"], d["tau2"]]), eta_bar, rate_true, int(0.3 / dt)))
     return 0
+
+
+def causal_bound(eta_meas, tau, eta_bar, rate_true, k0: int, taps: int = 60) -> str:
+    """What a causal linear estimator of the rate could do from the same inputs: least squares
+    on taps past samples of the gauges' eta, the torques (one step older: what acted) and eta_bar,
+    fitted on the first half of the run after k0 and scored on the second half."""
+    n = len(eta_meas)
+    cols = []
+    for k in range(taps):
+        cols += [np.roll(eta_meas, k), np.roll(tau[0], k + 1), np.roll(tau[1], k + 1), np.roll(eta_bar, k)]
+    X = np.stack(cols + [np.ones(n)], axis=1)
+    idx = np.arange(n)
+    fit, test = (idx > k0 + taps) & (idx < n // 2), idx >= n // 2
+    c, *_ = np.linalg.lstsq(X[fit], rate_true[fit], rcond=None)
+    e = X[test] @ c - rate_true[test]
+    rel = np.sqrt(np.mean(e ** 2)) / np.sqrt(np.mean(rate_true[test] ** 2))
+    return f"causal least-squares estimator ({taps} taps of eta, tau, eta_bar): rate error {rel:.3f} of its RMS"
+
 
 
 if __name__ == "__main__":

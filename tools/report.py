@@ -12,12 +12,13 @@ import configparser
 import json
 import math
 import pathlib
+import subprocess
 import sys
 
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from analyze import metrics, read_log, series  # noqa: E402
+from analyze import fast_mode_terms, fast_observer, impulse_metrics, metrics, read_log, series, tip_vibration  # noqa: E402
 
 LAWS = ["ANFSMC", "NFTSMC", "IFTSMC", "NFSMC"]
 PAPER = {  # Table 2 of the paper (SPEC section 6); w_A in 1e-4 m
@@ -30,7 +31,10 @@ KEYS = ["E_theta1", "E_theta2", "E_X", "E_Y", "E_XY", "w_A"]
 COLORS = {"ANFSMC": "tab:red", "NFTSMC": "tab:blue", "IFTSMC": "tab:green", "NFSMC": "tab:purple"}
 
 
-def figures(out: pathlib.Path, data: dict) -> list:
+def figures(out: pathlib.Path, data: dict, extra: dict) -> list:
+    """The paper's figures from the four laws' runs (data), and the vibration ones from extra:
+    "fo" the fast observer against the truth (analyze.fast_observer), "fast_off" ANFSMC's run
+    without its fast law, "impulse" the kicked runs by name."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -129,26 +133,194 @@ def figures(out: pathlib.Path, data: dict) -> list:
             a.legend(fontsize=8)
         fig.suptitle("Slow HOSM observer (eq. 46), ANFSMC")
         save(fig, "observer_slow.png")
-        fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
         ax[0].plot(s["t"], s["q1"], "k", lw=1, label="q1 (true)")
         ax[0].plot(s["t"], s["q1_meas"], "r--", lw=0.8, label="q1 from the strain gauges")
-        if np.any(s["z1h1"] != 0) or np.any(s["z2h1"] != 0):
-            ax[1].plot(s["t"], s["z1h1"], "b", lw=0.8, label="zeta1_hat, mode 1")
-            ax[1].plot(s["t"], s["z2h1"], "g", lw=0.8, label="zeta2_hat, mode 1")
+        fo = extra.get("fo")
+        if fo is not None:
+            # Fig. 18: the boundary layer's first mode, eta = l . q / eps^2, and its fast-time rate
+            ax[1].plot(s["t"], fo["eta"], "k", lw=0.8, label="eta (true)")
+            ax[1].plot(s["t"], s["z1h1"], "r--", lw=0.8, label=f"eta_hat (error {100 * fo['eta_err_rel']:.0f} %)")
+            ax[2].plot(s["t"], fo["rate"], "k", lw=0.8, label="eta' (true)")
+            ax[2].plot(s["t"], s["z2h1"], "r--", lw=0.8, label=f"eta'_hat (error {100 * fo['rate_err_rel']:.0f} %)")
         else:
             # An all-zero trace would read as a perfect estimate; the observer simply did not run.
-            ax[1].text(0.5, 0.5, "fast-subsystem law off ([fast] enabled = 0):\nno fast-observer estimates",
-                       ha="center", va="center", transform=ax[1].transAxes)
+            for a in ax[1:]:
+                a.text(0.5, 0.5, "ANFSMC ran without its fast law ([fast] enabled, laws):\nno fast-observer estimates",
+                       ha="center", va="center", transform=a.transAxes)
         ax[0].set_ylabel("q1 [m]")
-        ax[1].set_ylabel("fast observer (eq. 52)")
-        ax[1].set_xlabel("t [s]")
+        ax[1].set_ylabel("eta [-]")
+        ax[2].set_ylabel("eta' [1/t_eps]")
+        ax[2].set_xlabel("t [s]")
         for a in ax:
             a.grid(alpha=0.3)
             if a.get_legend_handles_labels()[0]:
-                a.legend(fontsize=8)
-        fig.suptitle("Fast subsystem: measured mode and HOSM estimates, ANFSMC")
+                a.legend(fontsize=8, loc="upper right")
+        fig.suptitle("Fast subsystem (Fig. 18): the first boundary-layer mode and its observer, ANFSMC")
         save(fig, "observer_fast.png")
+    # The vibration the fast law is for: w_tip - w_qs (analyze.tip_vibration), and after a kick
+    vib = [(law, data[law], COLORS[law]) for law in ("ANFSMC", "NFSMC") if law in data]
+    if extra.get("fast_off") is not None:
+        vib.insert(1, ("ANFSMC, fast law off", extra["fast_off"], "tab:orange"))
+    kicks = extra.get("impulse", {})
+    if vib:
+        fig, ax = plt.subplots(2 if kicks else 1, 1, figsize=(8, 7 if kicks else 4), squeeze=False)
+        t0 = extra.get("window_start", 0.0)
+        for name, s, c in vib:
+            w = s["t"] >= t0
+            ax[0][0].plot(s["t"][w], 1e3 * tip_vibration(s)[w], color=c, lw=0.6, label=name)
+        ax[0][0].set_xlabel("t [s]")
+        ax[0][0].set_ylabel("w_tip - w_qs [mm]")
+        ax[0][0].set_title(f"Tip vibration about the quasi-steady deflection, from the metrics' window start {t0} s")
+        for (name, s), c in zip(kicks.items(), ("tab:red", "tab:orange")):
+            t_k = extra["impulse_t"]
+            w = (s["t"] >= t_k - 0.01) & (s["t"] <= t_k + 0.1)
+            ax[1][0].plot(s["t"][w], 1e3 * tip_vibration(s)[w], color=c, lw=0.8, label=name)
+        if kicks:
+            ax[1][0].set_xlabel("t [s]")
+            ax[1][0].set_ylabel("w_tip - w_qs [mm]")
+            ax[1][0].set_title(f"After a tip impulse at t = {extra['impulse_t']} s")
+        for a in ax.ravel():
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8)
+        save(fig, "vibration.png")
+    # Figs. 24-25: the strain along link 2 at t = 0.1 s and 2.4 s, NFSMC beside ANFSMC, from the
+    # truth's modal coordinates and the model's shapes (tools/mode_shapes)
+    sh = extra.get("shapes")
+    pair = [law for law in ("NFSMC", "ANFSMC") if law in data]
+    if sh is not None and pair:
+        x, per_q = np.array(sh["x"]), np.array(sh["strain_per_q"])
+        for fig_no, t_at in ((24, 0.1), (25, 2.4)):
+            strains = {}
+            for law in pair:
+                s = data[law]
+                k = int(np.argmin(np.abs(s["t"] - t_at)))
+                strains[law] = 1e6 * (per_q[0] * s["q1"][k] + per_q[1] * s["q2"][k])
+            vmax = max(float(np.max(np.abs(v))) for v in strains.values())
+            fig, ax = plt.subplots(len(pair) + 1, 1, figsize=(8, 2.4 + 1.4 * len(pair)), layout="constrained")
+            for a, law in zip(ax, pair):
+                im = a.imshow(strains[law][None, :], aspect="auto", cmap="coolwarm", vmin=-vmax, vmax=vmax,
+                              extent=(0.0, float(x[-1]), 0.0, 1.0))
+                a.set_yticks([])
+                a.set_title(f"{law}, t = {t_at} s", fontsize=9)
+                ax[-1].plot(x, strains[law], color=COLORS[law], lw=1.2, label=law)
+            fig.colorbar(im, ax=list(ax[:-1]), label="surface strain [microstrain]")
+            ax[-1].set_xlabel("x along link 2 [m]")
+            ax[-1].set_ylabel("strain [1e-6]")
+            ax[-1].grid(alpha=0.3)
+            ax[-1].legend(fontsize=8)
+            fig.suptitle(f"Fig. {fig_no}: strain of the flexible link at t = {t_at} s (truth)")
+            fig.savefig(out / f"strain_t{t_at}.png", dpi=110)
+            plt.close(fig)
+            made.append(f"strain_t{t_at}.png")
     return made
+
+
+VARIANTS = ["ANFSMC_fast_off", "impulse_ANFSMC", "impulse_ANFSMC_fast_off"]  # tools/demo's other runs
+
+
+def load_run(d: pathlib.Path):
+    """(series, metrics, info) of one run folder, None if it has no log."""
+    log = d / "telemetry.lcmlog"
+    if not log.exists():
+        return None
+    cfg = configparser.ConfigParser(inline_comment_prefixes=(";",))
+    cfg.read(d / "config.ini")
+    lg = read_log(str(log))
+    s = series(lg)
+    m = metrics(s, float(cfg["scenario"]["window_start"]), float(cfg["scenario"]["duration"]))
+    m["seq_gaps"] = lg["gaps"]
+    m["safe_state_entered"] = sum(1 for e in lg["UFM_EVENTS"] if e.code == 3 and e.node == "controller")
+    run = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
+    fast = any(c.fast_enabled for c in lg["UFM_CTRL_STATE"])  # what the controller applied
+    return s, m, {"wall_s": run.get("wall_s"), "cfg": cfg, "dir": d, "fast": fast}
+
+
+def vibration_results(loaded: dict, info: dict) -> tuple:
+    """What the fast law does, from the demo's runs: ANFSMC with and without it, the ring-down of
+    the kick with and without it, and its observer against the truth. (figure data, metrics)"""
+    extra, vib = {"impulse": {}}, {}
+    build = pathlib.Path(__file__).resolve().parents[1] / "build"
+    first = next(iter(info.values()))
+    try:
+        extra["shapes"] = json.loads(subprocess.run(
+            [str(build / "tools" / "mode_shapes"), "--config", str(first["dir"] / "config.ini")],
+            capture_output=True, text=True, check=True).stdout)
+    except (OSError, subprocess.CalledProcessError) as e:
+        print(f"report: no mode shapes for figs. 24-25 ({e})", file=sys.stderr)
+    extra["window_start"] = float(next(iter(info.values()))["cfg"]["scenario"]["window_start"])
+    if "ANFSMC_fast_off" in loaded:
+        extra["fast_off"] = loaded["ANFSMC_fast_off"][0]
+        vib["fast_off"] = loaded["ANFSMC_fast_off"][1]
+    kicks = {}
+    for name, label in (("impulse_ANFSMC", ""), ("impulse_ANFSMC_fast_off", "_fast_off")):
+        if name in loaded:
+            s, m, inf = loaded[name]
+            t_k = float(inf["cfg"]["disturbance"]["impulse_t"])
+            kicks[label] = (impulse_metrics(s, t_k), m["safe_state_entered"])
+            extra["impulse"]["ANFSMC" + (", fast law off" if label else "")] = s
+            extra["impulse_t"] = t_k
+    if kicks:
+        vib["impulse"] = {}
+        for label, (r, safe) in kicks.items():
+            vib["impulse"].update({f"zeta_eff{label}": r["zeta_eff"], f"settle_s{label}": r["settle_s"],
+                                   f"zeta_method{label}": r["zeta_method"], f"peak{label}": r["peak"],
+                                   f"f_d{label}": r["f_d"], f"safe_state_entered{label}": safe})
+        vib["impulse"]["t"] = extra["impulse_t"]
+    if "ANFSMC" in loaded and loaded["ANFSMC"][2]["fast"]:
+        d = loaded["ANFSMC"][2]["dir"]
+        fo = fast_observer(loaded["ANFSMC"][0], fast_mode_terms(str(d / "config.ini"), str(build)))
+        extra["fo"] = fo
+        vib["fast_observer"] = {k: v for k, v in fo.items() if k not in ("eta", "rate")}
+    return extra, vib
+
+
+def vibration_section(mets: dict, vib: dict) -> list:
+    """report.md's account of the fast subsystem: which laws run with it, the vibration about the
+    quasi-steady deflection (w_vib) beside w_A of eq. (88), ANFSMC without it, the kick."""
+    L = ["## Vibration suppression (the fast subsystem)", "",
+         "w_A is eq. (88)'s RMS tip deflection (the wet static sag dominates it); w_vib is the RMS of the "
+         "tip deflection about its quasi-steady part (the plant's w_qs: the deflection the joint state, "
+         "torque and carrier hold the beam in), the vibration the fast law is for. The fast law's torque "
+         "is part of each law's effort (tau, dtau_rms).", "",
+         "| run | fast law | E_XY (m) | w_A (m) | w_vib (m) | dtau_rms (N m per step) | safe state |",
+         "|---|---|---|---|---|---|---|"]
+    rows = [(law, m) for law, m in mets.items()]
+    if "fast_off" in vib:
+        rows.insert(1, ("ANFSMC, fast law off", vib["fast_off"] | {"fast_law": False}))
+    for name, m in rows:
+        L.append(f"| {name} | {'on' if m.get('fast_law') else 'off'} | {m['E_XY']:.3e} | {m['w_A']:.3e} | "
+                 f"{m['w_vib']:.3e} | {m['dtau_rms']:.1f} | {m['safe_state_entered']} |")
+    L.append("")
+    a, off, nf = mets.get("ANFSMC"), vib.get("fast_off"), mets.get("NFSMC")
+    if a and off:
+        L.append(f"ANFSMC with its fast law against without: w_vib {a['w_vib'] / off['w_vib']:.2f}x, "
+                 f"E_XY {a['E_XY'] / off['E_XY']:.3f}x, dtau_rms {a['dtau_rms'] / off['dtau_rms']:.2f}x.")
+    if a and nf:
+        L.append(f"ANFSMC against NFSMC: w_vib {100 * (1 - a['w_vib'] / nf['w_vib']):.0f} % less (the paper: 57 % "
+                 f"less w_A), at dtau_rms {a['dtau_rms']:.1f} against {nf['dtau_rms']:.1f} N m per step and "
+                 f"tau_peak {a['tau_peak']:.0f} against {nf['tau_peak']:.0f} N m; w_A "
+                 f"{100 * (1 - a['w_A'] / nf['w_A']):.1f} % less.")
+    fo = vib.get("fast_observer")
+    if fo:
+        L.append(f"The fast observer (Fig. 18), from t = {fo['t0']} s: eta within {100 * fo['eta_err_rel']:.0f} % "
+                 f"of its vibration's RMS, its rate eta' within {100 * fo['rate_err_rel']:.0f} % (RMS "
+                 f"{fo['rate_err']:.3f} of {fo['rate_rms']:.3f}, fast time).")
+    imp = vib.get("impulse")
+    if imp:
+        L += ["", f"A tip impulse at t = {imp['t']} s ([disturbance], unknown to the controller): the ring-down "
+              "of w_tip - w_qs (tools/vibration.py).", "",
+              "| ANFSMC | zeta_eff | from | ring (Hz) | peak (m) | settles to 10 % in (s) | safe state |",
+              "|---|---|---|---|---|---|---|"]
+        for label, name in (("", "fast law on"), ("_fast_off", "fast law off")):
+            if f"peak{label}" not in imp:
+                continue
+            z, f_d, st = imp[f"zeta_eff{label}"], imp[f"f_d{label}"], imp[f"settle_s{label}"]
+            L.append(f"| {name} | {'-' if z is None else f'{z:.3f}'} | {imp[f'zeta_method{label}'] or '-'} | "
+                     f"{'-' if f_d is None else f'{f_d:.1f}'} | {imp[f'peak{label}']:.2e} | "
+                     f"{'-' if st is None else f'{st:.3f}'} | {imp[f'safe_state_entered{label}']} |")
+    L.append("")
+    return L
 
 
 def _vals(v):
@@ -277,29 +449,26 @@ def main() -> int:
         return 2
     out = pathlib.Path(args[0])
     runs = out / "runs"
-    data, mets, info = {}, {}, {}
-    for law in LAWS:
-        log = runs / law / "telemetry.lcmlog"
-        if not log.exists():
-            continue
-        cfg = configparser.ConfigParser(inline_comment_prefixes=(";",))
-        cfg.read(runs / law / "config.ini")
-        w0 = float(cfg["scenario"]["window_start"])
-        dur = float(cfg["scenario"]["duration"])
-        lg = read_log(str(log))
-        s = series(lg)
-        data[law] = s
-        m = metrics(s, w0, dur)
-        m["seq_gaps"] = lg["gaps"]
-        m["safe_state_entered"] = sum(1 for e in lg["UFM_EVENTS"] if e.code == 3 and e.node == "controller")
-        mets[law] = m
-        run = json.loads((runs / law / "run.json").read_text()) if (runs / law / "run.json").exists() else {}
-        info[law] = {"wall_s": run.get("wall_s"), "cfg": cfg}
+    loaded = {name: load_run(runs / name) for name in LAWS + VARIANTS}
+    loaded = {k: v for k, v in loaded.items() if v is not None}
+    data = {law: loaded[law][0] for law in LAWS if law in loaded}
+    mets = {law: loaded[law][1] for law in LAWS if law in loaded}
+    info = {law: loaded[law][2] for law in LAWS if law in loaded}
     if not mets:
         print(f"report: no runs under {runs}", file=sys.stderr)
         return 2
-    (out / "metrics.json").write_text(json.dumps({"controllers": mets}, indent=2) + "\n")
-    figs = figures(out, data)
+    for law in mets:
+        mets[law]["fast_law"] = info[law]["fast"]
+    extra, vib = vibration_results(loaded, info)
+    doc = {"controllers": mets}
+    if "fast_off" in vib:
+        mets["ANFSMC"]["fast_off"] = vib["fast_off"]
+    if "impulse" in vib:
+        doc["impulse"] = vib["impulse"]
+    if "fast_observer" in vib:
+        doc["fast_observer"] = vib["fast_observer"]
+    (out / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
+    figs = figures(out, data, extra)
 
     cfg = next(iter(info.values()))["cfg"]
     L = ["# UFM-HIL reproduction of Huang et al. (2024), Table 2", ""]
@@ -338,6 +507,7 @@ def main() -> int:
             ours = pct(mets["ANFSMC"][k], mets[other][k]) if "ANFSMC" in mets and other in mets else float("nan")
             L.append(f"| {other} | {name} | {paper:.2f} % | {ours:.2f} % |")
     L.append("")
+    L += vibration_section(mets, vib)
     L.append("## Gains used")
     L.append("")
     for sec in ("ctl", "anfsmc", "nftsmc", "iftsmc", "nfsmc", "sta", "obs", "fast"):
