@@ -15,6 +15,30 @@ function(_ufm_check_labels name)
   endif()
 endfunction()
 
+# The host's CPUs as a CTest resource (ctest --resource-spec-file build/cpus.json, which
+# tools/test passes): each test takes one (UFM_CPU_ONE); a real-time test takes them all
+# (ufm_test_alone: its loops, its recorder and lcm-logger beside nothing else of ours) and the
+# vcan VM none (its guest has a CPU of its own, and the suite runs on beside it - a real-time
+# test too, which is what a stress-ng of one CPU does to it).
+cmake_host_system_information(RESULT UFM_N_CPUS QUERY NUMBER_OF_LOGICAL_CORES)
+set(_cpus "")
+foreach(i RANGE 1 ${UFM_N_CPUS})
+  list(APPEND _cpus "{\"id\": \"${i}\", \"slots\": 1}")
+endforeach()
+list(JOIN _cpus ", " _cpus)
+file(WRITE ${CMAKE_BINARY_DIR}/cpus.json
+     "{\"version\": {\"major\": 1, \"minor\": 0}, \"local\": [{\"cpus\": [${_cpus}]}]}\n")
+set(UFM_CPU_ONE "cpus:1")
+set(UFM_CPU_ALL "${UFM_N_CPUS},cpus:1")
+
+function(ufm_test_alone)
+  set_tests_properties(${ARGN} PROPERTIES RESOURCE_GROUPS "${UFM_CPU_ALL}")
+endfunction()
+
+function(ufm_test_own_cpu)
+  set_tests_properties(${ARGN} PROPERTIES RESOURCE_GROUPS "")
+endfunction()
+
 # Tests that use LCM or the loopback CAN bus run with NETNS in a private network namespace
 # (tools/netns-run), so their multicast stays on this machine and parallel tests cannot meet.
 set(UFM_NETNS_RUN ${CMAKE_CURRENT_LIST_DIR}/../tools/netns-run)
@@ -38,7 +62,7 @@ function(ufm_check_test)
   endif()
   # CK_FORK stays on: a crashing test case is reported as a failure, not a dead suite.
   set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
-                       ENVIRONMENT "CK_VERBOSITY=normal")
+                       ENVIRONMENT "CK_VERBOSITY=normal" RESOURCE_GROUPS "${UFM_CPU_ONE}")
 endfunction()
 
 # ufm_command_test(NAME <name> COMMAND <cmd...> LABELS <label...> [TIMEOUT s] [NETNS]
@@ -55,7 +79,8 @@ function(ufm_command_test)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
-  set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT})
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+                       RESOURCE_GROUPS "${UFM_CPU_ONE}")
   if(T_ENVIRONMENT)
     set_tests_properties(${T_NAME} PROPERTIES ENVIRONMENT "${T_ENVIRONMENT}")
   endif()

@@ -3,13 +3,13 @@
 ufm_check_test(NAME test_can_fault SOURCES test_can_fault.c LIBS ufm_protocol LABELS faults NETNS TIMEOUT 180)
 # A peer process killed and restarted, in real time on the loopback bus with the AMM plant: the
 # plant, then the controller, each SIGKILLed and started again (check_peer_restart.py says what
-# is checked). RUN_SERIAL: two real-time loops and the recorder must not share 2 cores with others.
+# is checked). Alone: two real-time loops and the recorder must not share 2 cores with other tests.
 ufm_command_test(NAME peer_restart
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_peer_restart.py ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/peer_restart
   LABELS faults integration NETNS TIMEOUT 180)
-set_tests_properties(peer_restart PROPERTIES RUN_SERIAL TRUE
-  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+set_tests_properties(peer_restart PROPERTIES ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+ufm_test_alone(peer_restart)
 # A diverging estimate (the controller's carrier model off by 0.14 rad) fails safe, loudly.
 ufm_command_test(NAME estimate_divergence
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_estimate.py ${CMAKE_BINARY_DIR}
@@ -21,4 +21,5 @@ ufm_command_test(NAME plant_braked
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_plant_braked.py ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/plant_braked
   LABELS faults integration NETNS TIMEOUT 120)
-set_tests_properties(plant_braked PROPERTIES RUN_SERIAL TRUE ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+set_tests_properties(plant_braked PROPERTIES ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+ufm_test_alone(plant_braked)

@@ -1,16 +1,16 @@
 # Both processes over the loopback CAN bus, telemetry recorded by lcm-logger, in a private
-# network namespace. RUN_SERIAL: lcm-logger must not starve behind other tests on 2 cores.
+# network namespace. Alone (ufm_test_alone): lcm-logger must not starve behind other tests on 2 cores.
 ufm_command_test(NAME integration_lockstep_loopback
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_lockstep.py ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/lockstep
   LABELS integration NETNS TIMEOUT 600)
-set_tests_properties(integration_lockstep_loopback PROPERTIES RUN_SERIAL TRUE
-  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+set_tests_properties(integration_lockstep_loopback PROPERTIES ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+ufm_test_alone(integration_lockstep_loopback)
 
 # `tools/run --spy`: lcm-spy under xvfb-run in the run's namespace, on its URL (one short run).
 ufm_command_test(NAME integration_spy
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_spy.py ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/spy
   LABELS integration NETNS TIMEOUT 600)
-set_tests_properties(integration_spy PROPERTIES RUN_SERIAL TRUE
-  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+set_tests_properties(integration_spy PROPERTIES ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+ufm_test_alone(integration_spy)

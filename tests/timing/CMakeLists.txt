@@ -10,8 +10,8 @@ ufm_command_test(NAME timing_policy_virtual
 ufm_command_test(NAME timing_stall_injection
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_stall.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/stall
   LABELS timing faults NETNS TIMEOUT 300)
-set_tests_properties(timing_stall_injection PROPERTIES RUN_SERIAL TRUE
-  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+set_tests_properties(timing_stall_injection PROPERTIES ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+ufm_test_alone(timing_stall_injection)
 
 # The per-CPU latency probe the soak attributes misses with: flags, output, attribution.
 ufm_command_test(NAME timing_latency_probe

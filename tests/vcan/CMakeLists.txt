@@ -12,9 +12,10 @@ ufm_command_test(NAME vcan_vm
           $<TARGET_FILE:can_raw_probe> $<TARGET_FILE:can_ifdown_probe> ${CMAKE_CURRENT_BINARY_DIR}/vm
   LABELS vcan
   TIMEOUT 1500)
-# The VM has one vCPU and the host two: the rest of the suite runs beside it, but not the
-# real-time tests (RUN_SERIAL), nor anything that would take the VM's core for long.
+# The VM has one vCPU and the host two: it takes none of the suite's CPUs (ufm_test_own_cpu), and
+# the rest of the suite, the real-time tests too, runs beside it.
 set_tests_properties(vcan_vm PROPERTIES FIXTURES_SETUP vcan_vm)
+ufm_test_own_cpu(vcan_vm)
 
 # A PF_CAN raw socket with kernel timestamps and candump -L against cansend, the log decoded with
 # cantools against ufm_vcan_test.dbc.
