@@ -14,7 +14,8 @@ ufm_command_test(NAME vcan_vm
   TIMEOUT 1500)
 # The VM has one vCPU and the host two: it takes none of the suite's CPUs (ufm_test_own_cpu), and
 # the rest of the suite, the real-time tests too, runs beside it.
-set_tests_properties(vcan_vm PROPERTIES FIXTURES_SETUP vcan_vm)
+# COST: first, even on a fresh tree with no timings yet, so that the rest runs beside it.
+set_tests_properties(vcan_vm PROPERTIES FIXTURES_SETUP vcan_vm COST 10000)
 ufm_test_own_cpu(vcan_vm)
 
 # A PF_CAN raw socket with kernel timestamps and candump -L against cansend, the log decoded with
