@@ -77,6 +77,7 @@ static void mode_correct(const ufm_fast_mode_t *m, double eps2, const double q[2
  * torque with row . tau_f = v. eta'_mean is the free motion's mean rate over the period the
  * torque is held: the rate at its start lags by half a period, 22 degrees at 125 Hz and 1 kHz
  * (docs/fast-subsystem.md). */
+__attribute__((noinline)) /* GCC 12 with ASan inlined it into a false -Wstringop-overflow */
 static ufm_ctl_status_t damping_torque(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_ctl_input_t *in,
                                        ufm_step_t *w)
 {
