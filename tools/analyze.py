@@ -172,6 +172,17 @@ def decode_bus_log(dbc: str, bus_log) -> tuple:
     return out, undecoded
 
 
+# The frame counters of ufm.bus_stats_t that sort a delivered frame, one each: the identity
+# rx = sum of them holds from a node's counters alone (lcmtypes/bus_stats_t.lcm).
+RX_SORTED = ("rx_accepted", "rx_resent", "rx_repeated", "rx_late", "rx_unknown_id", "rx_bad_dlc", "rx_bad_crc",
+             "rx_bad_range")
+
+
+def rx_counted(b) -> int:
+    """The frames a bus_stats_t message sorted: its rx, when every delivered frame is counted once."""
+    return sum(getattr(b, k) for k in RX_SORTED)
+
+
 def safe_entries(log: dict, watchdog: float = 0.02) -> list:
     """The controller's safe-state entries, each with its cause and whether a stall explains it.
 

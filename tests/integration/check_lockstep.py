@@ -15,6 +15,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
+from analyze import rx_counted  # noqa: E402
 from checks import report  # noqa: E402
 
 
@@ -51,8 +52,7 @@ def frames_accounted(lg, tag: str) -> list:
         b = b[-1]
         faults = {k: getattr(b, k) for k in ("rx_repeated", "rx_late", "rx_unknown_id", "rx_bad_dlc", "rx_bad_crc",
                                              "rx_bad_range", "rx_lost", "rx_dropped", "rx_malformed", "tx_failed")}
-        counted = b.rx_accepted + b.rx_resent + sum(v for k, v in faults.items() if k not in
-                                                    ("rx_lost", "rx_dropped", "rx_malformed", "tx_failed"))
+        counted = rx_counted(b)
         checks.append((f"{tag}: {node}: rx {b.rx} = accepted {b.rx_accepted} + resent {b.rx_resent} + refused "
                        f"{counted - b.rx_accepted - b.rx_resent}", b.rx > 0 and b.rx == counted))
         checks.append((f"{tag}: {node}: no frame fault counted {faults}", not any(faults.values())))

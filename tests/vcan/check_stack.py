@@ -11,6 +11,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
+from analyze import rx_counted  # noqa: E402
 from checks import report  # noqa: E402
 
 OWN_IDS = {0x080, 0x110, 0x120, 0x130, 0x131, 0x701, 0x702}
@@ -55,8 +56,7 @@ def foreign_checks(lg, injected: dict) -> list:
         m = b[node]
         got = {k: getattr(m, k) for k in w}
         checks.append((f"{node}: counted can-utils' frames {got} (sent {w})", got == w))
-        counted = (m.rx_accepted + m.rx_resent + m.rx_repeated + m.rx_late + m.rx_unknown_id + m.rx_bad_dlc +
-                   m.rx_bad_crc + m.rx_bad_range)
+        counted = rx_counted(m)
         checks.append((f"{node}: every frame delivered counted once (rx {m.rx} = {counted})", m.rx == counted))
         checks.append((f"{node}: no frame dropped or lost (dropped {m.rx_dropped}, lost {m.rx_lost})",
                        m.rx_dropped == 0 and m.rx_lost == 0))
