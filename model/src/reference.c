@@ -116,3 +116,11 @@ void ufm_fk(double y_joint1, double l1, double l2, const double theta[2], double
     xy[0] = l1 * cos(a) + l2 * cos(b);
     xy[1] = y_joint1 + l1 * sin(a) + l2 * sin(b);
 }
+
+void ufm_ref_start(const ufm_ref_params_t *p, const double offset[2], double theta0[2])
+{
+    ufm_ref_t r0;
+    ufm_reference(p, 0.0, &r0);
+    theta0[0] = r0.theta[0] + offset[0];
+    theta0[1] = r0.theta[1] + offset[1];
+}

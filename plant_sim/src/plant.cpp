@@ -137,10 +137,7 @@ extern "C" int ufm_plant_initial_pose(const ufm_plant_config_t *c, double theta0
         std::snprintf(err, err_len, "the reference circle of [scenario] is not reachable by the arm");
         return -1;
     }
-    ufm_ref_t r0;
-    ufm_reference(&rp, 0.0, &r0);
-    theta0[0] = r0.theta[0] + s.theta0_offset[0];
-    theta0[1] = r0.theta[1] + s.theta0_offset[1];
+    ufm_ref_start(&rp, s.theta0_offset, theta0);
     return 0;
 }
 

@@ -47,10 +47,7 @@ static int start_pose(const char *config, const ufm_arm_params_t *ap, double th[
         snprintf(err, n, "%s: the reference circle is not reachable by the arm", config);
         return -1;
     }
-    ufm_ref_t r0;
-    ufm_reference(&rp, 0.0, &r0);
-    th[0] = r0.theta[0] + s.theta0_offset[0];
-    th[1] = r0.theta[1] + s.theta0_offset[1];
+    ufm_ref_start(&rp, s.theta0_offset, th);
     return 0;
 }
 

@@ -66,6 +66,10 @@ ufm_ref_status_t ufm_ref_check(const ufm_ref_params_t *p);
 /** Reference at time t [s] with analytic derivatives. p must have passed ufm_ref_check. */
 void ufm_reference(const ufm_ref_params_t *p, double t, ufm_ref_t *ref);
 
+/** The arm's start: the reference's joint angles at t = 0 plus @p offset [rad] (the scenario's
+ *  initial offsets). p must have passed ufm_ref_check. */
+void ufm_ref_start(const ufm_ref_params_t *p, const double offset[2], double theta0[2]);
+
 /**
  * Forward kinematics of the rigid arm in the task frame: tip position xy [m] for joint angles
  * theta [rad], joint 1 at (0, y_joint1), links l1, l2 [m].
