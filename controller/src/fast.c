@@ -56,9 +56,8 @@ static double max_abs(const double a[2][2])
  * quasi-steady one (the fast law's torque then was zero). */
 static double f_of_age(const ufm_ctl_state_t *n, int age, double f_none)
 {
-    if (age < n->n_hist)
-        return n->f_hist[age];
-    return n->n_hist == UFM_CTL_HIST ? n->f_hist[UFM_CTL_HIST - 1] : f_none;
+    const int k = ufm_hist_slot(n, age);
+    return k >= 0 ? n->f_hist[k] : f_none;
 }
 
 /* The filter-form correction x += K (y - eta) by the gauges' q (y = l . q / eps^2). */

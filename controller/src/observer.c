@@ -13,13 +13,20 @@ void ufm_model_accel(const double Minv[2][2], const ufm_slow_terms_t *st, const 
     ufm_mul2(Minv, rhs, u);
 }
 
-/* Older than any step since init: none (u_none, zero torque); older than the history: the
- * oldest kept. */
-const double *ufm_u_of_age(const ufm_ctl_state_t *x, int age, const double u_none[2])
+/* The slot of the histories (u_hist, f_hist) that holds the command of age @p age: older than
+ * the history, the oldest kept; -1 when older than any step since init. */
+int ufm_hist_slot(const ufm_ctl_state_t *x, int age)
 {
     if (age < x->n_hist)
-        return x->u_hist[age];
-    return x->n_hist == UFM_CTL_HIST ? x->u_hist[UFM_CTL_HIST - 1] : u_none;
+        return age;
+    return x->n_hist == UFM_CTL_HIST ? UFM_CTL_HIST - 1 : -1;
+}
+
+/* Older than any step since init: none (u_none, zero torque). */
+const double *ufm_u_of_age(const ufm_ctl_state_t *x, int age, const double u_none[2])
+{
+    const int k = ufm_hist_slot(x, age);
+    return k >= 0 ? x->u_hist[k] : u_none;
 }
 
 /* Both joints, one period: corrected by the samples f (the Livne-Levant step) or, f NULL, the

@@ -70,6 +70,7 @@ int ufm_step_finite(const ufm_step_t *w, const ufm_ctl_state_t *n);
 
 /* observer.c */
 void ufm_model_accel(const double Minv[2][2], const ufm_slow_terms_t *st, const double tau[2], double u[2]);
+int ufm_hist_slot(const ufm_ctl_state_t *x, int age);
 const double *ufm_u_of_age(const ufm_ctl_state_t *x, int age, const double u_none[2]);
 int ufm_age_before_sample(const ufm_ctl_state_t *n, const ufm_step_t *w, int r);
 void ufm_obs_period(const ufm_hosm_gains_t *g, const ufm_hosm_limits_t *lim, ufm_hosm_t z[2], double dt,
