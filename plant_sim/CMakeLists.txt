@@ -10,6 +10,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # independent of the AMM model it checks.
 add_library(ufm_plant_bullet STATIC
   src/bullet_plant.cpp
+  src/chain_dampers.cpp
   src/beam_modes.cpp)
 target_include_directories(ufm_plant_bullet PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include

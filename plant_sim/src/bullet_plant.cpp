@@ -21,18 +21,18 @@
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <LinearMath/btAlignedObjectArray.h>
-#include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <new>
 #include <vector>
 
 #include "beam_modes.hpp"
+#include "chain_dampers.hpp"
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Bullet link indices: the virtual carrier links (X, Y massless; the alpha link is the carrier
 // body), then link 1, then link 2's elements.
 constexpr int kLinkX = 0, kLinkY = 1, kLinkAlpha = 2, kLinkArm1 = 3, kLinkRoot2 = 4;
@@ -423,91 +423,6 @@ bool carrier_ok(const ufm_carrier_t *c)
            is_finite(c->dy0) && is_finite(c->dalpha);
 }
 
-// Clamped chain (joints 1, 2 held, straight, in air): modes of K = k I against the exact mass
-// matrix of the element chain; then the dampers c_j = k (beta + gamma x_j / l2). Stiffness-
-// proportional damping alone gives zeta2/zeta1 = omega2/omega1 (6.8 with the 2 kg tip); the
-// second term puts more damping towards the tip, where mode 2 strains more than mode 1, so both
-// targets are met with dampers that are all >= 0. The achieved ratios are those of the exact
-// damped eigenvalues.
-void design_dampers(ufm_bullet *h)
-{
-    const int N = h->N;
-    const double L = h->p.l2;
-    Eigen::MatrixXd M = Eigen::MatrixXd::Zero(N, N), K = h->k * Eigen::MatrixXd::Identity(N, N);
-    for (int e = 0; e < N; ++e)
-        for (int f = 0; f < N; ++f) {
-            const double xe = (e + 0.5) * h->dx, xf = (f + 0.5) * h->dx;
-            double s = 0.0;
-            for (int b = std::max(e, f) + 2; b < h->nb; ++b) {
-                const double X = h->bstart[b] + h->bc[b];
-                s += h->bI[b] + h->bm[b] * (X - xe) * (X - xf);
-            }
-            M(e, f) = s;
-        }
-    // The hub inertia of joint 2 sits on the held root: it does not enter the clamped chain.
-    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> ges(K, M);
-    const Eigen::VectorXd w2 = ges.eigenvalues();
-    const Eigen::MatrixXd V = ges.eigenvectors();
-    double w[2], Acoef[2], Bcoef[2];
-    for (int i = 0; i < 2; ++i) {
-        w[i] = std::sqrt(w2(i));
-        Acoef[i] = 0.0;
-        Bcoef[i] = 0.0;
-        for (int e = 0; e < N; ++e) {
-            const double v2 = V(e, i) * V(e, i);
-            Acoef[i] += h->k * v2;
-            Bcoef[i] += h->k * ((e + 0.5) * h->dx / L) * v2;
-        }
-    }
-    const double z1 = h->p.zeta[0], z2 = h->p.zeta[1];
-    double beta = 0.0, gamma = 0.0;
-    if (z1 > 0.0 || z2 > 0.0) {
-        const double det = Acoef[0] * Bcoef[1] - Acoef[1] * Bcoef[0];
-        beta = (2 * w[0] * z1 * Bcoef[1] - 2 * w[1] * z2 * Bcoef[0]) / det;
-        gamma = (Acoef[0] * 2 * w[1] * z2 - Acoef[1] * 2 * w[0] * z1) / det;
-        if (gamma < 0.0) {  // target ratio below omega2/omega1: match mode 1 only
-            gamma = 0.0;
-            beta = 2 * w[0] * z1 / Acoef[0];
-        } else if (beta < 0.0) {
-            beta = 0.0;
-            gamma = 2 * w[0] * z1 / Bcoef[0];
-        }
-    }
-    h->beta = beta;
-    h->gamma = gamma;
-    Eigen::MatrixXd C = Eigen::MatrixXd::Zero(N, N);
-    for (int e = 0; e < N; ++e) {
-        h->cdamp[e] = h->k * (beta + gamma * (e + 0.5) * h->dx / L);
-        C(e, e) = h->cdamp[e];
-    }
-    // Damped eigenvalues of [0 I; -M^-1 K, -M^-1 C].
-    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(2 * N, 2 * N);
-    const Eigen::MatrixXd Minv = M.inverse();
-    S.topRightCorner(N, N) = Eigen::MatrixXd::Identity(N, N);
-    S.bottomLeftCorner(N, N) = -Minv * K;
-    S.bottomRightCorner(N, N) = -Minv * C;
-    Eigen::EigenSolver<Eigen::MatrixXd> es(S, false);
-    const Eigen::VectorXcd lam = es.eigenvalues();
-    double best[2] = {1e300, 1e300}, zb[2] = {0, 0};
-    for (int i = 0; i < lam.size(); ++i) {
-        if (lam(i).imag() <= 0.0) continue;
-        const double wn = std::abs(lam(i)), zz = -lam(i).real() / wn;
-        if (wn < best[0]) {
-            best[1] = best[0];
-            zb[1] = zb[0];
-            best[0] = wn;
-            zb[0] = zz;
-        } else if (wn < best[1]) {
-            best[1] = wn;
-            zb[1] = zz;
-        }
-    }
-    for (int i = 0; i < 2; ++i) {
-        h->info.chain_freq[i] = w[i] / (2 * kPi);
-        h->info.chain_zeta[i] = zb[i];
-    }
-}
-
 // Assigns the hydrodynamic units: equal divisions of each link's length, loaded at their
 // midpoints, each on the body whose arc-length interval holds the midpoint (paper section 5).
 void layout_units(ufm_bullet *h)
@@ -687,7 +602,14 @@ int build(ufm_bullet *h, const ufm_bullet_init_t *init)
         h->info.beam_bl[i] = h->bl[i];
         h->info.beam_freq[i] = ufm::plant::beam_freq_hz(h->bl[i], p.EI, p.rho2, p.l2);
     }
-    design_dampers(h);
+    const ufm::plant::ChainBodies chain{N, h->k, h->dx, p.l2, &h->bm, &h->bc, &h->bI, &h->bstart};
+    const ufm::plant::ChainDampers d = ufm::plant::design_dampers(chain, p.zeta, &h->cdamp);
+    h->beta = d.beta;
+    h->gamma = d.gamma;
+    for (int i = 0; i < 2; ++i) {
+        h->info.chain_freq[i] = d.freq_hz[i];
+        h->info.chain_zeta[i] = d.zeta[i];
+    }
     h->info.damper_beta = h->beta;
     h->info.damper_gamma = h->gamma;
 
