@@ -81,24 +81,26 @@ def d(e):
 
 
 def to_symbols(e):
-    """Replace time functions and their derivatives by plain symbols (second derivatives first)."""
+    """Replace time functions and their derivatives by plain symbols (second derivatives first).
+    xreplace swaps exact subtrees, which is all this needs: subs' algebraic matching took half
+    the derivation's time for the same result."""
     rep = {}
     for f, s0, s1, s2 in zip(coords, X, V, A):
         rep[sp.Derivative(f, (t, 2))] = s2
     rep[sp.Derivative(x0, (t, 2))] = CAR[6]
     rep[sp.Derivative(y0, (t, 2))] = CAR[7]
     rep[sp.Derivative(al, (t, 2))] = CAR[8]
-    e = e.subs(rep)
+    e = e.xreplace(rep)
     rep = {}
     for f, s1 in zip(coords, V):
         rep[sp.Derivative(f, t)] = s1
     rep[sp.Derivative(x0, t)] = CAR[3]
     rep[sp.Derivative(y0, t)] = CAR[4]
     rep[sp.Derivative(al, t)] = CAR[5]
-    e = e.subs(rep)
+    e = e.xreplace(rep)
     rep = {f: s for f, s in zip(coords, X)}
     rep.update({x0: CAR[0], y0: CAR[1], al: CAR[2]})
-    return e.subs(rep)
+    return e.xreplace(rep)
 
 
 # ---- kinematics (projected on the link frames; checked against raw vectors below) ----
