@@ -262,6 +262,30 @@ def impulse_metrics(s: dict, t_kick: float) -> dict:
     return ring_down(s["t"], v, t_kick, floor) | {"floor": floor, "t": t_kick}
 
 
+def log_metrics(path, window_start: float = 0.3, duration: float = 2 * math.pi, impulse_t: float = -1.0) -> dict:
+    """The metrics of one run: an LCM log, a tools/closedloop CSV or a tools/vstack run's folder."""
+    p = pathlib.Path(path)
+    log = None if p.suffix == ".csv" else read_log(vstack_logs(p) if p.is_dir() else str(p))
+    s = series_csv(str(p)) if log is None else series(log)
+    m = metrics(s, window_start, duration)
+    if log is not None:
+        m["seq_gaps"] = log["gaps"]
+        m["channels_absent"] = log["absent"]
+    if impulse_t >= 0:
+        m["impulse"] = impulse_metrics(s, impulse_t)
+    return m
+
+
+def run_metrics(run_dir) -> dict:
+    """A tools/run folder's metrics: its run.json's, or from its telemetry if the run left them out
+    (--no-metrics); {} if it has neither."""
+    d = pathlib.Path(run_dir)
+    run = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
+    if "metrics" in run:
+        return run["metrics"]
+    return log_metrics(d / "telemetry.lcmlog") if (d / "telemetry.lcmlog").exists() else {}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("log", help="an LCM log, a CSV written by tools/closedloop, or a tools/vstack run's folder")
@@ -278,14 +302,7 @@ def main() -> int:
     if not p.is_dir() and not p.is_file():
         print(f"analyze: no log file {a.log}", file=sys.stderr)
         return 2
-    log = None if a.log.endswith(".csv") else read_log(vstack_logs(p) if p.is_dir() else a.log)
-    s = series_csv(a.log) if log is None else series(log)
-    m = metrics(s, a.window_start, a.duration)
-    if log is not None:
-        m["seq_gaps"] = log["gaps"]
-        m["channels_absent"] = log["absent"]
-    if a.impulse_t >= 0:
-        m["impulse"] = impulse_metrics(s, a.impulse_t)
+    m = log_metrics(p, a.window_start, a.duration, a.impulse_t)
     text = json.dumps(m, indent=2)
     print(text)
     if a.json:

@@ -46,6 +46,9 @@ def parse_args(argv):
     ap.add_argument("--spy", action="store_true",
                     help="open lcm-spy on the run's telemetry (headless under xvfb-run without a DISPLAY)")
     ap.add_argument("--lcm-url", help=f"LCM URL of the telemetry (default: $LCM_DEFAULT_URL, else {LCM_URL})")
+    ap.add_argument("--no-metrics", action="store_true",
+                    help="leave metrics.json out (tools/analyze.py RUN/telemetry.lcmlog makes it later): "
+                         "for a slow machine, where the analysis takes longer than a short run")
     ap.add_argument("--quiet", action="store_true")
     return ap.parse_args(argv)
 
@@ -267,16 +270,22 @@ def main(argv=None) -> int:
                "lockstep": a.lockstep, "lcm_url": env["LCM_DEFAULT_URL"], "out": str(out)}
     if spy_summary:
         summary["spy"] = spy_summary
-    metrics_rc = subprocess.run([sys.executable, str(ROOT / "tools" / "analyze.py"), str(out / "telemetry.lcmlog"),
-                                 "--json", str(out / "metrics.json")], env=env, capture_output=True, text=True)
-    if metrics_rc.returncode == 0:
-        summary["metrics"] = json.loads((out / "metrics.json").read_text())
-    else:
-        summary["analyze_error"] = metrics_rc.stderr.strip()[-500:]
+    analyzed = a.no_metrics or analyze(out, env, summary)
     (out / "run.json").write_text(json.dumps(summary, indent=2) + "\n")
     if not a.quiet:
         print(json.dumps(summary, indent=2))
-    return 0 if rc_plant == 0 and rc_ctl == 0 and metrics_rc.returncode == 0 else 1
+    return 0 if rc_plant == 0 and rc_ctl == 0 and analyzed else 1
+
+
+def analyze(out: pathlib.Path, env: dict, summary: dict) -> bool:
+    """tools/analyze.py on the run's telemetry into metrics.json and the summary; False if it failed."""
+    rc = subprocess.run([sys.executable, str(ROOT / "tools" / "analyze.py"), str(out / "telemetry.lcmlog"),
+                         "--json", str(out / "metrics.json")], env=env, capture_output=True, text=True)
+    if rc.returncode == 0:
+        summary["metrics"] = json.loads((out / "metrics.json").read_text())
+    else:
+        summary["analyze_error"] = rc.stderr.strip()[-500:]
+    return rc.returncode == 0
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
-from analyze import decode_bus_log, read_log, safe_entries  # noqa: E402
+from analyze import decode_bus_log, read_log, run_metrics, safe_entries  # noqa: E402
 from checks import report  # noqa: E402
 
 TRACK_BOUND = 0.05   # [rad] true joint error after recovery (the robustness test allows 0.1)
@@ -158,7 +158,7 @@ def check_lockstep(work, checks):
     down_reports = {n for n, c in codes if c == event_t.EV_BUS_ERROR}
     checks.append((f"lockstep: both nodes reported the outage as EV_BUS_ERROR ({sorted(down_reports)})",
                    down_reports == {"controller", "plant"}))
-    mc, md = clean.get("metrics", {}), down.get("metrics", {})
+    mc, md = run_metrics(work / "ls_clean"), run_metrics(d)
     keys = sorted(k for k in mc if k != "seq_gaps")
     diff = {k: (mc[k], md.get(k)) for k in keys if mc[k] != md.get(k)}
     print(f"lockstep: clean  E_XY {mc.get('E_XY')}, E_theta {mc.get('E_theta1')}/{mc.get('E_theta2')}, "

@@ -11,7 +11,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
-from analyze import rx_counted  # noqa: E402
+from analyze import run_metrics, rx_counted  # noqa: E402
 from checks import report  # noqa: E402
 
 OWN_IDS = {0x080, 0x110, 0x120, 0x130, 0x131, 0x701, 0x702}
@@ -71,7 +71,7 @@ def same_run_checks(work: pathlib.Path) -> list:
     from fingerprint import fingerprint
 
     a, b = run_summary(work / "run"), run_summary(work / "loopback")
-    ma, mb = a.get("metrics", {}), b.get("metrics", {})
+    ma, mb = run_metrics(work / "run"), run_metrics(work / "loopback")
     print(f"loopback run: exit plant {b.get('rc_plant')} controller {b.get('rc_controller')}, E_XY {mb.get('E_XY')}")
     checks = [("loopback run: both processes exit 0", b.get("rc_plant") == 0 and b.get("rc_controller") == 0),
               (f"E_XY over vcan0 {ma.get('E_XY')} equals the loopback run's {mb.get('E_XY')}",
@@ -96,7 +96,7 @@ def user_checks(work: pathlib.Path) -> list:
     checks = []
     for name in ("vcan", "loopback"):
         r = run_summary(work / "user" / name)
-        m = r.get("metrics", {})
+        m = run_metrics(work / "user" / name)
         print(f"as a user, {name}: exit plant {r.get('rc_plant')} controller {r.get('rc_controller')}, "
               f"t_end {m.get('t_end')}, E_XY {m.get('E_XY')}")
         checks.append((f"as a user, {name}: both exit 0, 0.5 s, finite",
@@ -108,8 +108,7 @@ def user_checks(work: pathlib.Path) -> list:
 def main() -> int:
     dbc, work = sys.argv[1], pathlib.Path(sys.argv[2])
     checks = []
-    run = json.loads((work / "run" / "run.json").read_text()) if (work / "run" / "run.json").exists() else {}
-    m = run.get("metrics", {})
+    run, m = run_summary(work / "run"), run_metrics(work / "run")
     print(f"run over vcan0: exit plant {run.get('rc_plant')} controller {run.get('rc_controller')}, "
           f"wall {run.get('wall_s')} s in the VM, E_XY {m.get('E_XY')}, gaps {m.get('seq_gaps')}")
     checks.append(("both processes exit 0", run.get("rc_plant") == 0 and run.get("rc_controller") == 0))

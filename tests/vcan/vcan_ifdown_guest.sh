@@ -60,7 +60,7 @@ stack() {
   local name=$1 rc=0
   shift
   "$python" "$root/tools/run_stack.py" --can socketcan:vcan0 --build-dir "$build" \
-    --quiet --out "$scratch/$name" "$@" || rc=$?
+    --quiet --no-metrics --out "$scratch/$name" "$@" || rc=$?
   [ "$rc" = 0 ] || say "run_stack $name exited $rc (the host checks why)"
   cp -r "$scratch/$name" "$work/$name"
   is_up || die "vcan0 is down after run $name"

@@ -20,7 +20,7 @@ say "the scenario in lockstep over vcan0, as the README gives it, with foreign t
 # The AMM plant: the transport is what is under test here, and under TCG the Bullet plant takes
 # the run from 60 s to 160 s (over 420 s beside stress-ng); Bullet in lockstep over the loopback
 # bus is integration_lockstep_loopback's.
-"$root/tools/run" --lockstep --no-rt --quiet --no-record --can socketcan:vcan0 --duration "$duration" \
+"$root/tools/run" --lockstep --no-rt --quiet --no-record --no-metrics --can socketcan:vcan0 --duration "$duration" \
   --model amm --build-dir "$build" --out "$work/run" --timeout 360 > "$work/run.out" 2>&1 &
 run=$!
 # Once both nodes run: 50 frames of an id nobody uses, a flood of 200 of id 0x000, 4 JointAngles
@@ -46,8 +46,8 @@ user_out=$(mktemp -d /tmp/vcan_user.XXXXXX)
 chmod 777 "$user_out"
 as_user() { setpriv --reuid=65534 --regid=65534 --clear-groups env HOME=/tmp "$@"; }
 say "as a user (uid 65534): 0.5 s over vcan0, 0.5 s on loopback"
-as_user "$root/tools/run" --lockstep --quiet --no-record --can socketcan:vcan0 --model amm --duration 0.5 \
+as_user "$root/tools/run" --lockstep --quiet --no-record --no-metrics --can socketcan:vcan0 --model amm --duration 0.5 \
   --build-dir "$build" --out "$user_out/vcan" --timeout 300 > "$user_out/vcan.out" 2>&1 || say "as a user over vcan0: exit $?"
-as_user "$root/tools/run" --lockstep --quiet --no-record --model amm --duration 0.5 \
+as_user "$root/tools/run" --lockstep --quiet --no-record --no-metrics --model amm --duration 0.5 \
   --build-dir "$build" --out "$user_out/loopback" --timeout 300 > "$user_out/loopback.out" 2>&1 || say "as a user on loopback: exit $?"
 cp -r "$user_out" "$work/user"
