@@ -2,7 +2,8 @@
 #
 # Every test carries labels from this fixed set, so that `ctest -L plant` and friends select
 # by concern; an unknown label is a configuration error, not a silently unselectable test.
-set(UFM_TEST_LABELS unit plant controller integration vcan timing faults)
+# `python`: no compiled code of ours runs in the test (the sanitizer run leaves it out).
+set(UFM_TEST_LABELS unit plant controller integration vcan timing faults python)
 
 function(_ufm_check_labels name)
   foreach(l IN LISTS ARGN)

@@ -18,6 +18,12 @@ target_include_directories(ufm_plant_bullet PUBLIC
 # Imported targets' include directories are SYSTEM: Bullet's and Eigen's warnings do not count.
 target_link_libraries(ufm_plant_bullet PRIVATE PkgConfig::BULLET Eigen3::Eigen)
 ufm_target_defaults(ufm_plant_bullet)
+if(UFM_SANITIZE)
+  # Eigen's eigensolvers, run once at creation: at -O1 (the level the sanitizers suggest; the
+  # source's flags come last, so it wins) their unit compiles in 105 s instead of 152 s, the
+  # sanitizer build's longest step.
+  set_source_files_properties(src/chain_dampers.cpp PROPERTIES COMPILE_OPTIONS -O1)
+endif()
 set_target_properties(ufm_plant_bullet PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Real-time factor of the truth model on the scenario's motion (tools/bench).

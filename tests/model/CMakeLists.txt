@@ -8,5 +8,5 @@ ufm_check_test(NAME test_reference SOURCES test_reference.c LIBS ufm_model LABEL
 ufm_command_test(NAME test_model_codegen
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_codegen.py
           ${UFM_MODEL_DERIVE_SCRIPT} ${UFM_MODEL_GENERATED_DIR}
-  LABELS unit
+  LABELS unit python
   TIMEOUT 600)
