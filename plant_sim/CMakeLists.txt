@@ -11,6 +11,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_library(ufm_plant_bullet STATIC
   src/bullet_plant.cpp
   src/chain_dampers.cpp
+  src/eigen_solvers.cpp
   src/beam_modes.cpp)
 target_include_directories(ufm_plant_bullet PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -19,10 +20,12 @@ target_include_directories(ufm_plant_bullet PUBLIC
 target_link_libraries(ufm_plant_bullet PRIVATE PkgConfig::BULLET Eigen3::Eigen)
 ufm_target_defaults(ufm_plant_bullet)
 if(UFM_SANITIZE)
-  # Eigen's eigensolvers, run once at creation: at -O1 (the level the sanitizers suggest; the
-  # source's flags come last, so it wins) their unit compiles in 105 s instead of 152 s, the
-  # sanitizer build's longest step.
-  set_source_files_properties(src/chain_dampers.cpp PROPERTIES COMPILE_OPTIONS -O1)
+  # Eigen's eigensolvers (run once, at creation) as a library not ours, like Bullet: not
+  # instrumented, at -O1 (the source's flags come last, so they win). Instrumented, this unit
+  # took 152 s, the build's longest step. Eigen picks its allocator by __SANITIZE_ADDRESS__: this
+  # unit must allocate as the instrumented ones do, which free what it returns.
+  set_source_files_properties(src/eigen_solvers.cpp PROPERTIES
+                              COMPILE_OPTIONS "-O1;-fno-sanitize=all;-DEIGEN_MALLOC_ALREADY_ALIGNED=0")
 endif()
 set_target_properties(ufm_plant_bullet PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

@@ -5,8 +5,9 @@
 // targets are met with dampers that are all >= 0. The achieved ratios are those of the exact
 // damped eigenvalues.
 #include "chain_dampers.hpp"
+#include "eigen_solvers.hpp"
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 
 #include <algorithm>
 #include <cmath>
@@ -40,14 +41,7 @@ Eigen::MatrixXd chain_mass(const ChainBodies &b)
 void damped_modes(const Eigen::MatrixXd &M, const Eigen::MatrixXd &K, const Eigen::MatrixXd &C,
                   double zeta_out[2])
 {
-    const int N = static_cast<int>(M.rows());
-    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(2 * N, 2 * N);
-    const Eigen::MatrixXd Minv = M.inverse();
-    S.topRightCorner(N, N) = Eigen::MatrixXd::Identity(N, N);
-    S.bottomLeftCorner(N, N) = -Minv * K;
-    S.bottomRightCorner(N, N) = -Minv * C;
-    Eigen::EigenSolver<Eigen::MatrixXd> es(S, false);
-    const Eigen::VectorXcd lam = es.eigenvalues();
+    const Eigen::VectorXcd lam = damped_eigenvalues(M, K, C);
     double best[2] = {1e300, 1e300}, zb[2] = {0, 0};
     for (int i = 0; i < lam.size(); ++i) {
         if (lam(i).imag() <= 0.0) continue;
@@ -75,9 +69,9 @@ ChainDampers design_dampers(const ChainBodies &b, const double zeta[2], std::vec
     const Eigen::MatrixXd M = chain_mass(b);
     const Eigen::MatrixXd K = b.k * Eigen::MatrixXd::Identity(N, N);
     // The hub inertia of joint 2 sits on the held root: it does not enter the clamped chain.
-    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> ges(K, M);
-    const Eigen::VectorXd w2 = ges.eigenvalues();
-    const Eigen::MatrixXd V = ges.eigenvectors();
+    Eigen::VectorXd w2;
+    Eigen::MatrixXd V;
+    generalized_modes(K, M, &w2, &V);
     double w[2], Acoef[2], Bcoef[2];
     for (int i = 0; i < 2; ++i) {
         w[i] = std::sqrt(w2(i));
