@@ -49,6 +49,10 @@ bool is_finite(double v) { return std::isfinite(v); }
 
 double cross2(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
 
+// A body's inertia about its own axis, as a solid cylinder of diameter D: m D^2 / 8 (the planar
+// motion never turns about it, but Bullet and a reference model need a value).
+double axial_inertia(double m, double D) { return m * D * D / 8.0; }
+
 }  // namespace
 
 struct ufm_bullet {
@@ -575,7 +579,7 @@ int build(ufm_bullet *h, const ufm_bullet_init_t *init)
                       kLinkY, id, btVector3(0, 0, -1), zero, zero, true);
     for (int b = 0; b < nb; ++b) {
         const double m = h->bm[b];
-        const double Iax = m * p.D * p.D / 8.0;  // about the tube's own axis
+        const double Iax = axial_inertia(m, p.D);
         const btVector3 inertia(Iax, h->bI[b], h->bI[b]);
         const btVector3 parent_to_pivot =
             b == 0 ? btVector3(0, p.l0, 0) : btVector3(h->blen[b - 1] - h->bc[b - 1], 0, 0);
@@ -842,6 +846,22 @@ void ufm_bullet_get_state(const ufm_bullet_t *h, ufm_bullet_state_t *st)
 void ufm_bullet_get_info(const ufm_bullet_t *h, ufm_bullet_info_t *info)
 {
     *info = h->info;
+}
+
+void ufm_bullet_get_chain(const ufm_bullet_t *h, ufm_bullet_chain_t *chain)
+{
+    std::memset(chain, 0, sizeof *chain);
+    chain->n_bodies = h->nb;
+    for (int b = 0; b < h->nb; ++b) {
+        chain->mass[b] = h->bm[b];
+        chain->length[b] = h->blen[b];
+        chain->com[b] = h->bc[b];
+        chain->inertia[b] = h->bI[b];
+        chain->inertia_axial[b] = axial_inertia(h->bm[b], h->p.D);
+    }
+    chain->k_spring = h->k;
+    for (int e = 0; e < h->N; ++e) chain->damper[e] = h->cdamp[e];
+    chain->l0 = h->p.l0;
 }
 
 int ufm_bullet_get_elastic(const ufm_bullet_t *h, double *angle, double *rate, int n)

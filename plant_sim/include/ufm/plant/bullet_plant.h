@@ -130,6 +130,23 @@ typedef struct {
     double beam_bl[UFM_N_MODES];        /**< roots beta_i l2 of the frequency equation [-] */
 } ufm_bullet_info_t;
 
+/** The bodies and joints as built, for a reference model of the same chain in another engine
+    (plant_sim/bench: MuJoCo). Body 0 is link 1, bodies 1..n_bodies-1 link 2's elements from the
+    root (half an element) to the tip (half an element and the tip mass); each turns about +Z at
+    its pivot, the far end of its parent; joint 1's pivot is l0 from the carrier's axis along its
+    Y. Spring e (0..n_bodies-3) joins bodies e+1 and e+2. */
+typedef struct {
+    int    n_bodies;                                  /**< n_elements + 2 [-] */
+    double mass[UFM_BULLET_MAX_ELEMENTS + 2];         /**< [kg] */
+    double length[UFM_BULLET_MAX_ELEMENTS + 2];       /**< pivot to the next pivot [m] */
+    double com[UFM_BULLET_MAX_ELEMENTS + 2];          /**< COM from the pivot, along the body [m] */
+    double inertia[UFM_BULLET_MAX_ELEMENTS + 2];      /**< about the COM, Z, hubs included [kg m^2] */
+    double inertia_axial[UFM_BULLET_MAX_ELEMENTS + 2]; /**< about the body's own axis [kg m^2] */
+    double k_spring;                                  /**< every spring [N m/rad] */
+    double damper[UFM_BULLET_MAX_ELEMENTS];           /**< per spring [N m s/rad] */
+    double l0;                                        /**< carrier axis to joint 1 [m] */
+} ufm_bullet_chain_t;
+
 /** Opaque model handle. */
 typedef struct ufm_bullet ufm_bullet_t;
 
@@ -157,6 +174,9 @@ void ufm_bullet_get_state(const ufm_bullet_t *h, ufm_bullet_state_t *st);
 
 /** Copies the model's derived figures. */
 void ufm_bullet_get_info(const ufm_bullet_t *h, ufm_bullet_info_t *info);
+
+/** Copies the chain's bodies and joints. */
+void ufm_bullet_get_chain(const ufm_bullet_t *h, ufm_bullet_chain_t *chain);
 
 /** Elastic joint angles (relative rotations of successive elements, positive counter-clockwise)
     [rad] and rates [rad/s] of link 2; either pointer may be NULL; n must be >= n_elements. */
