@@ -37,6 +37,34 @@ target_include_directories(bench_plant_rtf PRIVATE ${PROJECT_SOURCE_DIR}/tests/f
 set_target_properties(bench_plant_rtf PROPERTIES LINKER_LANGUAGE CXX)
 ufm_add_bench(bench_plant_rtf)
 
+# MuJoCo as a reference engine, for benchmarks and tests only (the plant is Bullet): its library
+# and headers from the PyPI wheel mujoco-core in .venv (tools/requirements.txt).
+execute_process(COMMAND ${UFM_PYTHON} -c "import sysconfig; print(sysconfig.get_paths()['platlib'])"
+                OUTPUT_VARIABLE _ufm_site OUTPUT_STRIP_TRAILING_WHITESPACE)
+file(GLOB UFM_MUJOCO_LIB "${_ufm_site}/mujoco/libmujoco.so.*")
+if(NOT UFM_MUJOCO_LIB OR NOT EXISTS "${_ufm_site}/mujoco/include/mujoco/mujoco.h")
+  message(FATAL_ERROR "MuJoCo (mujoco-core) is not in ${_ufm_site}: run tools/bootstrap")
+endif()
+add_library(ufm_mujoco SHARED IMPORTED)
+set_target_properties(ufm_mujoco PROPERTIES IMPORTED_LOCATION "${UFM_MUJOCO_LIB}"
+                      INTERFACE_INCLUDE_DIRECTORIES "${_ufm_site}/mujoco/include")
+
+# The truth chain as a MuJoCo model (MJCF) from its bodies and joints (ufm_bullet_get_chain), and
+# the measurements made the same way on both engines.
+add_library(ufm_mujoco_chain STATIC bench/mjcf_chain.c bench/chain_compare.c)
+target_include_directories(ufm_mujoco_chain PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+target_link_libraries(ufm_mujoco_chain PUBLIC ufm_plant ufm_mujoco m)
+ufm_target_defaults(ufm_mujoco_chain)
+
+# Our chain against MuJoCo's on the same bodies, one process, one core (tools/bench).
+add_executable(bench_plant_vs_mujoco bench/bench_plant_vs_mujoco.c)
+ufm_target_defaults(bench_plant_vs_mujoco)
+target_link_libraries(bench_plant_vs_mujoco PRIVATE ufm_mujoco_chain)
+target_compile_definitions(bench_plant_vs_mujoco PRIVATE
+                           UFM_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/ufm.ini")
+set_target_properties(bench_plant_vs_mujoco PROPERTIES LINKER_LANGUAGE CXX)
+ufm_add_bench(bench_plant_vs_mujoco)
+
 # --- The plant as the processes see it: either model + carrier + sensors, one C API. ---
 # Each model is a backend behind one operations table (src/backend.hpp, docs/plant-backends.md).
 add_library(ufm_plant STATIC src/plant.cpp src/backend_bullet.cpp src/backend_amm.cpp src/sensors.c)

@@ -28,3 +28,8 @@ set_target_properties(test_tip_impulse PROPERTIES LINKER_LANGUAGE CXX)
 ufm_check_test(NAME test_quasi_static SOURCES test_quasi_static.c LIBS ufm_plant LABELS plant)
 target_compile_definitions(test_quasi_static PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
 set_target_properties(test_quasi_static PROPERTIES LINKER_LANGUAGE CXX)
+
+# MuJoCo's model of the truth chain is the same chain (the reference of bench_plant_vs_mujoco).
+ufm_check_test(NAME test_mujoco_chain SOURCES test_mujoco_chain.c LIBS ufm_mujoco_chain LABELS plant)
+target_compile_definitions(test_mujoco_chain PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
+set_target_properties(test_mujoco_chain PROPERTIES LINKER_LANGUAGE CXX)
