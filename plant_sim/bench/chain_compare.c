@@ -151,8 +151,16 @@ double ufm_cmp_ours_f1(const ufm_plant_config_t *c, const ufm_arm_params_t *arm,
 
 /* ---- MuJoCo ---- */
 
+/* MuJoCo's warnings (an unstable run) to stderr: by default it appends them to MUJOCO_LOG.TXT in
+ * whatever directory the program runs in. */
+static void print_mj_warning(const char *msg)
+{
+    fprintf(stderr, "chain_compare: MuJoCo: %s\n", msg);
+}
+
 mjModel *ufm_cmp_mj_model(const ufm_bullet_chain_t *chain, const ufm_mjcf_options_t *o)
 {
+    mju_user_warning = print_mj_warning;
     char *xml = malloc(MJCF_BYTES), path[] = "/tmp/ufm_chain_XXXXXX.xml";
     const int fd = xml && ufm_mjcf_chain(chain, o, xml, MJCF_BYTES) >= 0 ? mkstemps(path, 4) : -1;
     FILE *fp = fd >= 0 ? fdopen(fd, "w") : NULL;
