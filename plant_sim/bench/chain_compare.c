@@ -105,8 +105,11 @@ double ufm_cmp_ours_energy_drift(const ufm_plant_config_t *c, const ufm_arm_para
     ufm_bullet_get_elastic(h, NULL, rate, N);
     const double e0 = st.energy_total;
     double drift = 0.0, D = 0.0, P = damper_power(chain.damper, rate, N);
-    for (long i = 0, n = lround(T / dt); i < n && !isnan(drift); ++i) {
-        if (ufm_bullet_step(h, &in) != UFM_BULLET_OK) drift = NAN;
+    for (long i = 0, n = lround(T / dt); i < n; ++i) {
+        if (ufm_bullet_step(h, &in) != UFM_BULLET_OK) {
+            drift = NAN;
+            break;
+        }
         ufm_bullet_get_state(h, &st);
         ufm_bullet_get_elastic(h, NULL, rate, N);
         const double P1 = damper_power(chain.damper, rate, N);
