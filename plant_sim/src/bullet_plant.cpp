@@ -40,8 +40,6 @@ constexpr int kLinkX = 0, kLinkY = 1, kLinkAlpha = 2, kLinkArm1 = 3, kLinkRoot2 
 // gives the same arm motion (the carrier's coordinates are prescribed); these keep the constraint
 // system well scaled against the arm's ~30 kg.
 constexpr double kCarrierMass = 100.0, kCarrierInertia = 100.0;
-// Largest number of Bullet dofs: 3 carrier + 2 joints + the springs.
-constexpr int kMaxDofs = 5 + UFM_BULLET_MAX_ELEMENTS;
 // Number of points in the modal projection: N + 1 element midpoints plus the tip mass.
 constexpr int kMaxModalPts = UFM_BULLET_MAX_ELEMENTS + 2;
 
@@ -98,6 +96,13 @@ struct ufm_bullet {
     // Per body, sums over its hydrodynamic units of m_u, m_u s_u, m_u s_u^2 (added mass m_u at
     // distance s_u from the body's pivot) [kg, kg m, kg m^2].
     std::vector<double> ua0, ua1, ua2;
+    // Per rotational dof (alpha, then each joint), the composite of the bodies it turns, about its
+    // centre (mass_matrix): the workspace of the O(n^2) assembly.
+    struct Composite {
+        double m, gx, gy, A;          // mass, first moment, second moment + inertias
+        double P, Qx, Qy, Uxx, Uxy, Uyy;  // the same for the units' added mass along the normals
+    };
+    std::vector<Composite> comp;
     std::vector<double> A, rhs, z, vel_n, vel_prev, vel_mid;  // solve workspace, velocities
     bool have_prev = false;       // vel_prev holds the velocities at the start of the last step
 
@@ -245,62 +250,81 @@ void update_unit_memory(ufm_bullet *h, bool reset)
     }
 }
 
-// Planar mass matrix of the tree from the current kinematics, M = sum_b m_b Jv^T Jv + I_b Jw^T Jw
-// (the carrier body included): the matrix Bullet's recursion inverts implicitly, for the same
-// bodies. In the implicit added-mass mode also M_a, the water's added mass along the units'
-// normals (sum_u m_u J_n^T J_n, J_n the normal row of the unit midpoint's velocity Jacobian). Dof order as Bullet's: x0, y0, alpha (about -Z through r0), then one revolute (+Z) per
-// arm body at its proximal pivot.
+// Adds composite d, taken from its centre to a centre dx, dy nearer the root, into o.
+void shift_composite(const ufm_bullet::Composite *d, double dx, double dy, ufm_bullet::Composite *o)
+{
+    const double Udx = d->Uxx * dx + d->Uxy * dy, Udy = d->Uxy * dx + d->Uyy * dy;
+    o->m += d->m;
+    o->gx += d->gx + d->m * dx;
+    o->gy += d->gy + d->m * dy;
+    o->A += d->A + 2.0 * (dx * d->gx + dy * d->gy) + d->m * (dx * dx + dy * dy);
+    o->P += d->P + 2.0 * (dx * d->Qx + dy * d->Qy) + dx * Udx + dy * Udy;
+    o->Qx += d->Qx + Udx;
+    o->Qy += d->Qy + Udy;
+    o->Uxx += d->Uxx;
+    o->Uxy += d->Uxy;
+    o->Uyy += d->Uyy;
+}
+
+// The composite of body b and the composite d distal to it (about d's pivot, or none), about
+// body b's pivot; the shift of d is the parallel-axis rule, for the added mass as for the mass.
+void composite_at(const ufm_bullet *h, int b, const ufm_bullet::Composite *d, double dx, double dy,
+                  ufm_bullet::Composite *o)
+{
+    const double ux = h->ux[b], uy = h->uy[b], m = h->bm[b], c = h->bc[b];
+    const double a0 = h->ua0[b], a1 = h->ua1[b], a2 = h->ua2[b];
+    *o = {m, m * c * ux, m * c * uy, m * c * c + h->bI[b], a2, a1 * ux, a1 * uy, a0 * ux * ux, a0 * ux * uy,
+          a0 * uy * uy};
+    if (d) shift_composite(d, dx, dy, o);
+}
+
+// Planar mass matrix of the tree (the carrier body included) and, in the implicit added-mass mode,
+// the water's added mass M_a along the units' normals, from the current kinematics, by composite
+// bodies in O(n^2). A rotational dof k turns about a centre q_k with sign s_k (alpha: r0, -1;
+// joint c: its pivot, +1) every body from its own outwards; for k proximal to j the bodies both
+// turn are j's, so M_kj = s_k s_j (A_j + (q_j - q_k).g_j), M_x,j = -s_j g_j.y, M_y,j = s_j g_j.x,
+// with (m, g, A) the mass, first and second moment of j's composite about q_j; M_a has the same
+// form in (P, Q), and its translational block is U = sum a0 u u^T. Dof order as Bullet's: x0, y0,
+// alpha (about -Z through r0), then one revolute (+Z) per arm body at its proximal pivot.
 void mass_matrix(ufm_bullet *h)
 {
-    const int n = h->ndof;
+    const int n = h->ndof, nb = h->nb;
     double *M = h->M.data(), *Ma = h->Ma.data();
     const bool added = h->p.water && h->o.added_mass == UFM_BULLET_ADDED_MASS_IMPLICIT;
-    std::fill(h->M.begin(), h->M.end(), 0.0);
-    if (added) std::fill(h->Ma.begin(), h->Ma.end(), 0.0);
-    M[kLinkX * n + kLinkX] = kCarrierMass;
-    M[kLinkY * n + kLinkY] = kCarrierMass;
-    M[kLinkAlpha * n + kLinkAlpha] = kCarrierInertia;
+    std::vector<ufm_bullet::Composite> &C = h->comp;  // C[0]: alpha, C[1 + c]: joint c
+    composite_at(h, nb - 1, nullptr, 0.0, 0.0, &C[nb]);
+    for (int b = nb - 2; b >= 0; --b)
+        composite_at(h, b, &C[b + 2], h->px[b + 1] - h->px[b], h->py[b + 1] - h->py[b], &C[b + 1]);
     const double r0x = jp(h, kLinkX), r0y = jp(h, kLinkY);
-    double jx[kMaxDofs], jy[kMaxDofs], jw[kMaxDofs];
-    for (int b = 0; b < h->nb; ++b) {
-        const double cx = h->cx[b], cy = h->cy[b];
-        const int m = kLinkArm1 + b + 1;  // dofs 0..m-1 move body b
-        jx[kLinkX] = 1.0;
-        jy[kLinkX] = 0.0;
-        jw[kLinkX] = 0.0;
-        jx[kLinkY] = 0.0;
-        jy[kLinkY] = 1.0;
-        jw[kLinkY] = 0.0;
-        jx[kLinkAlpha] = cy - r0y;
-        jy[kLinkAlpha] = -(cx - r0x);
-        jw[kLinkAlpha] = -1.0;
-        for (int c = 0; c <= b; ++c) {
-            jx[kLinkArm1 + c] = -(cy - h->py[c]);
-            jy[kLinkArm1 + c] = cx - h->px[c];
-            jw[kLinkArm1 + c] = 1.0;
+    C[0] = ufm_bullet::Composite{};
+    shift_composite(&C[1], h->px[0] - r0x, h->py[0] - r0y, &C[0]);
+    for (int j = 0; j <= nb; ++j) {
+        const int dj = kLinkAlpha + j;
+        const double sj = j == 0 ? -1.0 : 1.0, qjx = j == 0 ? r0x : h->px[j - 1], qjy = j == 0 ? r0y : h->py[j - 1];
+        const ufm_bullet::Composite &Cj = C[j];
+        M[kLinkX * n + dj] = -sj * Cj.gy;
+        M[kLinkY * n + dj] = sj * Cj.gx;
+        if (added) {
+            Ma[kLinkX * n + dj] = -sj * Cj.Qy;
+            Ma[kLinkY * n + dj] = sj * Cj.Qx;
         }
-        const double mb = h->bm[b], Ib = h->bI[b];
-        for (int d = 0; d < m; ++d) {
-            const double ax = mb * jx[d], ay = mb * jy[d], aw = Ib * jw[d];
-            double *row = &M[d * n];
-            for (int e = 0; e <= d; ++e) row[e] += ax * jx[e] + ay * jy[e] + aw * jw[e];
-        }
-        if (!added || h->ua0[b] == 0.0) continue;
-        // The units' added mass acts along the body's normal n: with v_n = n.v_pivot + s omega,
-        // sum_u m_u v_n^2 = a0 (n.v_p)^2 + 2 a1 (n.v_p) omega + a2 omega^2, and
-        // n.v_p = n.v_com - c omega.
-        const double nx = -h->uy[b], ny = h->ux[b], c = h->bc[b];
-        const double a0 = h->ua0[b], a1 = h->ua1[b], a2 = h->ua2[b];
-        double jn[kMaxDofs];
-        for (int d = 0; d < m; ++d) jn[d] = nx * jx[d] + ny * jy[d] - c * jw[d];
-        for (int d = 0; d < m; ++d) {
-            const double p0 = a0 * jn[d] + a1 * jw[d], p1 = a1 * jn[d] + a2 * jw[d];
-            double *row = &Ma[d * n];
-            for (int e = 0; e <= d; ++e) row[e] += p0 * jn[e] + p1 * jw[e];
+        for (int k = 0; k <= j; ++k) {
+            const double s = (k == 0 ? -1.0 : 1.0) * sj;
+            const double dqx = qjx - (k == 0 ? r0x : h->px[k - 1]), dqy = qjy - (k == 0 ? r0y : h->py[k - 1]);
+            M[(kLinkAlpha + k) * n + dj] = s * (Cj.A + dqx * Cj.gx + dqy * Cj.gy);
+            if (added) Ma[(kLinkAlpha + k) * n + dj] = s * (Cj.P + dqx * Cj.Qx + dqy * Cj.Qy);
         }
     }
+    M[kLinkX * n + kLinkX] = M[kLinkY * n + kLinkY] = kCarrierMass + C[0].m;
+    M[kLinkX * n + kLinkY] = 0.0;
+    M[kLinkAlpha * n + kLinkAlpha] += kCarrierInertia;
+    if (added) {
+        Ma[kLinkX * n + kLinkX] = C[0].Uyy;
+        Ma[kLinkX * n + kLinkY] = -C[0].Uxy;
+        Ma[kLinkY * n + kLinkY] = C[0].Uxx;
+    }
     for (int d = 0; d < n; ++d)
-        for (int e = 0; e < d; ++e) {
+        for (int e = d + 1; e < n; ++e) {
             M[e * n + d] = M[d * n + e];
             if (added) Ma[e * n + d] = Ma[d * n + e];
         }
@@ -525,6 +549,7 @@ int build(ufm_bullet *h, const ufm_bullet_init_t *init)
     h->ua0.assign(nb, 0.0);
     h->ua1.assign(nb, 0.0);
     h->ua2.assign(nb, 0.0);
+    h->comp.assign(nb + 1, ufm_bullet::Composite{});
     h->dv.assign(h->ndof, 0.0);
     h->A.assign(static_cast<size_t>(ns_max) * ns_max, 0.0);
     h->rhs.assign(ns_max, 0.0);
