@@ -61,9 +61,12 @@ function(ufm_check_test)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 120)
   endif()
-  # CK_FORK stays on: a crashing test case is reported as a failure, not a dead suite.
+  # CK_FORK stays on: a crashing test case is reported as a failure, not a dead suite. A case
+  # without its own timeout gets the test's (check's default, 4 s, is a host-speed verdict: a
+  # loaded machine under the sanitizers ran past it), so only CTest's TIMEOUT bounds the run.
   set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
-                       ENVIRONMENT "CK_VERBOSITY=normal" RESOURCE_GROUPS "${UFM_CPU_ONE}")
+                       ENVIRONMENT "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=${T_TIMEOUT}"
+                       RESOURCE_GROUPS "${UFM_CPU_ONE}")
 endfunction()
 
 # ufm_command_test(NAME <name> COMMAND <cmd...> LABELS <label...> [TIMEOUT s] [NETNS]
