@@ -298,9 +298,13 @@ void mass_matrix(ufm_bullet *h)
     const double r0x = jp(h, kLinkX), r0y = jp(h, kLinkY);
     C[0] = ufm_bullet::Composite{};
     shift_composite(&C[1], h->px[0] - r0x, h->py[0] - r0y, &C[0]);
+    // Rotational dof k's centre: r0 for alpha (k = 0), joint k-1's pivot; its sign.
+    auto qx = [&](int k) { return k == 0 ? r0x : h->px[k - 1]; };
+    auto qy = [&](int k) { return k == 0 ? r0y : h->py[k - 1]; };
+    auto sign = [](int k) { return k == 0 ? -1.0 : 1.0; };
     for (int j = 0; j <= nb; ++j) {
         const int dj = kLinkAlpha + j;
-        const double sj = j == 0 ? -1.0 : 1.0, qjx = j == 0 ? r0x : h->px[j - 1], qjy = j == 0 ? r0y : h->py[j - 1];
+        const double sj = sign(j), qjx = qx(j), qjy = qy(j);
         const ufm_bullet::Composite &Cj = C[j];
         M[kLinkX * n + dj] = -sj * Cj.gy;
         M[kLinkY * n + dj] = sj * Cj.gx;
@@ -309,8 +313,7 @@ void mass_matrix(ufm_bullet *h)
             Ma[kLinkY * n + dj] = sj * Cj.Qx;
         }
         for (int k = 0; k <= j; ++k) {
-            const double s = (k == 0 ? -1.0 : 1.0) * sj;
-            const double dqx = qjx - (k == 0 ? r0x : h->px[k - 1]), dqy = qjy - (k == 0 ? r0y : h->py[k - 1]);
+            const double s = sign(k) * sj, dqx = qjx - qx(k), dqy = qjy - qy(k);
             M[(kLinkAlpha + k) * n + dj] = s * (Cj.A + dqx * Cj.gx + dqy * Cj.gy);
             if (added) Ma[(kLinkAlpha + k) * n + dj] = s * (Cj.P + dqx * Cj.Qx + dqy * Cj.Qy);
         }
