@@ -15,7 +15,8 @@ from analyze import run_metrics, rx_counted  # noqa: E402
 from checks import report  # noqa: E402
 
 OWN_IDS = {0x080, 0x110, 0x120, 0x130, 0x131, 0x701, 0x702}
-DURATION = 2.0  # [s] of the runs in vcan_stack_guest.sh (mission time)
+DURATION = 1.5  # [s] of the run in vcan_stack_guest.sh (mission time)
+USER_DURATION = 0.2  # [s] of its two runs as a user
 BAD_CRC_JOINTS = "110#00000000000000FF"  # what vcan_stack_guest.sh sends: CRC-8 of zeros is 0x0A
 
 
@@ -99,8 +100,8 @@ def user_checks(work: pathlib.Path) -> list:
         m = run_metrics(work / "user" / name)
         print(f"as a user, {name}: exit plant {r.get('rc_plant')} controller {r.get('rc_controller')}, "
               f"t_end {m.get('t_end')}, E_XY {m.get('E_XY')}")
-        checks.append((f"as a user, {name}: both exit 0, 0.5 s, finite",
-                       r.get("rc_plant") == 0 and r.get("rc_controller") == 0 and m.get("t_end", 0) > 0.49
+        checks.append((f"as a user, {name}: both exit 0, {USER_DURATION} s, finite",
+                       r.get("rc_plant") == 0 and r.get("rc_controller") == 0 and m.get("t_end", 0) > USER_DURATION - 0.01
                        and m.get("finite") is True))
     return checks
 

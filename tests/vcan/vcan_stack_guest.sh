@@ -3,7 +3,7 @@
 # vcan_vm.sh). Usage: vcan_stack_guest.sh BUILD PYTHON ROOT WORK
 set -euo pipefail
 build=$1 python=$2 root=$3 work=$4
-duration=2.0 # [s] of mission time: what the checks need (check_stack.py's DURATION), not the whole circle
+duration=1.5 # [s] of mission time (check_stack.py's DURATION); can-utils' frames end by t_sim 0.4-0.5 s
 say() { printf 'vcan_stack_guest: [%3d s] %s\n' "$SECONDS" "$*"; }
 die() { printf 'vcan_stack_guest: FAIL: %s\n' "$*" >&2; exit 1; }
 ip -br link show dev vcan0 | grep -q UP || die "vcan0 is not up"
@@ -44,10 +44,11 @@ say "candump recorded $(wc -l < "$work/bus.log") frames"
 # guest's own /tmp (the shared folder does not keep a user's ownership), copied out afterwards.
 user_out=$(mktemp -d /tmp/vcan_user.XXXXXX)
 chmod 777 "$user_out"
+user_s=0.2 # [s]: that a user can run the stack at all (check_stack.py's USER_DURATION)
 as_user() { setpriv --reuid=65534 --regid=65534 --clear-groups env HOME=/tmp "$@"; }
-say "as a user (uid 65534): 0.5 s over vcan0, 0.5 s on loopback"
-as_user "$root/tools/run" --lockstep --quiet --no-record --no-metrics --can socketcan:vcan0 --model amm --duration 0.5 \
+say "as a user (uid 65534): $user_s s over vcan0, $user_s s on loopback"
+as_user "$root/tools/run" --lockstep --quiet --no-record --no-metrics --can socketcan:vcan0 --model amm --duration "$user_s" \
   --build-dir "$build" --out "$user_out/vcan" --timeout 300 > "$user_out/vcan.out" 2>&1 || say "as a user over vcan0: exit $?"
-as_user "$root/tools/run" --lockstep --quiet --no-record --no-metrics --model amm --duration 0.5 \
+as_user "$root/tools/run" --lockstep --quiet --no-record --no-metrics --model amm --duration "$user_s" \
   --build-dir "$build" --out "$user_out/loopback" --timeout 300 > "$user_out/loopback.out" 2>&1 || say "as a user on loopback: exit $?"
 cp -r "$user_out" "$work/user"

@@ -19,7 +19,10 @@ mkdir -p "$work"
 t0=$SECONDS
 status=0
 # ctest stops the test at 1500 s; the VM's own limit comes first, so that a hang says what it was.
-"$vm_run" --ro --cpus 1 --rwdir "$work" --timeout 1400 --env PYTHONPATH="$build/lcmtypes/python" -- \
+# nice -10 (root; otherwise nice says so and runs it as is): the VM is the suite's longest path,
+# and at equal weight the two tests beside it take part of its core (docs/virtual-time.md). The
+# real-time loops beside it are SCHED_FIFO, which no nice value reaches.
+nice -n -10 "$vm_run" --ro --cpus 1 --rwdir "$work" --timeout 1400 --env PYTHONPATH="$build/lcmtypes/python" -- \
   bash "$here/vcan_guests.sh" "$work" "$build" "$python" "$root" "$raw_probe" "$ifdown_probe" || status=$?
 case $status in
   0) ;;
