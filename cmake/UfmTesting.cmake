@@ -40,6 +40,24 @@ function(ufm_test_own_cpu)
   set_tests_properties(${ARGN} PROPERTIES RESOURCE_GROUPS "")
 endfunction()
 
+# The order on a fresh tree, before CTest has timings of its own (Testing/Temporary/
+# CTestCostData.txt): the long tests first (COST, descending), so that the short ones fill in
+# beside them rather than a long one starting last (robustness_faulty_bus, alone for 72 s, did).
+# Seconds: the larger of ./tools/test's and ./tools/test-sanitize's on a 2-core VM at 30f3de4.
+# vcan_vm's own COST (tests/vcan) puts the VM before everything.
+set(UFM_TEST_SECONDS robustness_faulty_bus=72 peer_restart=31 timing_stall_injection=30 tune_quick=28
+    closed_loop_jitter=24 integration_lockstep_loopback=23 timing_policy_virtual=22 closed_loop_command_loss=19
+    robustness_faulty_bus_virtual=19 closed_loop_sensor_loss=17 test_model_codegen=17 estimate_divergence=16
+    test_bullet_energy_sag=15 logger_stall=12 test_bullet_modes=12)
+
+function(_ufm_schedule name)
+  foreach(entry IN LISTS UFM_TEST_SECONDS)
+    if(entry MATCHES "^${name}=([0-9]+)$")
+      set_tests_properties(${name} PROPERTIES COST ${CMAKE_MATCH_1})
+    endif()
+  endforeach()
+endfunction()
+
 # Tests that use LCM or the loopback CAN bus run with NETNS in a private network namespace
 # (tools/netns-run), so their multicast stays on this machine and parallel tests cannot meet.
 set(UFM_NETNS_RUN ${CMAKE_CURRENT_LIST_DIR}/../tools/netns-run)
@@ -67,6 +85,7 @@ function(ufm_check_test)
   set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
                        ENVIRONMENT "CK_VERBOSITY=normal;CK_DEFAULT_TIMEOUT=${T_TIMEOUT}"
                        RESOURCE_GROUPS "${UFM_CPU_ONE}")
+  _ufm_schedule(${T_NAME})
 endfunction()
 
 # ufm_command_test(NAME <name> COMMAND <cmd...> LABELS <label...> [TIMEOUT s] [NETNS]
@@ -88,6 +107,7 @@ function(ufm_command_test)
   if(T_ENVIRONMENT)
     set_tests_properties(${T_NAME} PROPERTIES ENVIRONMENT "${T_ENVIRONMENT}")
   endif()
+  _ufm_schedule(${T_NAME})
 endfunction()
 
 # ufm_add_bench(<target> [ARGS ...]): a benchmark program that prints one JSON object per line,
