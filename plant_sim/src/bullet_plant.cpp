@@ -519,6 +519,14 @@ void layout_modal_projection(ufm_bullet *h)
     h->ninv[1][0] = -Nm[1][0] / det;
 }
 
+// q += dt qdot for every (single-dof) joint, as stepPositionsMultiDof does, without refreshing
+// Bullet's link cache: nothing reads it before the next step's first drift rebuilds it from q.
+void drift_coordinates(ufm_bullet *h, double dt)
+{
+    btMultiBody *mb = h->mb;
+    for (int i = 0; i < mb->getNumLinks(); ++i) mb->getJointPosMultiDof(i)[0] += dt * mb->getJointVelMultiDof(i)[0];
+}
+
 void set_carrier_coords(ufm_bullet *h, double x, double y, double a)
 {
     h->mb->setJointPos(kLinkX, x);
@@ -835,7 +843,7 @@ int ufm_bullet_step(ufm_bullet_t *h, const ufm_bullet_input_t *in)
     for (int j = 0; j < 2; ++j) h->tau_applied[j] = in->prescribe[j] ? lambda[3 + j] : in->tau[j];
 
     // Drift to the end of the step with the new velocities.
-    mb->stepPositionsMultiDof(0.5 * dt);
+    drift_coordinates(h, 0.5 * dt);
     set_carrier_coords(h, c1.x0, c1.y0, c1.alpha);
     h->car = c1;
     h->t += dt;
