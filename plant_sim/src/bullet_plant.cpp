@@ -57,6 +57,7 @@ struct ufm_bullet {
     ufm_arm_params_t p;
     ufm_bullet_options_t o;
     btMultiBody *mb = nullptr;
+    double *qd = nullptr;  // Bullet's joint velocities, dof d at qd[d] (one dof per link)
     btAlignedObjectArray<btScalar> scratch_r;
     btAlignedObjectArray<btVector3> scratch_v;
     btAlignedObjectArray<btMatrix3x3> scratch_m;
@@ -70,6 +71,7 @@ struct ufm_bullet {
     // arc-length start along its link.
     std::vector<double> bm, bc, blen, bI, bstart;
     std::vector<double> cdamp;  // damper per spring [N m s/rad]
+    std::vector<double> lfx, lfy, ltz;  // per body, the step's applied force and moment (apply_loads)
 
     // Planar kinematics, refreshed by kin(): absolute angle (and its cosine, sine) and rate, pivot
     // and COM position and velocity of every body, and the pivot's velocity-product acceleration
@@ -118,7 +120,7 @@ struct ufm_bullet {
 namespace {
 
 double jp(const ufm_bullet *h, int d) { return h->mb->getJointPos(d); }
-double jv(const ufm_bullet *h, int d) { return h->mb->getJointVel(d); }
+double jv(const ufm_bullet *h, int d) { return h->qd[d]; }
 
 // Planar forward kinematics from Bullet's joint coordinates; the world geometry the loads and
 // outputs use. Each body's angle is its parent's plus its own joint coordinate.
@@ -174,34 +176,18 @@ void body_point(const ufm_bullet *h, int b, double s, double *x, double *y, doub
     }
 }
 
-// A force at a world point of body b: Bullet takes the force at the COM plus the moment.
+// A force at a world point of body b, into its load sums: the force at the COM plus the moment.
 void add_point_force(ufm_bullet *h, int b, double x, double y, double fx, double fy)
 {
-    const int li = kLinkArm1 + b;
-    h->mb->addLinkForce(li, btVector3(fx, fy, 0.0));
-    h->mb->addLinkTorque(li, btVector3(0.0, 0.0, cross2(x - h->cx[b], y - h->cy[b], fx, fy)));
+    h->lfx[b] += fx;
+    h->lfy[b] += fy;
+    h->ltz[b] += cross2(x - h->cx[b], y - h->cy[b], fx, fy);
 }
 
-// Gravity, hydrodynamics and the explicit part of the spring/damper torques at the current
-// kinematics (the half-step position in ufm_bullet_step).
-void apply_loads(ufm_bullet *h, const ufm_bullet_input_t *in)
+// Morison loads on the hydrodynamic units, into the bodies' load sums (apply_loads).
+void add_morison(ufm_bullet *h)
 {
     const ufm_arm_params_t &p = h->p;
-    for (int b = 0; b < h->nb; ++b)
-        h->mb->addLinkForce(kLinkArm1 + b, btVector3(0.0, -h->bm[b] * p.g, 0.0));
-    for (int e = 0; e < h->N; ++e) {
-        const int d = kLinkRoot2 + 1 + e;
-        h->mb->addJointTorque(d, -h->k * jp(h, d) - h->cdamp[e] * h->vel_n[d]);
-    }
-    for (int j = 0; j < 2; ++j)
-        if (!in->prescribe[j]) h->mb->addJointTorque(kLinkArm1 + j, in->tau[j]);
-    if (in->f_tip[0] != 0.0 || in->f_tip[1] != 0.0) {
-        const int tip = h->nb - 1;
-        double x, y;
-        body_point(h, tip, h->blen[tip], &x, &y, nullptr, nullptr);
-        add_point_force(h, tip, x, y, in->f_tip[0], in->f_tip[1]);
-    }
-    if (!p.water) return;
     // Morison loads per unit at its midpoint (paper section 5), water at rest: drag
     // -1/2 rho_f C_D D v_n |v_n| (eq. 27, without the OCR's spurious 1/2), added mass
     // -rho_f C_M A_d vdot_n (eqs. 28, 30), buoyancy rho_f g A_d upward (eq. 31). Units are
@@ -228,6 +214,36 @@ void apply_loads(ufm_bullet *h, const ufm_bullet_input_t *in)
         }
         const double fn = (-cd * vn * std::fabs(vn) - cm * an) * h->uds[u];
         add_point_force(h, b, x, y, fn * nx, fn * ny + fb * h->uds[u]);
+    }
+}
+
+// Gravity, hydrodynamics and the explicit part of the spring/damper torques at the current
+// kinematics (the half-step position in ufm_bullet_step).
+void apply_loads(ufm_bullet *h, const ufm_bullet_input_t *in)
+{
+    const ufm_arm_params_t &p = h->p;
+    for (int b = 0; b < h->nb; ++b) {
+        h->lfx[b] = 0.0;
+        h->lfy[b] = -h->bm[b] * p.g;
+        h->ltz[b] = 0.0;
+    }
+    for (int e = 0; e < h->N; ++e) {
+        const int d = kLinkRoot2 + 1 + e;
+        h->mb->addJointTorque(d, -h->k * jp(h, d) - h->cdamp[e] * h->vel_n[d]);
+    }
+    for (int j = 0; j < 2; ++j)
+        if (!in->prescribe[j]) h->mb->addJointTorque(kLinkArm1 + j, in->tau[j]);
+    if (in->f_tip[0] != 0.0 || in->f_tip[1] != 0.0) {
+        const int tip = h->nb - 1;
+        double x, y;
+        body_point(h, tip, h->blen[tip], &x, &y, nullptr, nullptr);
+        add_point_force(h, tip, x, y, in->f_tip[0], in->f_tip[1]);
+    }
+    if (p.water) add_morison(h);
+    // One call per body: Bullet's sums start from zero and take the terms in the same order.
+    for (int b = 0; b < h->nb; ++b) {
+        h->mb->addLinkForce(kLinkArm1 + b, btVector3(h->lfx[b], h->lfy[b], 0.0));
+        h->mb->addLinkTorque(kLinkArm1 + b, btVector3(0.0, 0.0, h->ltz[b]));
     }
 }
 
@@ -519,12 +535,16 @@ void layout_modal_projection(ufm_bullet *h)
     h->ninv[1][0] = -Nm[1][0] / det;
 }
 
-// q += dt qdot for every (single-dof) joint, as stepPositionsMultiDof does, without refreshing
-// Bullet's link cache: nothing reads it before the next step's first drift rebuilds it from q.
-void drift_coordinates(ufm_bullet *h, double dt)
+// The end-of-step coordinates: every (single-dof) joint drifted by q += dt qdot, as
+// stepPositionsMultiDof does, then the carrier's set to c, without refreshing Bullet's link
+// cache: nothing reads it before the next step's first drift rebuilds it from these.
+void end_coordinates(ufm_bullet *h, double dt, const ufm_carrier_t &c)
 {
     btMultiBody *mb = h->mb;
-    for (int i = 0; i < mb->getNumLinks(); ++i) mb->getJointPosMultiDof(i)[0] += dt * mb->getJointVelMultiDof(i)[0];
+    for (int i = 0; i < mb->getNumLinks(); ++i) mb->getJointPosMultiDof(i)[0] += dt * h->qd[i];
+    mb->getJointPosMultiDof(kLinkX)[0] = c.x0;
+    mb->getJointPosMultiDof(kLinkY)[0] = c.y0;
+    mb->getJointPosMultiDof(kLinkAlpha)[0] = c.alpha;
 }
 
 void set_carrier_coords(ufm_bullet *h, double x, double y, double a)
@@ -561,6 +581,9 @@ int build(ufm_bullet *h, const ufm_bullet_init_t *init)
     h->ua1.assign(nb, 0.0);
     h->ua2.assign(nb, 0.0);
     h->comp.assign(nb + 1, ufm_bullet::Composite{});
+    h->lfx.assign(nb, 0.0);
+    h->lfy.assign(nb, 0.0);
+    h->ltz.assign(nb, 0.0);
     h->dv.assign(h->ndof, 0.0);
     h->A.assign(static_cast<size_t>(ns_max) * ns_max, 0.0);
     h->rhs.assign(ns_max, 0.0);
@@ -623,6 +646,9 @@ int build(ufm_bullet *h, const ufm_bullet_init_t *init)
                           parent_to_pivot, btVector3(h->bc[b], 0, 0), true);
     }
     mb->finalizeMultiDof();
+    h->qd = mb->getJointVelMultiDof(0);
+    for (int d = 0; d < mb->getNumLinks(); ++d)
+        if (mb->getJointVelMultiDof(d) != h->qd + d) return UFM_BULLET_EINVAL;  // not one dof per link
     // SPEC section 4 pitfalls: default damping 0.04 on every link, velocities clamped at 100.
     mb->setLinearDamping(0.0);
     mb->setAngularDamping(0.0);
@@ -768,7 +794,7 @@ int ufm_bullet_step(ufm_bullet_t *h, const ufm_bullet_input_t *in)
     h->vel_mid[kLinkAlpha] = 0.5 * (c0.dalpha + c1.dalpha);
     for (int j = 0; j < 2; ++j)
         if (in->prescribe[j]) h->vel_mid[kLinkArm1 + j] = 0.5 * (h->vel_n[kLinkArm1 + j] + in->rate[j]);
-    for (int d = 0; d < nd; ++d) mb->setJointVel(d, h->vel_mid[d]);
+    for (int d = 0; d < nd; ++d) h->qd[d] = h->vel_mid[d];
     kin(h);
 
     // Kick with everything explicit, at the half-step position.
@@ -776,7 +802,7 @@ int ufm_bullet_step(ufm_bullet_t *h, const ufm_bullet_input_t *in)
     apply_loads(h, in);
     mb->computeAccelerationsArticulatedBodyAlgorithmMultiDof(dt, h->scratch_r, h->scratch_v,
                                                              h->scratch_m, false, false, false);
-    for (int d = 0; d < nd; ++d) mb->setJointVel(d, h->vel_n[d] + (jv(h, d) - h->vel_mid[d]));
+    for (int d = 0; d < nd; ++d) h->qd[d] = h->vel_n[d] + (h->qd[d] - h->vel_mid[d]);
 
     // Correction of the explicit velocity change dv0 = dt M^-1 F (M: mass matrix at the half
     // step). Prescribed dofs (carrier, held/driven joints) have a known velocity change r and an
@@ -835,7 +861,7 @@ int ufm_bullet_step(ufm_bullet_t *h, const ufm_bullet_input_t *in)
         for (int e = 0; e < n; ++e) t += M[c * n + e] * r[e];
         lambda[c] = t / dt;
     }
-    for (int d = 0; d < n; ++d) mb->setJointVel(d, fixed[d] ? known[d] : h->vel_n[d] + r[d]);
+    for (int d = 0; d < n; ++d) h->qd[d] = fixed[d] ? known[d] : h->vel_n[d] + r[d];
     // Drive force = carrier's own inertial force - the arm's push on it, averaged over the step.
     h->lambda_car[0] = lambda[0] - kCarrierMass * (c1.dx0 - c0.dx0) / dt;
     h->lambda_car[1] = lambda[1] - kCarrierMass * (c1.dy0 - c0.dy0) / dt;
@@ -843,8 +869,7 @@ int ufm_bullet_step(ufm_bullet_t *h, const ufm_bullet_input_t *in)
     for (int j = 0; j < 2; ++j) h->tau_applied[j] = in->prescribe[j] ? lambda[3 + j] : in->tau[j];
 
     // Drift to the end of the step with the new velocities.
-    drift_coordinates(h, 0.5 * dt);
-    set_carrier_coords(h, c1.x0, c1.y0, c1.alpha);
+    end_coordinates(h, 0.5 * dt, c1);
     h->car = c1;
     h->t += dt;
     h->vel_prev.swap(h->vel_n);
