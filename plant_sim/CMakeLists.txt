@@ -32,8 +32,8 @@ set_target_properties(ufm_plant_bullet PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Real-time factor of the truth model on the scenario's motion (tools/bench).
 add_executable(bench_plant_rtf bench/bench_plant_rtf.c)
 ufm_target_defaults(bench_plant_rtf)
-target_link_libraries(bench_plant_rtf PRIVATE ufm_plant_bullet)
-target_include_directories(bench_plant_rtf PRIVATE ${PROJECT_SOURCE_DIR}/tests/fixtures)
+target_link_libraries(bench_plant_rtf PRIVATE ufm_plant)
+target_compile_definitions(bench_plant_rtf PRIVATE UFM_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/config/ufm.ini")
 set_target_properties(bench_plant_rtf PROPERTIES LINKER_LANGUAGE CXX)
 ufm_add_bench(bench_plant_rtf)
 

@@ -1,15 +1,18 @@
 /* Real-time factor of the Bullet truth model on scenario-like motion: the paper's carrier motion
  * (X = -0.1 t, Y = 0.01 t, alpha = 0.02 t), water on, joint torques swinging the arm (a PD law on
  * a sinusoidal reference about the arm's pointing-along--X pose, updated at the controller's
- * 1 kHz), one core, the step the validation tests use (1e-4 s). Prints one JSON line; rtf is
- * simulated time over the CPU time of the stepping loop. */
+ * 1 kHz), one core, the plant as configured ([arm], [water], [plant] n_elements and dt_bullet).
+ * Prints one JSON line; rtf is simulated time over the CPU time of the stepping loop.
+ *   bench_plant_rtf [--config FILE] [--dt S] [--seconds T]   (T: simulated, default 2 pi) */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
-#include "spec_params.h"
 #include "ufm/plant/bullet_plant.h"
+#include "ufm/plant/plant.h"
 
 /* CPU time of this (single-threaded) process: what one core delivers, unaffected by other load
  * on the shared machine (wall time there measures the scheduler, not the model). */
@@ -32,13 +35,37 @@ static ufm_carrier_t carrier_at(double t)
     return c;
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
     const double pi = 3.14159265358979323846;
-    ufm_arm_params_t p = ufm_spec_arm_params(); /* the arm of SPEC section 2 */
-
+    const char *config = UFM_DEFAULT_CONFIG;
+    double dt = 0.0, T = 2.0 * pi;
+    for (int i = 1; i < argc; ++i) {
+        char *end = NULL;
+        if (!strcmp(argv[i], "--config") && i + 1 < argc) {
+            config = argv[++i];
+        } else if (!strcmp(argv[i], "--dt") && i + 1 < argc && (dt = strtod(argv[++i], &end)) > 0.0 && dt <= 1e-2 &&
+                   *end == '\0') {
+        } else if (!strcmp(argv[i], "--seconds") && i + 1 < argc && (T = strtod(argv[++i], &end)) > 0.0 && T <= 3600.0 &&
+                   *end == '\0') {
+        } else {
+            fprintf(stderr, "usage: bench_plant_rtf [--config FILE] [--dt S] [--seconds T]\n"
+                            "  S: the step, 0 < S <= 0.01 (default: [plant] dt_bullet); T: simulated, 0 < T <= 3600 (default 2 pi)\n");
+            return 2;
+        }
+    }
+    static ufm_plant_config_t c;
+    char err[512];
+    if (ufm_plant_config_load(config, &c, err, sizeof err) != UFM_CFG_OK) {
+        fprintf(stderr, "bench_plant_rtf: %s\n", err);
+        return 2;
+    }
+    const ufm_arm_params_t p = c.arm;
     ufm_bullet_options_t opt;
     ufm_bullet_default_options(&opt);
+    opt.n_elements = c.plant.n_elements;
+    opt.dt = dt > 0.0 ? dt : c.plant.dt_bullet;
+    opt.task_y_joint1 = c.scenario.task_y_joint1;
     ufm_bullet_init_t init = {{pi + pi / 12.0, pi / 12.0}, {0.0, 0.0}, carrier_at(0.0)};
     ufm_bullet_t *h = NULL;
     int rc = ufm_bullet_create(&p, &opt, &init, &h);
@@ -46,7 +73,6 @@ int main(void)
         fprintf(stderr, "bench_plant_rtf: create: %s\n", ufm_bullet_strerror(rc));
         return 1;
     }
-    const double T = 2.0 * pi;
     const long n = (long)(T / opt.dt);
     ufm_bullet_state_t st;
     ufm_bullet_input_t in = {{0.0, 0.0}, {0, 0}, {0.0, 0.0}, carrier_at(0.0), {0, 0}};
