@@ -2,8 +2,9 @@
 # the figures it compares; run with `ctest -L plant -V`.
 foreach(t IN ITEMS test_bullet_api test_bullet_modes test_bullet_energy_sag
                   test_bullet_carrier_hydro)
-  ufm_check_test(NAME ${t} SOURCES ${t}.c LIBS ufm_plant_bullet m LABELS plant TIMEOUT 300)
+  ufm_check_test(NAME ${t} SOURCES ${t}.c LIBS ufm_plant m LABELS plant TIMEOUT 300)
   target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/tests/fixtures)
+  target_compile_definitions(${t} PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
   set_target_properties(${t} PROPERTIES LINKER_LANGUAGE CXX)
 endforeach()
 # test_bullet_api counts allocations by interposing malloc, which the sanitizers also do.

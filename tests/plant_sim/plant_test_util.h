@@ -8,6 +8,9 @@
 
 #include "spec_params.h"
 #include "ufm/plant/bullet_plant.h"
+#ifdef UFM_CONFIG_FILE
+#include "ufm/plant/plant.h"
+#endif
 
 #define PT_PI 3.14159265358979323846
 
@@ -34,6 +37,21 @@ static inline ufm_bullet_t *pt_make(const ufm_arm_params_t *p, const ufm_bullet_
     if (rc != UFM_BULLET_OK) fprintf(stderr, "create: %s\n", ufm_bullet_strerror(rc));
     return h;
 }
+
+#ifdef UFM_CONFIG_FILE
+/** The truth plant's step as configured ([plant] dt_bullet of config/ufm.ini) [s]; 0 if the
+    file does not load (the caller's assertion then says so). */
+static inline double pt_configured_dt(void)
+{
+    static ufm_plant_config_t pc;
+    char err[512];
+    if (ufm_plant_config_load(UFM_CONFIG_FILE, &pc, err, sizeof err) != UFM_CFG_OK) {
+        fprintf(stderr, "%s: %s\n", UFM_CONFIG_FILE, err);
+        return 0.0;
+    }
+    return pc.plant.dt_bullet;
+}
+#endif
 
 /** Magnitude of the Hann-windowed DFT of x[0..n) (sample step dt) at frequency f. */
 static inline double pt_dft_mag(const double *x, int n, double dt, double f)

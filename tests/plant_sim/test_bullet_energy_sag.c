@@ -1,6 +1,7 @@
 /* Conservation and statics of the Bullet model:
  *  - total mechanical energy over 5 s of free swing under gravity from an offset pose (water and
- *    damping off, zero joint torques, link 2 vibrating), implicit springs at 1e-4 s;
+ *    damping off, zero joint torques, link 2 vibrating), implicit springs at 1e-4 s and at the
+ *    configured step;
  *  - the same swing with the explicit-spring fallback at 2e-5 s follows the implicit one;
  *  - static wet sag of link 2 held horizontal against the Euler-Bernoulli cantilever. */
 #include <check.h>
@@ -45,15 +46,19 @@ static void swing(int spring_mode, double dt, double T, double *E_drift, double 
 
 START_TEST(energy_conserved_free_swing)
 {
-    double drift, kmax, th[2], wrms;
-    swing(UFM_BULLET_SPRINGS_IMPLICIT, 1e-4, 5.0, &drift, &kmax, th, &wrms);
-    printf("energy, implicit springs, dt 1e-4 s, 5 s free swing: max |E - E0| = %.3e J, max "
-           "kinetic energy %.2f J, drift %.2e of it; tip deflection rms %.2e m (link 2 "
-           "vibrates); theta(5 s) = (%.4f, %.4f) rad\n",
-           drift, kmax, drift / kmax, wrms, th[0], th[1]);
-    ck_assert_double_gt(kmax, 10.0);
-    ck_assert_double_gt(wrms, 1e-5);
-    ck_assert_double_lt(drift / kmax, 1e-3);
+    const double dts[2] = {1e-4, pt_configured_dt()};
+    ck_assert_msg(dts[1] > 0.0, "no [plant] dt_bullet from %s", UFM_CONFIG_FILE);
+    for (int s = 0; s < (dts[1] == dts[0] ? 1 : 2); ++s) {
+        double drift, kmax, th[2], wrms;
+        swing(UFM_BULLET_SPRINGS_IMPLICIT, dts[s], 5.0, &drift, &kmax, th, &wrms);
+        printf("energy, implicit springs, dt %.1e s, 5 s free swing: max |E - E0| = %.3e J, max "
+               "kinetic energy %.2f J, drift %.2e of it; tip deflection rms %.2e m (link 2 "
+               "vibrates); theta(5 s) = (%.4f, %.4f) rad\n",
+               dts[s], drift, kmax, drift / kmax, wrms, th[0], th[1]);
+        ck_assert_double_gt(kmax, 10.0);
+        ck_assert_double_gt(wrms, 1e-5);
+        ck_assert_double_lt(drift / kmax, 1e-3);
+    }
 }
 END_TEST
 

@@ -1,7 +1,10 @@
 /* Natural frequencies of link 2 in the Bullet model against the Euler-Bernoulli beam (SPEC
- * section 2 check figures), and the structural damping the dampers give. Joints 1, 2 are held
- * (prescribed zero rate, i.e. clamped), link 2 starts in the shape of one beam mode, and the
- * frequency is the spectral peak of the tip deflection over 1 s. */
+ * section 2 check figures), at 1e-4 s and at the configured step, and the structural damping the
+ * dampers give. Joints 1, 2 are held (prescribed zero rate, i.e. clamped), link 2 starts in the
+ * shape of one beam mode, and the frequency is the spectral peak of the tip deflection over 1 s.
+ * Stated: within 1 % of the beam (issue #17), and in air within 0.1 % of what the trapezoidal
+ * rule makes of the chain's own eigenfrequency f: 2 atan(pi f dt) / (2 pi dt), its only error
+ * being the period's lengthening (no numerical damping, no other error of the scheme). */
 #include <check.h>
 #include <stdlib.h>
 
@@ -36,33 +39,67 @@ static void run_free(ufm_bullet_t *h, double *w, int n, int mode)
     }
 }
 
+/* The steps the frequencies are checked at: the reference 1e-4 s and the plant's configured one. */
+static int test_steps(double dt[2])
+{
+    dt[0] = 1e-4;
+    dt[1] = pt_configured_dt();
+    ck_assert_msg(dt[1] > 0.0, "no [plant] dt_bullet from %s", UFM_CONFIG_FILE);
+    return dt[1] == dt[0] ? 1 : 2;
+}
+
+/* A plant with the joints held at step dt, link 2 in beam mode i (tip amplitude amp) about its
+ * start (the static sag when sag is set), run free for 1 s: the spectral peak of the tip
+ * deflection (modal < 0) or of q[modal] [Hz]. */
+static double free_freq(const ufm_arm_params_t *p, double dt, int i, double amp, int sag, int modal,
+                        ufm_bullet_info_t *info)
+{
+    ufm_bullet_options_t o;
+    ufm_bullet_default_options(&o);
+    o.dt = dt;
+    ufm_bullet_t *h = pt_make(p, &o, 0.0, 0.0, pt_carrier_rest());
+    ck_assert_ptr_nonnull(h);
+    ufm_bullet_get_info(h, info);
+    double ang[UFM_BULLET_MAX_ELEMENTS], ang0[UFM_BULLET_MAX_ELEMENTS] = {0};
+    if (sag) {
+        ck_assert_int_eq(ufm_bullet_set_static_deflection(h), UFM_BULLET_OK);
+        ufm_bullet_get_elastic(h, ang0, NULL, UFM_BULLET_MAX_ELEMENTS);
+    }
+    mode_shape_angles(h, i, amp, ang, info->n_elements, p->l2);
+    for (int j = 0; j < info->n_elements; ++j) ang[j] += ang0[j];
+    ck_assert_int_eq(ufm_bullet_set_elastic(h, ang, NULL, info->n_elements), UFM_BULLET_OK);
+    const int n = (int)lround(1.0 / dt);
+    double *w = malloc(sizeof(double) * (size_t)n);
+    ck_assert_ptr_nonnull(w);
+    run_free(h, w, n, modal);
+    const double f = pt_peak_freq(w, n, dt, 5.0, 500.0);
+    free(w);
+    ufm_bullet_destroy(h);
+    return f;
+}
+
 static void check_freqs(double m_tip, const double f_spec[2])
 {
     ufm_arm_params_t p = ufm_spec_arm_params();
     p.water = 0;
     p.m_tip = m_tip;
     p.zeta[0] = p.zeta[1] = 0.0;
-    double *w = malloc(sizeof(double) * kSamples);
-    ck_assert_ptr_nonnull(w);
-    for (int i = 0; i < 2; ++i) {
-        ufm_bullet_t *h = pt_make(&p, NULL, 0.0, 0.0, pt_carrier_rest());
-        ck_assert_ptr_nonnull(h);
-        ufm_bullet_info_t info;
-        ufm_bullet_get_info(h, &info);
-        double ang[UFM_BULLET_MAX_ELEMENTS];
-        mode_shape_angles(h, i, 1e-3, ang, info.n_elements, p.l2);
-        ck_assert_int_eq(ufm_bullet_set_elastic(h, ang, NULL, info.n_elements), UFM_BULLET_OK);
-        run_free(h, w, kSamples, -1);
-        const double f = pt_peak_freq(w, kSamples, 1e-4, 5.0, 500.0);
-        const double err = (f - f_spec[i]) / f_spec[i];
-        printf("m_tip = %.1f kg, mode %d: Bullet %.2f Hz, SPEC beam %.1f Hz, error %+.2f %% "
-               "(beam from our frequency equation %.2f Hz, discrete chain eigenvalue %.2f Hz)\n",
-               m_tip, i + 1, f, f_spec[i], 100.0 * err, info.beam_freq[i], info.chain_freq[i]);
-        ck_assert_double_lt(fabs(err), 0.03);
-        ck_assert_double_lt(fabs(info.beam_freq[i] - f_spec[i]) / f_spec[i], 0.002);
-        ufm_bullet_destroy(h);
-    }
-    free(w);
+    double dts[2];
+    const int nd = test_steps(dts);
+    for (int s = 0; s < nd; ++s)
+        for (int i = 0; i < 2; ++i) {
+            ufm_bullet_info_t info;
+            const double dt = dts[s], f = free_freq(&p, dt, i, 1e-3, 0, -1, &info);
+            const double fb = info.beam_freq[i], fc = info.chain_freq[i];
+            const double f_trap = atan(PT_PI * fc * dt) / (PT_PI * dt);
+            printf("m_tip = %.1f kg, mode %d, dt %.1e s: Bullet %.2f Hz; beam %.2f Hz (SPEC %.1f), "
+                   "error %+.2f %%; chain eigenvalue %.2f Hz, by the trapezoidal rule %.2f Hz (%+.3f %%)\n",
+                   m_tip, i + 1, dt, f, fb, f_spec[i], 100.0 * (f - fb) / fb, fc, f_trap,
+                   100.0 * (f - f_trap) / f_trap);
+            ck_assert_double_lt(fabs(fb - f_spec[i]) / f_spec[i], 0.002);
+            ck_assert_double_lt(fabs(f - fb) / fb, 0.01);
+            ck_assert_double_lt(fabs(f - f_trap) / f_trap, 0.001);
+        }
 }
 
 START_TEST(freq_in_air_tip_2kg)
@@ -113,32 +150,20 @@ START_TEST(freq_in_water_tip_2kg)
     ufm_arm_params_t p = ufm_spec_arm_params();
     p.zeta[0] = p.zeta[1] = 0.0;
     const double rho = p.rho2 + p.rho_f * p.C_M * p.A_d;
-    double *w = malloc(sizeof(double) * kSamples);
-    ck_assert_ptr_nonnull(w);
-    for (int i = 0; i < 2; ++i) {
-        const double bl = beam_root(p.m_tip / (rho * p.l2), i + 1);
-        const double f_wet = bl * bl * sqrt(p.EI / (rho * pow(p.l2, 4))) / (2 * PT_PI);
-        ufm_bullet_t *h = pt_make(&p, NULL, 0.0, 0.0, pt_carrier_rest());
-        ck_assert_ptr_nonnull(h);
-        ufm_bullet_info_t info;
-        ufm_bullet_get_info(h, &info);
-        ck_assert_int_eq(ufm_bullet_set_static_deflection(h), UFM_BULLET_OK);
-        double ang[UFM_BULLET_MAX_ELEMENTS], ang0[UFM_BULLET_MAX_ELEMENTS];
-        ufm_bullet_get_elastic(h, ang0, NULL, UFM_BULLET_MAX_ELEMENTS);
-        mode_shape_angles(h, i, 1e-4, ang, info.n_elements, p.l2);
-        for (int j = 0; j < info.n_elements; ++j) ang[j] += ang0[j];
-        ufm_bullet_set_elastic(h, ang, NULL, info.n_elements);
-        run_free(h, w, kSamples, i);
-        const double f = pt_peak_freq(w, kSamples, 1e-4, 5.0, 500.0);
-        const double err = (f - f_wet) / f_wet;
-        printf("in water, m_tip 2 kg, mode %d: Bullet %.2f Hz, wet beam %.2f Hz, error %+.2f %%; "
-               "in air %.2f Hz, so the water lowers it by %.1f %%\n",
-               i + 1, f, f_wet, 100 * err, info.beam_freq[i],
-               100 * (1 - f / info.beam_freq[i]));
-        ck_assert_double_lt(fabs(err), 0.03);
-        ufm_bullet_destroy(h);
-    }
-    free(w);
+    double dts[2];
+    const int nd = test_steps(dts);
+    for (int s = 0; s < nd; ++s)
+        for (int i = 0; i < 2; ++i) {
+            const double bl = beam_root(p.m_tip / (rho * p.l2), i + 1);
+            const double f_wet = bl * bl * sqrt(p.EI / (rho * pow(p.l2, 4))) / (2 * PT_PI);
+            ufm_bullet_info_t info;
+            const double f = free_freq(&p, dts[s], i, 1e-4, 1, i, &info);
+            const double err = (f - f_wet) / f_wet;
+            printf("in water, m_tip 2 kg, mode %d, dt %.1e s: Bullet %.2f Hz, wet beam %.2f Hz, error "
+                   "%+.2f %%; in air %.2f Hz, so the water lowers it by %.1f %%\n",
+                   i + 1, dts[s], f, f_wet, 100 * err, info.beam_freq[i], 100 * (1 - f / info.beam_freq[i]));
+            ck_assert_double_lt(fabs(err), 0.01);
+        }
 }
 END_TEST
 
