@@ -27,6 +27,9 @@ if(UFM_SANITIZE)
   set_source_files_properties(src/eigen_solvers.cpp PROPERTIES
                               COMPILE_OPTIONS "-O1;-fno-sanitize=all;-DEIGEN_MALLOC_ALREADY_ALIGNED=0")
 endif()
+# The step's matrix loops vectorize at -O3 (2.3 % fewer instructions per step); without FMA or
+# reassociation the results are bit-identical (docs/plant-vs-mujoco.md).
+set_source_files_properties(src/bullet_plant.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 set_target_properties(ufm_plant_bullet PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Real-time factor of the truth model on the scenario's motion (tools/bench).
