@@ -154,8 +154,8 @@ static int on_pair(void *user, const char *section, const char *name, const char
     return 1; /* keep going: only the first error is reported, but inih must not stop on us */
 }
 
-ufm_cfg_status_t ufm_cfg_load(const char *path, const ufm_cfg_key_t *keys, size_t n_keys, char *err,
-                              size_t err_len)
+static ufm_cfg_status_t load(const char *path, const ufm_cfg_key_t *keys, size_t n_keys, int optional,
+                             unsigned char *present, char *err, size_t err_len)
 {
     loader_t ld = {.path = path, .keys = keys, .n = n_keys, .st = UFM_CFG_OK, .err = err,
                    .err_len = err_len};
@@ -188,8 +188,23 @@ ufm_cfg_status_t ufm_cfg_load(const char *path, const ufm_cfg_key_t *keys, size_
         fail(&ld, UFM_CFG_E_SYNTAX, "line %d: not 'key = value', '[section]' or a comment", r);
     else if (r < 0)
         fail(&ld, UFM_CFG_E_OPEN, "read error");
-    for (size_t i = 0; i < n_keys && ld.st == UFM_CFG_OK; ++i)
+    for (size_t i = 0; i < n_keys && ld.st == UFM_CFG_OK && !optional; ++i)
         if (!ld.seen[i])
             fail(&ld, UFM_CFG_E_MISSING, "[%s] %s is missing", keys[i].section, keys[i].key);
+    if (present)
+        for (size_t i = 0; i < n_keys; ++i)
+            present[i] = ld.seen[i];
     return ld.st;
+}
+
+ufm_cfg_status_t ufm_cfg_load(const char *path, const ufm_cfg_key_t *keys, size_t n_keys, char *err,
+                              size_t err_len)
+{
+    return load(path, keys, n_keys, 0, NULL, err, err_len);
+}
+
+ufm_cfg_status_t ufm_cfg_load_optional(const char *path, const ufm_cfg_key_t *keys, size_t n_keys,
+                                       unsigned char *present, char *err, size_t err_len)
+{
+    return load(path, keys, n_keys, 1, present, err, err_len);
 }

@@ -57,6 +57,14 @@ const char *ufm_cfg_strerror(ufm_cfg_status_t st);
 ufm_cfg_status_t ufm_cfg_load(const char *path, const ufm_cfg_key_t *keys, size_t n_keys,
                               char *err, size_t err_len);
 
+/**
+ * As ufm_cfg_load, for a section of departures from other values: every key may be absent (its
+ * destination then keeps what it held), the other rules hold. @p present (n_keys entries, or
+ * NULL) says which keys the file gave.
+ */
+ufm_cfg_status_t ufm_cfg_load_optional(const char *path, const ufm_cfg_key_t *keys, size_t n_keys,
+                                       unsigned char *present, char *err, size_t err_len);
+
 #ifdef __cplusplus
 }
 #endif
