@@ -70,7 +70,7 @@ ufm_add_bench(bench_plant_vs_mujoco)
 
 # --- The plant as the processes see it: either model + carrier + sensors, one C API. ---
 # Each model is a backend behind one operations table (src/backend.hpp, docs/plant-backends.md).
-add_library(ufm_plant STATIC src/plant.cpp src/backend_bullet.cpp src/backend_amm.cpp src/sensors.c)
+add_library(ufm_plant STATIC src/plant.cpp src/backend_bullet.cpp src/backend_amm.cpp src/sensors.c src/truth.c)
 target_include_directories(ufm_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ufm_plant PUBLIC ufm_plant_bullet ufm_model ufm_common)
 ufm_target_defaults(ufm_plant)

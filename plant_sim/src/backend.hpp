@@ -37,6 +37,11 @@ struct backend_ops {
     /// The model's part of @p out (joints, modes, tip, end effector, strain, energy);
     /// @p c is the carrier at the current time.
     void (*truth)(const void *state, const ufm_carrier_t *c, ufm_plant_truth_state_t *out);
+    /// The joint rates now [rad/s], for the joint friction of [truth] (step by step).
+    void (*joint_rates)(const void *state, double dtheta[2]);
+    /// Adds @p dm [kg] to the tip mass, moving with the tip ([truth] capture_mass): nullptr, or
+    /// why not. create refuses a configuration it cannot run, so this is not the first word.
+    const char *(*add_tip_mass)(void *state, double dm);
 };
 
 /// A backend's state for create: zero-initialised, bound to @p cfg; nullptr with the reason in

@@ -63,6 +63,13 @@ void static_q(amm_backend *b)
 void *create(const ufm_plant_config_t *cfg, const double theta0[2], double *dt, char *err,
              size_t err_len)
 {
+    // The AMM model's hydrodynamics (model/) take still water, and its mode shapes are the tip
+    // mass's: a current or a catch needs the Bullet plant.
+    if (ufm_truth_has_current(&cfg->truth) || cfg->truth.capture_mass > 0.0) {
+        std::snprintf(err, err_len, "plant: the AMM model has no water current and no catch: [truth] current_* "
+                                    "and capture_mass need [plant] model = bullet");
+        return nullptr;
+    }
     amm_backend *b = ufm::plant::new_state<amm_backend>(cfg, err, err_len);
     if (!b)
         return nullptr;
@@ -149,12 +156,21 @@ void truth(const void *state, const ufm_carrier_t *c, ufm_plant_truth_state_t *o
     o->energy = T + U;
 }
 
+void joint_rates(const void *state, double dtheta[2])
+{
+    const amm_backend *b = static_cast<const amm_backend *>(state);
+    dtheta[0] = b->state.dtheta[0];
+    dtheta[1] = b->state.dtheta[1];
+}
+
+const char *add_tip_mass(void *, double) { return "the AMM model cannot change its tip mass"; }
+
 }  // namespace
 
 namespace ufm {
 namespace plant {
 
-const backend_ops backend_amm = {"AMM", create, destroy, begin, tip_force, step, end, truth};
+const backend_ops backend_amm = {"AMM", create, destroy, begin, tip_force, step, end, truth, joint_rates, add_tip_mass};
 
 }  // namespace plant
 }  // namespace ufm

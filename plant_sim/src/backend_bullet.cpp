@@ -23,6 +23,11 @@ int build(bullet_backend *b, const double theta0[2], char *err, size_t err_len)
     opt.n_elements = c->plant.n_elements;
     opt.dt = c->plant.dt_bullet;
     opt.task_y_joint1 = c->scenario.task_y_joint1;
+    for (int i = 0; i < 2; ++i) {
+        opt.current[i] = c->truth.current[i];
+        opt.current_amp[i] = c->truth.current_amp[i];
+    }
+    opt.current_freq = c->truth.current_freq;
     ufm_bullet_init_t init;
     std::memset(&init, 0, sizeof init);
     init.theta[0] = theta0[0];
@@ -118,12 +123,24 @@ void truth(const void *state, const ufm_carrier_t *, ufm_plant_truth_state_t *o)
     o->energy = bs.energy_total;
 }
 
+void joint_rates(const void *state, double dtheta[2])
+{
+    ufm_bullet_joint_rates(static_cast<const bullet_backend *>(state)->bullet, dtheta);
+}
+
+const char *add_tip_mass(void *state, double dm)
+{
+    const int st = ufm_bullet_add_tip_mass(static_cast<bullet_backend *>(state)->bullet, dm);
+    return st == UFM_BULLET_OK ? nullptr : ufm_bullet_strerror(st);
+}
+
 }  // namespace
 
 namespace ufm {
 namespace plant {
 
-const backend_ops backend_bullet = {"Bullet", create, destroy, begin, tip_force, step, end, truth};
+const backend_ops backend_bullet = {"Bullet", create,      destroy,    begin, tip_force, step,
+                                    end,      truth,       joint_rates, add_tip_mass};
 
 }  // namespace plant
 }  // namespace ufm

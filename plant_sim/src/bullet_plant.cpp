@@ -58,6 +58,7 @@ struct ufm_bullet {
     ufm_bullet_options_t o;
     btMultiBody *mb = nullptr;
     double *qd = nullptr;  // Bullet's joint velocities, dof d at qd[d] (one dof per link)
+    bool current = false;  // a water current is set (options)
     btAlignedObjectArray<btScalar> scratch_r;
     btAlignedObjectArray<btVector3> scratch_v;
     btAlignedObjectArray<btMatrix3x3> scratch_m;
@@ -196,15 +197,26 @@ void add_morison(ufm_bullet *h)
     // the J qdd part is in the step's mass matrix (no algebraic loop, as in the AMM model), only
     // the velocity-product part n.(Jdot qdot) is a force here. Lagged (option): vdot_n from the
     // last step's mean acceleration; stable because added/structural mass is 0.16 < 1, but the
-    // lag damps each mode by about (m_a/m) omega dt / 2.
+    // lag damps each mode by about (m_a/m) omega dt / 2. In a current u(t) (option) the drag
+    // takes the velocity relative to the water and the water's acceleration adds its
+    // Froude-Krylov and added-mass force rho_f (1 + C_M) A_d udot_n.
     const double cd = 0.5 * p.rho_f * p.C_D * p.D, cm = p.rho_f * p.C_M * p.A_d;
-    const double fb = p.rho_f * p.g * p.A_d;
+    const double fb = p.rho_f * p.g * p.A_d, ck = p.rho_f * (1.0 + p.C_M) * p.A_d;
+    double uw[2] = {0.0, 0.0}, duw[2] = {0.0, 0.0};  // the water at the half step
+    if (h->current) {
+        const ufm_bullet_options_t &o = h->o;
+        const double tm = h->t + 0.5 * o.dt, sn = std::sin(o.current_freq * tm), cs = std::cos(o.current_freq * tm);
+        for (int i = 0; i < 2; ++i) {
+            uw[i] = o.current[i] + o.current_amp[i] * sn;
+            duw[i] = o.current_amp[i] * o.current_freq * cs;
+        }
+    }
     for (int u = 0; u < h->nu; ++u) {
         const int b = h->ubody[u];
         double x, y, vx, vy;
         body_point(h, b, h->uoff[u], &x, &y, &vx, &vy);
         const double nx = -h->uy[b], ny = h->ux[b];
-        const double vn = vx * nx + vy * ny;
+        const double vn = (vx - uw[0]) * nx + (vy - uw[1]) * ny;
         double an;
         if (h->o.added_mass == UFM_BULLET_ADDED_MASS_IMPLICIT) {
             const double w2 = h->om[b] * h->om[b], sr = h->uoff[u];
@@ -212,7 +224,8 @@ void add_morison(ufm_bullet *h)
         } else {
             an = h->uax[u] * nx + h->uay[u] * ny;
         }
-        const double fn = (-cd * vn * std::fabs(vn) - cm * an) * h->uds[u];
+        double fn = (-cd * vn * std::fabs(vn) - cm * an) * h->uds[u];
+        if (h->current) fn += ck * (duw[0] * nx + duw[1] * ny) * h->uds[u];
         add_point_force(h, b, x, y, fn * nx, fn * ny + fb * h->uds[u]);
     }
 }
@@ -722,6 +735,9 @@ void ufm_bullet_default_options(ufm_bullet_options_t *opt)
     opt->spring_mode = UFM_BULLET_SPRINGS_IMPLICIT;
     opt->added_mass = UFM_BULLET_ADDED_MASS_IMPLICIT;
     opt->task_y_joint1 = 0.6;
+    opt->current[0] = opt->current[1] = 0.0;
+    opt->current_amp[0] = opt->current_amp[1] = 0.0;
+    opt->current_freq = 0.0;
 }
 
 int ufm_bullet_create(const ufm_arm_params_t *params, const ufm_bullet_options_t *opt,
@@ -737,6 +753,9 @@ int ufm_bullet_create(const ufm_arm_params_t *params, const ufm_bullet_options_t
         (opt->added_mass != UFM_BULLET_ADDED_MASS_IMPLICIT &&
          opt->added_mass != UFM_BULLET_ADDED_MASS_LAGGED))
         return UFM_BULLET_EINVAL;
+    for (int i = 0; i < 2; ++i)
+        if (!is_finite(opt->current[i]) || !is_finite(opt->current_amp[i])) return UFM_BULLET_EINVAL;
+    if (!is_finite(opt->current_freq)) return UFM_BULLET_EINVAL;
     if (!carrier_ok(&init->carrier)) return UFM_BULLET_EINVAL;
     for (int j = 0; j < 2; ++j)
         if (!is_finite(init->theta[j]) || !is_finite(init->dtheta[j])) return UFM_BULLET_EINVAL;
@@ -745,6 +764,8 @@ int ufm_bullet_create(const ufm_arm_params_t *params, const ufm_bullet_options_t
         h = new ufm_bullet();
         h->p = *params;
         h->o = *opt;
+        h->current = opt->current[0] != 0.0 || opt->current[1] != 0.0 ||
+                     (opt->current_freq != 0.0 && (opt->current_amp[0] != 0.0 || opt->current_amp[1] != 0.0));
         std::memset(&h->info, 0, sizeof h->info);
         const int rc = build(h, init);
         if (rc != UFM_BULLET_OK) {
@@ -982,6 +1003,34 @@ int ufm_bullet_set_static_deflection(ufm_bullet_t *h)
     update_unit_memory(h, true);
     h->have_prev = false;
     return UFM_BULLET_OK;
+}
+
+int ufm_bullet_add_tip_mass(ufm_bullet_t *h, double dm)
+{
+    if (!h || !is_finite(dm) || dm <= 0.0) return UFM_BULLET_EINVAL;
+    if (h->failed) return UFM_BULLET_ENONFINITE;
+    // The tip element's composite with dm at its far end (s = len): centre, parallel axes.
+    const int b = h->nb - 1;
+    const double M = h->bm[b], c = h->bc[b], len = h->blen[b], M1 = M + dm;
+    const double c1 = (M * c + dm * len) / M1;
+    h->bI[b] += M * (c - c1) * (c - c1) + dm * (len - c1) * (len - c1);
+    h->bm[b] = M1;
+    h->bc[b] = c1;
+    h->p.m_tip += dm;
+    // Bullet's link: mass, inertia, pivot-to-COM vector and the axis's linear part u x d that
+    // depends on it (as setupRevolute sets them); the next drift refreshes the link cache.
+    btMultibodyLink &l = h->mb->getLink(kLinkArm1 + b);
+    l.m_mass = M1;
+    l.m_inertiaLocal = btVector3(axial_inertia(M1, h->p.D), h->bI[b], h->bI[b]);
+    l.m_dVector = btVector3(c1, 0, 0);
+    l.setAxisBottom(0, l.getAxisTop(0).cross(l.m_dVector));
+    h->kin_current = false;
+    return UFM_BULLET_OK;
+}
+
+void ufm_bullet_joint_rates(const ufm_bullet_t *h, double dtheta[2])
+{
+    for (int j = 0; j < 2; ++j) dtheta[j] = jv(h, kLinkArm1 + j);
 }
 
 int ufm_bullet_curvature(const ufm_bullet_t *h, double x, double *kappa, double *strain)

@@ -78,7 +78,10 @@ extern "C" ufm_cfg_status_t ufm_plant_config_load(const char *path, ufm_plant_co
                                                   char *err, size_t err_len)
 {
     std::memset(c, 0, sizeof *c);
-    ufm_cfg_status_t st = ufm_arm_params_load(path, &c->arm, err, err_len);
+    ufm_cfg_status_t st = ufm_arm_params_load(path, &c->nominal_arm, err, err_len);
+    if (st != UFM_CFG_OK)
+        return st;
+    st = ufm_truth_load(path, &c->nominal_arm, &c->arm, &c->truth, err, err_len);
     if (st != UFM_CFG_OK)
         return st;
     st = ufm_scenario_load(path, &c->scenario, err, err_len);
@@ -113,6 +116,13 @@ extern "C" ufm_cfg_status_t ufm_plant_config_load(const char *path, ufm_plant_co
         return UFM_CFG_E_VALUE;
     }
     s->seed = static_cast<uint64_t>(seed);
+    s->encoder_bias[0] = c->truth.encoder_bias[0];
+    s->encoder_bias[1] = c->truth.encoder_bias[1];
+    if (c->truth.capture_mass > 0.0 && !(c->scenario.impulse.t >= 0.0)) {
+        std::snprintf(err, err_len, "%s: [truth] capture_mass = %g needs the catch's time, [disturbance] impulse_t >= 0",
+                      path, c->truth.capture_mass);
+        return UFM_CFG_E_VALUE;
+    }
     if (ufm_plant_model_parse(model, &o->model) != 0) {
         std::snprintf(err, err_len, "%s: [plant] model = '%s': use bullet or amm", path, model);
         return UFM_CFG_E_VALUE;
@@ -201,12 +211,30 @@ extern "C" int ufm_plant_advance(ufm_plant_t *p, const double tau[2], int brakes
         return -1;
     }
     const long n = std::lround(duration / p->dt);
+    const ufm_truth_t &tr = p->cfg.truth;
     p->brakes = brakes ? 1 : 0;
-    p->tau_applied[0] = brakes ? 0.0 : tau[0];
-    p->tau_applied[1] = brakes ? 0.0 : tau[1];
+    // The actuators deliver (1 + torque_error) of the command ([truth]).
+    for (int j = 0; j < 2; ++j)
+        p->tau_applied[j] = brakes ? 0.0 : tau[j] * (1.0 + tr.torque_error[j]);
     p->ops->begin(p->model, p->tau_applied, p->brakes);
+    const bool friction = !brakes && ufm_truth_has_friction(&tr);
     for (long k = 0; k < n; ++k) {
+        if (friction) {  // joint friction at the step's start rates, step by step
+            double w[2], t_joint[2];
+            p->ops->joint_rates(p->model, w);
+            for (int j = 0; j < 2; ++j)
+                t_joint[j] = p->tau_applied[j] + ufm_truth_friction(&tr, j, w[j]);
+            p->ops->begin(p->model, t_joint, 0);
+        }
         const bool kick = impulse_step(p);
+        if (kick && p->impulse_steps == 0 && tr.capture_mass > 0.0) {
+            const char *why = p->ops->add_tip_mass(p->model, tr.capture_mass);
+            if (why) {
+                p->failed = 1;
+                std::snprintf(err, err_len, "plant: %s catch at t = %.6f s: %s", p->ops->name, p->t, why);
+                return -1;
+            }
+        }
         if (kick) {
             // J over the pulse's steps: the force J / (n dt), in the impulse's direction.
             const ufm_tip_impulse_t &im = p->cfg.scenario.impulse;

@@ -56,7 +56,7 @@ void ufm_sensors_encoders(const ufm_sensor_params_t *p, ufm_sensor_state_t *st,
                           const double theta[2], double out[2])
 {
     for (int j = 0; j < 2; ++j)
-        out[j] = reading(st, theta[j], p->encoder_noise, p->encoder_resolution);
+        out[j] = reading(st, theta[j] + p->encoder_bias[j], p->encoder_noise, p->encoder_resolution);
 }
 
 void ufm_sensors_strain(const ufm_sensor_params_t *p, ufm_sensor_state_t *st,

@@ -18,6 +18,10 @@ ufm_command_test(NAME model_agreement
           $<TARGET_FILE:ufm_openloop> ${PROJECT_SOURCE_DIR}/config/ufm.ini ${CMAKE_CURRENT_BINARY_DIR}/agreement
   LABELS plant TIMEOUT 300)
 
+ufm_check_test(NAME test_truth SOURCES test_truth.c LIBS ufm_plant m LABELS unit plant TIMEOUT 300)
+target_compile_definitions(test_truth PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
+set_target_properties(test_truth PROPERTIES LINKER_LANGUAGE CXX)
+
 ufm_check_test(NAME test_sensors SOURCES test_sensors.c LIBS ufm_plant LABELS unit plant)
 
 # The tip impulse of [disturbance] on both models, against the work-energy theorem.

@@ -3,8 +3,10 @@
 #ifndef UFM_TEST_PLANT_TEST_UTIL_H
 #define UFM_TEST_PLANT_TEST_UTIL_H
 
+#include <check.h>
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "spec_params.h"
 #include "ufm/plant/bullet_plant.h"
@@ -50,6 +52,18 @@ static inline double pt_configured_dt(void)
         return 0.0;
     }
     return pc.plant.dt_bullet;
+}
+
+/** config/ufm.ini's plant as model @p model, in water or not (@p water), the carrier still (no
+    motion, no disturbance): a test's setting for one effect alone. */
+static inline void pt_config_still(ufm_plant_config_t *pc, int model, int water)
+{
+    char err[512];
+    ck_assert_msg(ufm_plant_config_load(UFM_CONFIG_FILE, pc, err, sizeof err) == UFM_CFG_OK, "%s", err);
+    pc->plant.model = model;
+    pc->arm.water = water;
+    memset(pc->scenario.carrier.rate, 0, sizeof pc->scenario.carrier.rate);
+    memset(pc->scenario.carrier.dist_amp, 0, sizeof pc->scenario.carrier.dist_amp);
 }
 #endif
 

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "plant_test_util.h"
 #include "ufm/plant/plant.h"
 #include "ufm_check.h"
 
@@ -15,12 +16,8 @@ static ufm_plant_t *braked_arm(int model, int water)
 {
     static ufm_plant_config_t pc;
     char err[512];
-    ck_assert_msg(ufm_plant_config_load(UFM_CONFIG_FILE, &pc, err, sizeof err) == UFM_CFG_OK, "%s", err);
-    pc.plant.model = model;
+    pt_config_still(&pc, model, water);
     pc.plant.static_start = 1;
-    pc.arm.water = water;
-    memset(pc.scenario.carrier.rate, 0, sizeof pc.scenario.carrier.rate);
-    memset(pc.scenario.carrier.dist_amp, 0, sizeof pc.scenario.carrier.dist_amp);
     const double th0[2] = {0.6, -1.775};
     ufm_plant_t *p = ufm_plant_create(&pc, th0, err, sizeof err);
     ck_assert_msg(p != NULL, "%s", err);

@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "plant_test_util.h"
 #include "ufm/plant/plant.h"
 #include "ufm_check.h"
 
@@ -26,13 +27,9 @@ static ufm_plant_t *still_arm(int model, double t_imp, double J, double angle, d
 {
     static ufm_plant_config_t pc;
     char err[512];
-    ck_assert_msg(ufm_plant_config_load(UFM_CONFIG_FILE, &pc, err, sizeof err) == UFM_CFG_OK, "%s", err);
-    pc.plant.model = model;
+    pt_config_still(&pc, model, 0);
     pc.plant.static_start = 1;
-    pc.arm.water = 0;
     pc.arm.zeta[0] = pc.arm.zeta[1] = 0.0; /* no damper to take a share of the work */
-    memset(pc.scenario.carrier.rate, 0, sizeof pc.scenario.carrier.rate);
-    memset(pc.scenario.carrier.dist_amp, 0, sizeof pc.scenario.carrier.dist_amp);
     pc.scenario.impulse = (ufm_tip_impulse_t){t_imp, J, angle, WIDTH};
     *h = model == UFM_PLANT_AMM ? pc.plant.dt_amm : pc.plant.dt_bullet;
     const double th0[2] = {0.6, -1.775};

@@ -66,6 +66,10 @@ typedef struct {
     int    added_mass;     /**< a ufm_bullet_added_mass_mode_t (implicit) */
     double task_y_joint1;  /**< ordinate of joint 1 in the carrier-fixed task frame [m] (0.6,
                                 SPEC section 3: the paper's circle, eq. 80, is given there) */
+    double current[2];     /**< water current, inertial X, Y: current + current_amp
+                                sin(current_freq t) [m/s] (0: still water) */
+    double current_amp[2]; /**< [m/s] */
+    double current_freq;   /**< [rad/s] */
 } ufm_bullet_options_t;
 
 /** Initial state. Elastic deflection starts at zero unless set with ufm_bullet_set_elastic. */
@@ -190,6 +194,14 @@ int ufm_bullet_set_elastic(ufm_bullet_t *h, const double *angle, const double *r
     the elastic rates zeroed (a start without a release transient). The carrier is treated as
     unaccelerated. */
 int ufm_bullet_set_static_deflection(ufm_bullet_t *h);
+
+/** Adds @p dm [kg] to the tip mass (a payload caught; dm > 0), moving with the tip: the
+    velocities stay, the tip element's mass, centre and inertia change. The modal projection of
+    the outputs keeps the mode shapes the plant was built with. */
+int ufm_bullet_add_tip_mass(ufm_bullet_t *h, double dm);
+
+/** The joint rates theta1', theta2' [rad/s], without the rest of ufm_bullet_get_state. */
+void ufm_bullet_joint_rates(const ufm_bullet_t *h, double dtheta[2]);
 
 /** Curvature w'' [1/m] (positive when link 2 bends counter-clockwise) and surface bending strain
     kappa D/2 [-] of link 2 at arc length x (0..l2) from joint 2; the chain's curvature theta_j/dx at the springs, interpolated linearly

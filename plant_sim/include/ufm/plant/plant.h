@@ -10,6 +10,7 @@
 #include "ufm/config.h"
 #include "ufm/params.h"
 #include "ufm/plant/sensors.h"
+#include "ufm/plant/truth.h"
 #include "ufm/scenario.h"
 
 #ifdef __cplusplus
@@ -29,14 +30,16 @@ typedef struct {
 
 /** Everything a plant needs, as loaded from the configuration file. */
 typedef struct {
-    ufm_arm_params_t arm;
+    ufm_arm_params_t arm;          /**< the plant's arm and water: [arm], [water], then [truth] */
+    ufm_arm_params_t nominal_arm;  /**< [arm] and [water] alone: what the controller assumes */
+    ufm_truth_t truth;             /**< [truth]: the departures from nominal */
     ufm_scenario_t scenario;
     ufm_sensor_params_t sensors;
     ufm_plant_options_t plant;
     double elbow;       /**< [ref] elbow: the reference's elbow branch, which fixes the start pose */
 } ufm_plant_config_t;
 
-/** Load [arm], [water], [scenario], [carrier], [disturbance], [sensors] and [plant]. */
+/** Load [arm], [water], [truth], [scenario], [carrier], [disturbance], [sensors] and [plant]. */
 ufm_cfg_status_t ufm_plant_config_load(const char *path, ufm_plant_config_t *c, char *err,
                                        size_t err_len);
 

@@ -15,6 +15,7 @@ typedef struct {
     double encoder_noise;     /**< bound b of the encoder error [rad] (paper: 0.006): uniform noise
                                    plus rounding to the resolution never exceeds it */
     double encoder_resolution;/**< quantum of the encoder reading [rad] (0: none) */
+    double encoder_bias[2];   /**< constant offset of each reading ([truth] encoder_bias*) [rad] */
     double strain_x[2];       /**< gauge stations along link 2 from joint 2 [m] */
     double strain_noise;      /**< bound of the gauge error, noise plus rounding [m/m] */
     double strain_resolution; /**< quantum of the gauge reading [m/m] (0: none) */
@@ -33,7 +34,7 @@ void ufm_sensors_init(const ufm_sensor_params_t *p, ufm_sensor_state_t *st);
 /** A uniform number in [-1, 1) from the generator (exposed for tests). */
 double ufm_sensors_uniform(ufm_sensor_state_t *st);
 
-/** Encoder readings of the true joint angles @p theta [rad]: error, then quantisation. */
+/** Encoder readings of the true joint angles @p theta [rad]: bias and error, then quantisation. */
 void ufm_sensors_encoders(const ufm_sensor_params_t *p, ufm_sensor_state_t *st,
                           const double theta[2], double out[2]);
 
