@@ -1,6 +1,8 @@
 """A copy of a configuration file with some values changed, everything else (comments, order,
 the other sections) as it was: what a variant run needs (the demo's fast-off and kick runs).
-Each SECTION.KEY must exist in the file exactly once; the value's inline comment is kept.
+Each SECTION.KEY must exist in the file exactly once; the value's inline comment is kept. The
+exception is [truth], whose keys are all optional (plant_sim/include/ufm/plant/truth.h): one it
+does not have yet is added at the end of that section, which must exist.
 
     python tools/ini_set.py IN OUT SECTION.KEY=VALUE [SECTION.KEY=VALUE ...]
 """
@@ -29,6 +31,22 @@ def ini_set(text: str, changes: dict) -> str:
             if m.group(6) else ""
         lines[i] = f"{m.group(1)}{m.group(2)}{m.group(3)}{value}{pad}{m.group(6) or ''}{m.group(7)}"
         done.add(key)
+    truth_end = None  # the index after [truth]'s last key or header line
+    section = None
+    for i, line in enumerate(lines):
+        m = re.match(r"\s*\[([^\]]+)\]", line)
+        if m:
+            section = m.group(1).strip()
+            if section == "truth":
+                truth_end = i + 1
+        elif section == "truth" and re.match(r"[ \t]*[A-Za-z0-9_]+[ \t]*=", line):
+            truth_end = i + 1
+    added = [f"{k} = {changes[(s, k)]}\n" for s, k in changes if s == "truth" and (s, k) not in done]
+    if added and truth_end is not None:
+        if truth_end == len(lines) and lines and not lines[-1].endswith("\n"):
+            lines[-1] += "\n"
+        lines[truth_end:truth_end] = added
+        done.update((s, k) for s, k in changes if s == "truth")
     missing = [f"[{s}] {k}" for s, k in changes if (s, k) not in done]
     if missing:
         raise KeyError("not in the file: " + ", ".join(missing))

@@ -233,7 +233,8 @@ def load_run(d: pathlib.Path):
     m["safe_state_entered"] = sum(1 for e in lg["UFM_EVENTS"] if e.code == 3 and e.node == "controller")
     run = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
     fast = any(c.fast_enabled for c in lg["UFM_CTRL_STATE"])  # what the controller applied
-    return s, m, {"wall_s": run.get("wall_s"), "cfg": cfg, "dir": d, "fast": fast}
+    return s, m, {"wall_s": run.get("wall_s"), "cfg": cfg, "dir": d, "fast": fast,
+                  "departures": run.get("plant_departures", "none")}
 
 
 def vibration_results(loaded: dict, info: dict) -> tuple:
@@ -476,6 +477,11 @@ def main() -> int:
              f"CAN transport, {cfg['timing']['rate_hz']} Hz; metrics over t in "
              f"[{cfg['scenario']['window_start']}, {float(cfg['scenario']['duration']):.4f}] s (eqs. 87-88), "
              "end-effector in the carrier-fixed task frame, true (plant) values against the reference.")
+    deps = sorted({inf["departures"] for inf in info.values()})
+    L.append("")
+    L.append("The plant is the controller's nominal model ([truth] empty)." if deps == ["none"] else
+             "The plant departs from the controller's model ([truth]): " +
+             "; ".join(f"{', '.join(n for n, inf in info.items() if inf['departures'] == d)}: {d}" for d in deps) + ".")
     L.append("")
     L.append("| controller | source | E_theta1 (rad) | E_theta2 (rad) | E_X (m) | E_Y (m) | E_XY (m) | w_A (1e-4 m) |")
     L.append("|---|---|---|---|---|---|---|---|")

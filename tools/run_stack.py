@@ -152,6 +152,15 @@ def main(argv=None) -> int:
     if not pathlib.Path(a.config).is_file():
         print(f"run: no configuration file {a.config}", file=sys.stderr)
         return 2
+    # The plant's departures from the controller's model ([truth]), as the plant names them; a
+    # configuration the plant refuses stops the run here, with the plant's message.
+    dep = subprocess.run([str(plant_bin), "--config", a.config, "--departures"], capture_output=True, text=True)
+    if dep.returncode != 0:
+        print(f"run: {dep.stderr.strip()}", file=sys.stderr)
+        return 2
+    departures = dep.stdout.strip()
+    if departures != "none" and not a.quiet:
+        print(f"run: the plant departs from the controller's model ([truth]): {departures}", file=sys.stderr)
     out = pathlib.Path(a.out or ROOT / "out" / f"run-{datetime.datetime.now():%Y%m%d-%H%M%S}").resolve()
     out.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(a.config, out / "config.ini")
@@ -267,7 +276,8 @@ def main(argv=None) -> int:
     for f in files:
         f.close()
     summary = {"wall_s": round(wall, 3), "rc_plant": rc_plant, "rc_controller": rc_ctl, "can": a.can,
-               "lockstep": a.lockstep, "lcm_url": env["LCM_DEFAULT_URL"], "out": str(out)}
+               "lockstep": a.lockstep, "lcm_url": env["LCM_DEFAULT_URL"], "out": str(out),
+               "plant_departures": departures}
     if spy_summary:
         summary["spy"] = spy_summary
     analyzed = a.no_metrics or analyze(out, env, summary)

@@ -46,6 +46,7 @@ struct Cli {
     const char *lcm_url = nullptr;
     int model = -1;
     int no_rt = 0;
+    int departures = 0;
     long long seed = -1;
     ufm_plant_node_opts_t node;
 };
@@ -61,6 +62,8 @@ void usage(std::FILE *to)
                  "  --seed N         sensor error seed (default: [sensors] seed)\n"
                  "  --lcm-url URL    LCM provider for telemetry\n"
                  "  --no-rt          do not ask for SCHED_FIFO, affinity or mlockall\n"
+                 "  --departures     print how the plant departs from the controller's model ([truth]), or\n"
+                 "                   \"none\", and exit\n"
                  "  --inject-stall S:P[:N[:E]]  test hook (real time): from step S on, N stalls (default 1)\n"
                  "                   of P periods, one every E steps (default 1), busy in the loop\n");
 }
@@ -73,9 +76,9 @@ int parse_cli(int argc, char **argv, Cli *c)
         {"model", required_argument, nullptr, 'm'},  {"lockstep", no_argument, nullptr, 'l'},
         {"duration", required_argument, nullptr, 'd'}, {"seed", required_argument, nullptr, 's'},
         {"lcm-url", required_argument, nullptr, 'u'}, {"no-rt", no_argument, nullptr, 'n'},
-        {"inject-stall", required_argument, nullptr, 'S'},
+        {"inject-stall", required_argument, nullptr, 'S'}, {"departures", no_argument, nullptr, 'D'},
         {"help", no_argument, nullptr, 'h'},          {nullptr, 0, nullptr, 0}};
-    for (int o; (o = getopt_long(argc, argv, "c:b:m:ld:s:u:nhS:", opts, nullptr)) != -1;) {
+    for (int o; (o = getopt_long(argc, argv, "c:b:m:ld:s:u:nhS:D", opts, nullptr)) != -1;) {
         char *end = nullptr;
         switch (o) {
         case 'c': c->config = optarg; break;
@@ -114,6 +117,7 @@ int parse_cli(int argc, char **argv, Cli *c)
             break;
         }
         case 'n': c->no_rt = 1; break;
+        case 'D': c->departures = 1; break;
         case 'h': usage(stdout); return 1;
         default: usage(stderr); return 2;
         }
@@ -146,10 +150,16 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "ufm_plant: %s\n", err);
         return 2;
     }
+    if (cli.departures) {
+        std::printf("%s\n", cfg.truth.departures);
+        return 0;
+    }
     if (cli.model >= 0)
         cfg.plant.model = cli.model;
     if (cli.seed >= 0)
         cfg.sensors.seed = static_cast<uint64_t>(cli.seed);
+    if (cfg.truth.n_departures)
+        std::fprintf(stderr, "ufm_plant: departs from the controller's model ([truth]): %s\n", cfg.truth.departures);
     const char *spec = cli.can ? cli.can : proc.can;
     // No id filter: every frame on the bus reaches the mailbox, which counts what is not ours.
     ufm_can_bus_t *bus = nullptr;

@@ -1,6 +1,7 @@
 """tools/ini_set.py: the values asked for change, in their section only, with their comments; every
 other line is byte for byte what it was; a key not in the file, a key given twice in its section
-and a malformed assignment are refused.    check_ini_set.py CONFIG"""
+and a malformed assignment are refused; a [truth] key the section lacks is added to it.
+    check_ini_set.py CONFIG"""
 import pathlib
 import sys
 
@@ -37,6 +38,11 @@ def main() -> int:
         ("a section not in the file refused", refused(text, ["nosection.laws=1"])),
         ("a key twice in its section refused", refused(twice, ["s.k=9"])),
         ("a malformed assignment refused", refused(text, ["fast.laws"])),
+        ("a [truth] key it lacks added at the section's end",
+         ini_set("[a]\nk = 1\n[truth]\nx = 2 ; c\n[b]\nk = 3\n", parse(["truth.y=4", "truth.x=5"]))
+         == "[a]\nk = 1\n[truth]\nx = 5 ; c\ny = 4\n[b]\nk = 3\n"),
+        ("into an empty [truth] at the file's end", ini_set("[truth]", parse(["truth.m_tip=3"])) == "[truth]\nm_tip = 3\n"),
+        ("a [truth] key without the section refused", refused("[a]\nk = 1\n", ["truth.m_tip=3"])),
     ]
     return report(checks)
 

@@ -256,6 +256,9 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "closedloop: %s\n", err);
         return 2;
     }
+    if (pcfg.truth.n_departures)
+        std::fprintf(stderr, "closedloop: the plant departs from the controller's model ([truth]): %s\n",
+                     pcfg.truth.departures);
     std::FILE *f = std::strcmp(out, "-") == 0 ? stdout : std::fopen(out, "w");
     if (!f) {
         std::fprintf(stderr, "closedloop: cannot write %s: %s\n", out, std::strerror(errno));
