@@ -107,6 +107,39 @@ START_TEST(test_missing_file)
 }
 END_TEST
 
+/* Optional keys: an absent one keeps its destination and is reported absent; the rest of the
+ * rules (unknown key, twice, range) hold. */
+START_TEST(test_optional_keys)
+{
+    small_t v = {0.25, 7, 0, "kept"};
+    const ufm_cfg_key_t keys[] = {
+        {"sec", "a", UFM_CFG_DOUBLE, &v.a, -1.0, 1.0},
+        {"sec", "n", UFM_CFG_INT, &v.n, 1, 10},
+        {"other", "s", UFM_CFG_STRING, v.s, 0, 0},
+    };
+    unsigned char present[3];
+    char err[256];
+    ck_assert_int_eq(ufm_cfg_load_optional(write_ini("[sec]\nn = 3\n"), keys, 3, present, err, sizeof err), UFM_CFG_OK);
+    unlink(path);
+    ck_assert(v.a == 0.25);
+    ck_assert_int_eq(v.n, 3);
+    ck_assert_str_eq(v.s, "kept");
+    ck_assert_int_eq(present[0], 0);
+    ck_assert_int_eq(present[1], 1);
+    ck_assert_int_eq(present[2], 0);
+    ck_assert_int_eq(ufm_cfg_load_optional(write_ini("[sec]\nm = 3\n"), keys, 3, present, err, sizeof err),
+                     UFM_CFG_E_UNKNOWN);
+    unlink(path);
+    ck_assert_int_eq(ufm_cfg_load_optional(write_ini("[sec]\nn = 3\nn = 4\n"), keys, 3, NULL, err, sizeof err),
+                     UFM_CFG_E_DUPLICATE);
+    unlink(path);
+    ck_assert_int_eq(ufm_cfg_load_optional(write_ini("[sec]\na = 2\n"), keys, 3, NULL, err, sizeof err),
+                     UFM_CFG_E_RANGE);
+    unlink(path);
+    ck_assert_ptr_nonnull(strstr(err, "[sec] a"));
+}
+END_TEST
+
 START_TEST(test_shipped_config_is_spec)
 {
     ufm_arm_params_t p, s = ufm_spec_arm_params();
@@ -130,6 +163,7 @@ int main(void)
     tcase_add_test(tc, test_good_file);
     tcase_add_loop_test(tc, test_bad_file, 0, (int)(sizeof bad / sizeof *bad));
     tcase_add_test(tc, test_missing_file);
+    tcase_add_test(tc, test_optional_keys);
     tcase_add_test(tc, test_shipped_config_is_spec);
     suite_add_tcase(su, tc);
     return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
