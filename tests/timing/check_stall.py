@@ -10,11 +10,12 @@ tens of milliseconds at any moment, so this test asserts only what such a stall 
   - each injected stall is in the loop's timing record and is a deadline miss (a busy wait of
     more than a period ends after the next release, whatever else the machine does);
   - single (3.5 periods at cycle 1000): the releases it overran are skipped, not run late;
-  - repeated (12 x 1.5 periods, --max-misses 10): the safe state for "repeated deadline misses";
   - beyond (30 periods): the safe state for the stall ("control loop stalled");
   - plant (40 x 5 periods): at least 160 periods made up.
 What the machine can change is printed, not asserted: the cause the loop gave each miss (a
-preemption inside a busy wait is a late wake-up), other misses, the watchdogs, safe states a
+preemption inside a busy wait is a late wake-up), other misses, the watchdogs, whether the
+repeated misses (12 x 1.5 periods, --max-misses 10) brought the safe state for "repeated deadline
+misses" (a watchdog a stall of the machine trips can come first), safe states a
 stall of the machine explains (analyze.safe_entries), frames lost, the tracking error, and
 whether the controller left every safe state it entered after the injection (a loaded host can
 keep the recovery's recover_frames fresh sets in a row from coming for most of a second).
@@ -124,8 +125,10 @@ def main() -> int:
     if robust("repeated", d, rc, lg, checks):
         inj = stalled(lg, 12, checks, "repeated")
         ctl = [e for e in lg["UFM_EVENTS"] if e.node == "controller"]
-        checks.append(("repeated: the safe state for the repeated misses",
-                       any(e.code == event_t.EV_DEADLINE_MISS and e.text == "repeated deadline misses" for e in ctl)))
+        # Measured: a stall of the machine can trip a watchdog first, and in the safe state the
+        # misses no longer count (seen beside stress-ng: four watchdog trips, no "repeated").
+        rep = any(e.code == event_t.EV_DEADLINE_MISS and e.text == "repeated deadline misses" for e in ctl)
+        print(f"measured ({'yes' if rep else 'no'}): repeated: the safe state for the repeated misses")
         print_measured("repeated", lg, 2.0, inj[0].header.t_mono_ns if inj else 0)
     # 3. one stall longer than the watchdogs
     d = out / "beyond"
