@@ -1,7 +1,8 @@
 """Campaigns: the paper's scenario over a family of plants the controller does not know, on Dask.
 
-    tools/campaign SPEC --out DIR [--config FILE] [--scheduler ADDRESS] [--workers N]
-                   [--runner vstack|closedloop|can] [--laws ANFSMC,...] [--keep-logs] [--no-report]
+    tools/campaign SPEC --out DIR [--config FILE] [--set SECTION.KEY=V]... [--scheduler ADDRESS]
+                   [--workers N] [--runner vstack|closedloop|can] [--laws ANFSMC,...] [--keep-logs]
+                   [--no-report]
 
 SPEC (JSON, e.g. config/campaigns/robust200.json) states the family and what runs on it:
   "laws": ["ANFSMC", ...]       the laws (--laws overrides)
@@ -29,6 +30,7 @@ or a joint is more than 0.1 rad off its reference after t = 1 s.
 """
 import argparse
 import configparser
+import hashlib
 import itertools
 import json
 import logging
@@ -45,17 +47,17 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
-from ini_set import ini_set  # noqa: E402
+from ini_set import ini_set, parse  # noqa: E402
 
 LAWS = ("ANFSMC", "NFTSMC", "IFTSMC", "NFSMC")
 DIVERGED_RAD, DIVERGED_AFTER_S = 0.1, 1.0
 
 
-def nominal_values(config: pathlib.Path) -> dict:
+def nominal_values(text: str) -> dict:
     """[arm] and [water] values of the configuration, by key (what "scale" multiplies)."""
     cfg = configparser.ConfigParser(inline_comment_prefixes=(";",))
     cfg.optionxform = str
-    cfg.read(config)
+    cfg.read_string(text)
     return {k: float(v) for sec in ("arm", "water") for k, v in cfg[sec].items() if k not in ("enabled", "n_units")}
 
 
@@ -110,7 +112,7 @@ def run_one(job: dict) -> dict:
     #                                      unpickles this function without tools/ on its path
 
     work = pathlib.Path(tempfile.mkdtemp(prefix=f"ufm-{job['id']}-"))
-    res = {k: job[k] for k in ("id", "plant", "law", "seed", "truth")}
+    res = {k: job[k] for k in ("id", "plant", "law", "seed", "truth", "config_sha", "runner")}
     try:
         changes = {("sensors", "seed"): job["seed"]} | {("truth", k): v for k, v in job["truth"].items()}
         cfg = work / "config.ini"
@@ -186,7 +188,7 @@ def departure_text(truth: dict, nominal: dict) -> str:
 
 
 def report(out: pathlib.Path, spec_path: str, results: list, summary: dict, laws: list, nominal: dict,
-           runner: str, wall: float) -> list:
+           runner: str, wall: float, sets: list) -> list:
     """report.md and its figures; returns the figure names."""
     import matplotlib
     matplotlib.use("Agg")
@@ -194,6 +196,7 @@ def report(out: pathlib.Path, spec_path: str, results: list, summary: dict, laws
 
     n_plants = len({r["plant"] for r in results})
     L = [f"# Campaign: {spec_path}", "",
+         (f"The controller's configuration changed for every run: {', '.join(sets)}. " if sets else "") +
          f"{n_plants} plants x {len(laws)} laws x seeds: {len(results)} runs ({runner}), {wall:.0f} s of wall time. "
          f"A run is a success without a safe-state entry and without divergence (a joint more than "
          f"{DIVERGED_RAD} rad off after {DIVERGED_AFTER_S:g} s, a failed run or a non-finite value).", "",
@@ -270,6 +273,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="LocalCluster processes")
     ap.add_argument("--runner", choices=("vstack", "closedloop", "can"), default="vstack")
     ap.add_argument("--laws", help="comma-separated: replaces the spec's")
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=V",
+                    help="change the nominal configuration for every run (a gain: obs.L=10), as tools/ini_set.py")
     ap.add_argument("--keep-logs", action="store_true", help="keep each run's logs under DIR/logs")
     ap.add_argument("--no-report", action="store_true")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -285,8 +290,12 @@ def main(argv=None) -> int:
         print(f"campaign: unknown law {bad[0]}" if bad else "campaign: --workers needs at least 1", file=sys.stderr)
         return 2
     config = pathlib.Path(a.config).resolve()
-    base = config.read_text()
-    nominal = nominal_values(config)
+    try:
+        base = ini_set(config.read_text(), parse(a.set))
+    except (OSError, KeyError, ValueError) as e:
+        print(f"campaign: {config}: {e.args[0] if e.args else e}", file=sys.stderr)
+        return 2
+    nominal = nominal_values(base)
     family = plants(spec, nominal)
     jobs = runs_of(spec, family, laws)
     if not jobs:
@@ -311,7 +320,9 @@ def main(argv=None) -> int:
     (out / "runs").mkdir(parents=True, exist_ok=True)
     scen = configparser.ConfigParser(inline_comment_prefixes=(";",))
     scen.read_string(base)
-    common = {"base": base, "build": str(pathlib.Path(a.build_dir).resolve()), "tools": str(ROOT / "tools"),
+    # A result is reused only for the same plant, configuration and runner.
+    common = {"base": base, "config_sha": hashlib.sha256(base.encode()).hexdigest()[:16],
+              "build": str(pathlib.Path(a.build_dir).resolve()), "tools": str(ROOT / "tools"),
               "runner": a.runner, "out": str(out), "keep_logs": a.keep_logs,
               "window_start": float(scen["scenario"]["window_start"]), "duration": float(scen["scenario"]["duration"])}
     done = {}
@@ -319,7 +330,7 @@ def main(argv=None) -> int:
         f = out / "runs" / f"{j['id']}.json"
         if f.exists():
             r = json.loads(f.read_text())
-            if r.get("truth") == j["truth"]:
+            if (r.get("truth"), r.get("config_sha"), r.get("runner")) == (j["truth"], common["config_sha"], a.runner):
                 done[j["id"]] = r
     todo = [j | common for j in jobs if j["id"] not in done]
     print(f"campaign: {len(family)} plants, {len(laws)} laws, {len(jobs)} runs ({len(done)} already done), "
@@ -358,11 +369,11 @@ def main(argv=None) -> int:
     wall = time.monotonic() - t0
     results = [done[j["id"]] for j in jobs]
     summary = summarise(results, laws)
-    doc = {"spec": str(a.spec), "runner": a.runner, "plants": len(family), "runs": len(results),
+    doc = {"spec": str(a.spec), "set": a.set, "runner": a.runner, "plants": len(family), "runs": len(results),
            "wall_s": round(wall, 1), "laws": summary}
     (out / "campaign.json").write_text(json.dumps(doc, indent=2) + "\n")
     if not a.no_report:
-        report(out, a.spec, results, summary, laws, nominal, a.runner, wall)
+        report(out, a.spec, results, summary, laws, nominal, a.runner, wall, a.set)
     for law in laws:
         s = summary[law]
         print(f"campaign: {law}: {s['runs']} runs, {s['safe_states']} with a safe state, {s['diverged']} diverged, "
