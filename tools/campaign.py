@@ -49,7 +49,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 from ini_set import ini_set, parse  # noqa: E402
 
-LAWS = ("ANFSMC", "NFTSMC", "IFTSMC", "NFSMC")
+LAWS = ("ANFSMC", "NFTSMC", "IFTSMC", "NFSMC", "CTPD")
 DIVERGED_RAD, DIVERGED_AFTER_S = 0.1, 1.0
 
 

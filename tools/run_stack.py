@@ -33,7 +33,7 @@ def parse_args(argv):
     ap.add_argument("--out", help="output folder (default: out/run-<time>)")
     ap.add_argument("--can", default="loopback", help="socketcan:<ifname> or loopback[:group:port]")
     ap.add_argument("--model", choices=["bullet", "amm"], help="plant model (default: [plant] model)")
-    ap.add_argument("--law", choices=["ANFSMC", "NFTSMC", "IFTSMC", "NFSMC"])
+    ap.add_argument("--law", choices=["ANFSMC", "NFTSMC", "IFTSMC", "NFSMC", "CTPD"])
     ap.add_argument("--lockstep", action="store_true", help="deterministic lockstep instead of real time")
     ap.add_argument("--duration", type=float, help="seconds (default: [scenario] duration)")
     ap.add_argument("--seed", type=int, help="sensor error seed (default: [sensors] seed)")

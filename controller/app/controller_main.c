@@ -39,7 +39,7 @@ static void usage(FILE *to)
             "usage: ufm_controller --config FILE [options]\n"
             "  --can SPEC          socketcan:<ifname> | loopback[:<group>:<port>] (default: [controller] can)\n"
             "  --lockstep          one cycle per sensor set from the plant (deterministic)\n"
-            "  --law NAME          ANFSMC | NFTSMC | IFTSMC | NFSMC (default: [ctl] law)\n"
+            "  --law NAME          ANFSMC | NFTSMC | IFTSMC | NFSMC | CTPD (default: [ctl] law)\n"
             "  --duration S        stop when the mission time (the plant's) reaches S seconds\n"
             "                      (default: [scenario] duration)\n"
             "  --lcm-url URL       LCM provider for telemetry (default: $LCM_DEFAULT_URL or LCM's)\n"
@@ -68,7 +68,7 @@ static int parse_cli(int argc, char **argv, cli_t *c)
         case 'l': c->node.lockstep = 1; break;
         case 'w':
             if ((c->law = ufm_ctl_law_parse(optarg)) < 0) {
-                fprintf(stderr, "ufm_controller: --law '%s': use ANFSMC, NFTSMC, IFTSMC or NFSMC\n", optarg);
+                fprintf(stderr, "ufm_controller: --law '%s': use ANFSMC, NFTSMC, IFTSMC, NFSMC or CTPD\n", optarg);
                 return 2;
             }
             break;

@@ -43,7 +43,7 @@ static int parse_law_list(const char *value, int *mask)
 }
 
 /* Sections whose keys are the library's "<section>.<key>" names; [ctl] maps to bare names. */
-static const char *const k_sections[] = {"ctl", "ref", "anfsmc", "nftsmc", "iftsmc", "nfsmc", "sta", "obs", "fast"};
+static const char *const k_sections[] = {"ctl", "ref", "anfsmc", "nftsmc", "iftsmc", "nfsmc", "ctpd", "sta", "obs", "fast"};
 
 typedef struct {
     const char *path;
@@ -91,7 +91,7 @@ static int on_lib_pair(void *user, const char *section, const char *key, const c
     if (strcmp(name, "law") == 0) {
         int law = ufm_ctl_law_parse(value);
         if (law < 0) {
-            lib_fail(ld, UFM_CFG_E_VALUE, section, key, "not ANFSMC, NFTSMC, IFTSMC or NFSMC");
+            lib_fail(ld, UFM_CFG_E_VALUE, section, key, "not ANFSMC, NFTSMC, IFTSMC, NFSMC or CTPD");
             return 1;
         }
         v[0] = law;
@@ -99,7 +99,7 @@ static int on_lib_pair(void *user, const char *section, const char *key, const c
     } else if (strcmp(name, "fast.laws") == 0) {
         int mask = 0;
         if (parse_law_list(value, &mask) != 0) {
-            lib_fail(ld, UFM_CFG_E_VALUE, section, key, "expected law names (ANFSMC NFTSMC IFTSMC NFSMC) or none");
+            lib_fail(ld, UFM_CFG_E_VALUE, section, key, "expected law names (ANFSMC NFTSMC IFTSMC NFSMC CTPD) or none");
             return 1;
         }
         v[0] = mask;

@@ -18,6 +18,7 @@ const char *ufm_ctl_law_name(int law)
     case UFM_CTL_NFTSMC: return "NFTSMC";
     case UFM_CTL_IFTSMC: return "IFTSMC";
     case UFM_CTL_NFSMC: return "NFSMC";
+    case UFM_CTL_CTPD: return "CTPD";
     default: return "?";
     }
 }
@@ -30,8 +31,8 @@ ufm_ctl_status_t ufm_ctl_init(const ufm_ctl_params_t *p, ufm_ctl_state_t *x)
     /* validation is the gate; init refuses what it would refuse, so a step never runs on it */
     if (ufm_ctl_params_validate(p, NULL, 0) != UFM_CTL_OK)
         return UFM_CTL_E_PARAMS;
-    /* NFSMC has no adaptive gain; K1 stays 0 there so telemetry does not show a stale value. */
-    const double K1 = p->law == UFM_CTL_NFSMC ? 0.0 : p->sta.K1_0;
+    /* NFSMC and CTPD have no adaptive gain; K1 stays 0 there so telemetry shows no stale value. */
+    const double K1 = ufm_law_uses_sta(p->law) ? p->sta.K1_0 : 0.0;
     for (int i = 0; i < 2; ++i) {
         x->sta[i].K1 = K1;
         x->sta[i].w = 0.0;

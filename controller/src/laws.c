@@ -1,7 +1,7 @@
 /* The slow laws, one pure function each behind a table: the tracking error in, the sliding
  * variable and the commanded joint acceleration out (a = a_eq + a_re); the torque follows from
  * the model, eq. (48). ANFSMC, NFTSMC and IFTSMC reach with the adaptive super-twisting term
- * (eqs. 43-45); NFSMC with its own power-rate term (eq. 89). */
+ * (eqs. 43-45); NFSMC with its own power-rate term (eq. 89); CTPD, the baseline, with none. */
 #include "step.h"
 #include "ufm/ctl/numeric.h"
 #include "ufm/ctl/surface.h"
@@ -69,6 +69,17 @@ static void iftsmc(const ufm_ctl_params_t *p, const ufm_ctl_state_t *n, ufm_step
     }
 }
 
+/* The baseline, not the paper's: computed torque with PD on the same observer's estimate. */
+static void ctpd(const ufm_ctl_params_t *p, const ufm_ctl_state_t *n, ufm_step_t *w)
+{
+    (void)n;
+    for (int i = 0; i < 2; ++i) {
+        const double Kp = p->ctpd.Kp[i], Kd = p->ctpd.Kd[i];
+        w->s[i] = w->ed[i] + Kp / Kd * w->e[i];
+        w->a[i] = w->ref.ddtheta[i] - Kd * w->ed[i] - Kp * w->e[i] - w->x3h[i];
+    }
+}
+
 typedef void (*slow_law_fn)(const ufm_ctl_params_t *p, const ufm_ctl_state_t *n, ufm_step_t *w);
 
 static const struct {
@@ -79,10 +90,11 @@ static const struct {
     [UFM_CTL_NFTSMC] = {nftsmc, 1},
     [UFM_CTL_IFTSMC] = {iftsmc, 1},
     [UFM_CTL_NFSMC] = {nfsmc, 0},
+    [UFM_CTL_CTPD] = {ctpd, 0},
 };
 
 /* A law out of range runs as IFTSMC (validation refuses it first). */
-static int law_index(int law) { return law >= 0 && law <= UFM_CTL_NFSMC ? law : UFM_CTL_IFTSMC; }
+static int law_index(int law) { return law >= 0 && law < UFM_CTL_N_LAWS ? law : UFM_CTL_IFTSMC; }
 
 int ufm_law_uses_sta(int law) { return laws[law_index(law)].uses_sta; }
 

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "step.h"
 #include "ufm/ctl/surface.h"
 
 typedef enum { K_D1, K_D2, K_INT } kind_t;
@@ -51,6 +52,8 @@ static const key_t_ k_keys[] = {
     {"nfsmc.Gamma8", P(nfsmc.Gamma8), K_D1},
     {"nfsmc.Gamma9", P(nfsmc.Gamma9), K_D1},
     {"nfsmc.M_scaled", P(nfsmc.M_scaled), K_INT},
+    {"ctpd.Kp", P(ctpd.Kp), K_D2},
+    {"ctpd.Kd", P(ctpd.Kd), K_D2},
     {"sta.k1", P(sta.k1), K_D1},
     {"sta.gamma1", P(sta.gamma1), K_D1},
     {"sta.alpha_a", P(sta.alpha_a), K_D1},
@@ -310,6 +313,10 @@ static int check_law(sink_t *k, const ufm_ctl_params_t *p)
         CHK(chk_open(k, "nfsmc.Gamma9", p->nfsmc.Gamma9, 0.0, 1.0));
         CHK(chk_int(k, "nfsmc.M_scaled", p->nfsmc.M_scaled, 0, 1));
     }
+    if (p->law == UFM_CTL_CTPD) {
+        CHK(chk_pos2(k, "ctpd.Kp", p->ctpd.Kp));
+        CHK(chk_pos2(k, "ctpd.Kd", p->ctpd.Kd));
+    }
     return 0;
 }
 
@@ -385,7 +392,7 @@ ufm_ctl_status_t ufm_ctl_params_validate(const ufm_ctl_params_t *p, char *msg, s
     if (!p)
         return fail(&k, "controller parameters: NULL"), UFM_CTL_E_NULL;
     if (check_top(&k, p) || check_ref(&k, &p->ref) || check_law(&k, p) ||
-        (p->law != UFM_CTL_NFSMC && check_sta(&k, &p->sta)) || check_observers(&k, p) ||
+        (ufm_law_uses_sta(p->law) && check_sta(&k, &p->sta)) || check_observers(&k, p) ||
         check_fast(&k, &p->fast))
         return UFM_CTL_E_PARAMS;
     return UFM_CTL_OK;

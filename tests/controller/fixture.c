@@ -37,6 +37,8 @@ void fx_params(ufm_ctl_params_t *p, int law)
     p->nfsmc.Gamma8 = 1.5;
     p->nfsmc.Gamma9 = 0.5;
     p->nfsmc.M_scaled = 1;
+    p->ctpd.Kp[0] = p->ctpd.Kp[1] = 400.0;
+    p->ctpd.Kd[0] = p->ctpd.Kd[1] = 40.0;
     p->sta = (ufm_ctl_sta_params_t){.k1 = 20.0, .gamma1 = 2.0, .alpha_a = 0.02, .beta_a = 1.0,
                                     .K_m = 4.0, .K_max = 200.0, .K1_0 = 30.0, .kappa = 1.0,
                                     .mu = 1.0, .delta = 0.2, .w_max = 500.0,

@@ -82,12 +82,32 @@ START_TEST(laws_refused)
 }
 END_TEST
 
+/* Every law, by its name, runs on the shipped configuration: its gains are all there and valid,
+ * and the name round-trips (CTPD included: the baseline). */
+START_TEST(every_law_runs_on_the_shipped_config)
+{
+    static ufm_ctl_config_t c;
+    char err[512] = "";
+    ck_assert_msg(ufm_ctl_config_load(UFM_CONFIG, &c, err, sizeof err) == UFM_CFG_OK, "%s", err);
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law) {
+        ck_assert_int_eq(ufm_ctl_law_parse(ufm_ctl_law_name(law)), law);
+        c.ctl.law = law;
+        char msg[256] = "";
+        ck_assert_msg(ufm_ctl_params_validate(&c.ctl, msg, sizeof msg) == UFM_CTL_OK, "%s: %s",
+                      ufm_ctl_law_name(law), msg);
+    }
+    ck_assert_int_eq(ufm_ctl_law_parse("ctpd"), UFM_CTL_CTPD);
+    ck_assert_int_eq(ufm_ctl_law_parse("PID"), -1);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("ctl_config");
     TCase *tc = tcase_create("fast_laws");
     tcase_add_test(tc, laws_by_name);
     tcase_add_test(tc, laws_refused);
+    tcase_add_test(tc, every_law_runs_on_the_shipped_config);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

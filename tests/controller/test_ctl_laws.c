@@ -3,7 +3,7 @@
  * uniform seeded encoder noise of +-0.006 rad, start at theta_d(0) + (pi/12, pi/12) at rest.
  * Each law must track the circle within the bounds below (stated from the measured figures with
  * margin); the 1500 N m limit may only be met in the reaching phase (t < 0.3 s), and the torque
- * chatter (RMS change per step) of the adaptive-STA laws must stay below 60 N m. */
+ * chatter (RMS change per step) of every law but NFSMC must stay below 60 N m. */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -24,6 +24,7 @@ static const bound_t k_bounds[UFM_CTL_N_LAWS] = {
     [UFM_CTL_NFTSMC] = {0.015, 0.040, 0.020},
     [UFM_CTL_IFTSMC] = {0.015, 0.015, 0.012},
     [UFM_CTL_NFSMC] = {0.010, 0.010, 0.012},
+    [UFM_CTL_CTPD] = {0.010, 0.015, 0.010}, /* measured 0.0074, 0.0094, 0.0051 at Kp 400, Kd 40 */
 };
 
 static fx_run_t run_law(int law, double noise, double dist, double mass_err)

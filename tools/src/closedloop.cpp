@@ -160,7 +160,7 @@ int main(int argc, char **argv)
         case 'c': config = optarg; break;
         case 'w':
             if ((law = ufm_ctl_law_parse(optarg)) < 0) {
-                std::fprintf(stderr, "closedloop: --law '%s': use ANFSMC, NFTSMC, IFTSMC or NFSMC\n", optarg);
+                std::fprintf(stderr, "closedloop: --law '%s': use ANFSMC, NFTSMC, IFTSMC, NFSMC or CTPD\n", optarg);
                 return 2;
             }
             break;

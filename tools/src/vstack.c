@@ -176,7 +176,7 @@ static int parse_cli(int argc, char **argv, opts_t *o)
             break;
         case 'w':
             if ((o->law = ufm_ctl_law_parse(optarg)) < 0) {
-                fprintf(stderr, "vstack: --law '%s': use ANFSMC, NFTSMC, IFTSMC or NFSMC\n", optarg);
+                fprintf(stderr, "vstack: --law '%s': use ANFSMC, NFTSMC, IFTSMC, NFSMC or CTPD\n", optarg);
                 return 2;
             }
             break;

@@ -25,6 +25,8 @@ typedef enum {
     UFM_CTL_NFTSMC = 1, /**< eqs. (81)-(83) */
     UFM_CTL_IFTSMC = 2, /**< eqs. (84)-(86) */
     UFM_CTL_NFSMC = 3,  /**< eq. (89) with the equivalent law of eq. (48) */
+    UFM_CTL_CTPD = 4,   /**< not the paper's: computed-torque PD on the same model and observer, the
+                             practitioner's baseline */
     UFM_CTL_N_LAWS
 } ufm_ctl_law_t;
 
@@ -59,6 +61,14 @@ typedef struct {
     double Gamma9;         /**< in (0, 1) */
     int M_scaled;          /**< 1: tau0 = M_thth (..) like tau_re of eq. (48); 0: as eq. (89) writes */
 } ufm_ctl_nfsmc_params_t;
+
+/** CTPD, the baseline: the commanded acceleration thetadd_d - Kd edot - Kp e - x3_hat through the
+ *  model of eq. (48), as the sliding-mode laws' equivalent part is; s = edot + (Kp / Kd) e is
+ *  reported only. */
+typedef struct {
+    double Kp[2]; /**< > 0 [1/s^2] */
+    double Kd[2]; /**< > 0 [1/s] */
+} ufm_ctl_ctpd_params_t;
 
 /** Slow HOSM observer, eq. (46). */
 typedef struct {
@@ -103,6 +113,7 @@ typedef struct {
     ufm_ctl_nftsmc_params_t nftsmc;
     ufm_ctl_iftsmc_params_t iftsmc;
     ufm_ctl_nfsmc_params_t nfsmc;
+    ufm_ctl_ctpd_params_t ctpd;
     ufm_ctl_sta_params_t sta;      /**< shared by ANFSMC, NFTSMC, IFTSMC */
     ufm_ctl_obs_params_t obs;
     ufm_ctl_fast_params_t fast;
