@@ -82,6 +82,8 @@ def main() -> int:
     for i, (rc, s) in enumerate(runs, 1):
         m = s.get("metrics", {})
         checks.append((f"run {i} exits 0", rc == 0))
+        checks.append((f"run {i}: run.json names the plant's departures ({s.get('plant_departures')})",
+                       s.get("plant_departures") == "none"))
         checks.append((f"run {i} reaches the end (t_end {m.get('t_end')})", m.get("t_end", 0) > 6.2))
         checks.append((f"run {i} all finite", m.get("finite") is True))
         gaps = m.get("seq_gaps", {})
