@@ -25,6 +25,7 @@ struct ufm_plant {
     int brakes = 0;
     int failed = 0;
     long impulse_steps = 0;  // [disturbance] impulse_*: steps of the pulse applied so far
+    int caught = 0;          // [truth] capture_mass has joined the tip
     ufm_amm_model_t qs;      // the AMM model, for the quasi-steady deflection of the truth
 };
 
@@ -226,8 +227,10 @@ extern "C" int ufm_plant_advance(ufm_plant_t *p, const double tau[2], int brakes
                 t_joint[j] = p->tau_applied[j] + ufm_truth_friction(&tr, j, w[j]);
             p->ops->begin(p->model, t_joint, 0);
         }
-        const bool kick = impulse_step(p);
-        if (kick && p->impulse_steps == 0 && tr.capture_mass > 0.0) {
+        // The catch joins in the step that holds impulse_t, with the kick or without one.
+        const double t_catch = p->cfg.scenario.impulse.t;
+        if (!p->caught && tr.capture_mass > 0.0 && t_catch >= 0.0 && t_catch < p->t + p->dt - 1e-12) {
+            p->caught = 1;
             const char *why = p->ops->add_tip_mass(p->model, tr.capture_mass);
             if (why) {
                 p->failed = 1;
@@ -235,6 +238,7 @@ extern "C" int ufm_plant_advance(ufm_plant_t *p, const double tau[2], int brakes
                 return -1;
             }
         }
+        const bool kick = impulse_step(p);
         if (kick) {
             // J over the pulse's steps: the force J / (n dt), in the impulse's direction.
             const ufm_tip_impulse_t &im = p->cfg.scenario.impulse;

@@ -337,6 +337,51 @@ START_TEST(catch_makes_the_heavier_chain)
 }
 END_TEST
 
+/* The braked arm in air, static start, tip mass m_tip, a catch of dm at t_catch (no kick):
+ * the mean tip deflection over [t0, t0 + T] (whole periods of mode 1 wash out). */
+static double braked_sag(double m_tip, double dm, double t_catch, double t0, double T)
+{
+    static ufm_plant_config_t pc;
+    char err[256];
+    pt_config_still(&pc, UFM_PLANT_BULLET, 0);
+    pc.plant.static_start = 1;
+    pc.arm.m_tip = m_tip;
+    pc.truth.capture_mass = dm;
+    pc.scenario.impulse = (ufm_tip_impulse_t){t_catch, 0.0, 0.0, 1e-3};
+    const double th0[2] = {0.0, 0.0};
+    ufm_plant_t *p = ufm_plant_create(&pc, th0, err, sizeof err);
+    ck_assert_msg(p != NULL, "%s", err);
+    const double tau[2] = {0.0, 0.0};
+    double mean = 0.0;
+    const int n0 = (int)lround(t0 / 1e-3), n = (int)lround(T / 1e-3);
+    for (int k = 0; k < n0 + n; ++k) {
+        ck_assert_msg(ufm_plant_advance(p, tau, 1, 1e-3, err, sizeof err) == 0, "%s", err);
+        if (k >= n0) {
+            ufm_plant_truth_state_t s;
+            ufm_plant_truth(p, &s);
+            mean += s.w_tip / n;
+        }
+    }
+    ufm_plant_destroy(p);
+    return mean;
+}
+
+/* A catch without a kick (impulse_Ns = 0) still happens, at its time: the braked arm swings about
+ * the heavier chain's static sag (within 2 %: mode 1 averaged over 1 s, zeta 1 %). */
+START_TEST(catch_without_kick_joins_at_its_time)
+{
+    const double before = braked_sag(2.0, 1.0, 0.5, 0.0, 0.4);
+    const double after = braked_sag(2.0, 1.0, 0.5, 1.0, 1.0), heavy = braked_sag(3.0, 0.0, -1.0, 1.0, 1.0);
+    const double light = braked_sag(2.0, 0.0, -1.0, 1.0, 1.0);
+    printf("braked arm, 1 kg caught at 0.5 s without a kick: mean tip deflection %.4e m before, %.4e m "
+           "after; the 3 kg chain's %.4e m (%+.2f %%), the 2 kg chain's %.4e m\n",
+           before, after, heavy, 100.0 * (after - heavy) / heavy, light);
+    ck_assert_double_lt(fabs(before - light) / fabs(light), 0.02);
+    ck_assert_double_lt(fabs(after - heavy) / fabs(heavy), 0.02);
+    ck_assert_double_gt(fabs(heavy - light) / fabs(light), 0.1);
+}
+END_TEST
+
 static Suite *suite(void)
 {
     Suite *s = suite_create("truth");
@@ -352,6 +397,7 @@ static Suite *suite(void)
     tcase_add_test(phys, encoder_bias_offsets_the_readings);
     tcase_add_test(phys, current_loads_the_held_arm);
     tcase_add_test(phys, catch_makes_the_heavier_chain);
+    tcase_add_test(phys, catch_without_kick_joins_at_its_time);
     suite_add_tcase(s, phys);
     return s;
 }

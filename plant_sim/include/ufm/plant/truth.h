@@ -32,7 +32,7 @@ typedef struct {
     double torque_error[2];     /**< actuator torque-constant error: the joint gets (1 + e) tau [-] */
     double encoder_bias[2];     /**< constant offset of the encoder readings [rad] */
     double capture_mass;        /**< the caught AUV's mass, added to the tip at [disturbance]
-                                     impulse_t, the catch's kick [kg] */
+                                     impulse_t, with its kick if impulse_Ns > 0 [kg] */
     int n_departures;           /**< keys of [truth] that differ from nominal */
     char departures[UFM_TRUTH_TEXT]; /**< them, "m_tip 3 (nominal 2), friction_coulomb1 5", or "none" */
 } ufm_truth_t;
