@@ -296,8 +296,15 @@ def main(argv=None) -> int:
         print(f"campaign: {config}: {e.args[0] if e.args else e}", file=sys.stderr)
         return 2
     nominal = nominal_values(base)
-    family = plants(spec, nominal)
-    jobs = runs_of(spec, family, laws)
+    try:
+        family = plants(spec, nominal)
+        jobs = runs_of(spec, family, laws)
+    except SystemExit as e:  # a bad distribution or key, named
+        print(e.code, file=sys.stderr)
+        return 2
+    except (KeyError, TypeError, ValueError) as e:
+        print(f"campaign: {a.spec}: malformed spec ({type(e).__name__}: {e})", file=sys.stderr)
+        return 2
     if not jobs:
         print("campaign: the spec has no plants (grid, sample or nominal)", file=sys.stderr)
         return 2
@@ -341,7 +348,11 @@ def main(argv=None) -> int:
 
         cluster = None
         if a.scheduler:
-            client = Client(a.scheduler)
+            try:
+                client = Client(a.scheduler, timeout=30)
+            except (OSError, TimeoutError) as e:
+                print(f"campaign: no Dask scheduler at {a.scheduler}: {e}", file=sys.stderr)
+                return 2
         else:
             cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.ERROR)

@@ -5,8 +5,8 @@ resumes where it stopped, and bad input is refused by name.
   2. the same against a Dask scheduler and two workers started here as separate processes on
      localhost: every run's result (but its wall time) and campaign.json's per-law figures equal;
   3. one run's result removed: the rerun does that run alone and ends with the same figures;
-  4. an unknown law, a [truth] key the plant does not know, and a spec without plants: exit 2
-     with the reason.
+  4. an unknown law, a [truth] key the plant does not know, a spec without plants, an unknown
+     distribution and a malformed sample: exit 2 with the reason.
     check_campaign.py BUILD_DIR OUT_DIR
 """
 import json
@@ -108,7 +108,10 @@ def main() -> int:
     for name, spec, why in (
             ("an unknown law", {"laws": ["PID"], "nominal": True}, "unknown law PID"),
             ("a [truth] key the plant does not know", {"grid": {"m_payload": [1.0]}}, "has no key 'm_payload'"),
-            ("a spec without plants", {"laws": ["ANFSMC"]}, "no plants")):
+            ("a spec without plants", {"laws": ["ANFSMC"]}, "no plants"),
+            ("an unknown distribution", {"sample": {"n": 2, "seed": 1, "draw": {"m_tip": {"gauss": [0, 1]}}}},
+             "unknown distribution 'gauss'"),
+            ("a sample without its seed", {"sample": {"n": 2}}, "malformed spec")):
         bad.write_text(json.dumps(spec))
         r = subprocess.run([*CAMPAIGN, str(bad), "--out", str(out / "bad"), "--build-dir", build, "--quiet"],
                            capture_output=True, text=True, timeout=120)
