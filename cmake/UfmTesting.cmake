@@ -45,10 +45,10 @@ endfunction()
 # beside them rather than a long one starting last (robustness_faulty_bus, alone for 72 s, did).
 # Seconds: the larger of ./tools/test's and ./tools/test-sanitize's on a 2-core VM at 30f3de4.
 # vcan_vm's own COST (tests/vcan) puts the VM before everything.
-set(UFM_TEST_SECONDS robustness_faulty_bus=72 peer_restart=31 timing_stall_injection=30 tune_quick=28
+set(UFM_TEST_SECONDS robustness_faulty_bus=72 peer_restart=31 timing_stall_injection=30 tune_quick=55
     closed_loop_jitter=24 integration_lockstep_loopback=23 timing_policy_virtual=22 closed_loop_command_loss=19
     robustness_faulty_bus_virtual=19 closed_loop_sensor_loss=17 test_model_codegen=17 estimate_divergence=16
-    test_bullet_energy_sag=15 logger_stall=12 test_bullet_modes=12 tools_campaign=25)
+    test_bullet_energy_sag=15 logger_stall=12 test_bullet_modes=12 tools_campaign=50)
 
 function(_ufm_schedule name)
   foreach(entry IN LISTS UFM_TEST_SECONDS)

@@ -33,7 +33,6 @@ import configparser
 import hashlib
 import itertools
 import json
-import logging
 import math
 import os
 import pathlib
@@ -344,19 +343,15 @@ def main(argv=None) -> int:
           f"runner {a.runner}", file=sys.stderr)
     t0 = time.monotonic()
     if todo:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from cluster import Cluster
+        from dask.distributed import as_completed
 
-        cluster = None
-        if a.scheduler:
-            try:
-                client = Client(a.scheduler, timeout=30)
-            except (OSError, TimeoutError) as e:
-                print(f"campaign: no Dask scheduler at {a.scheduler}: {e}", file=sys.stderr)
-                return 2
-        else:
-            cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
-            client = Client(cluster)
+        try:
+            cluster = Cluster(a.scheduler, a.workers)
+        except (OSError, TimeoutError) as e:
+            print(f"campaign: no Dask scheduler at {a.scheduler}: {e}", file=sys.stderr)
+            return 2
+        client = cluster.client
         try:
             futures = client.map(run_one, todo, key=[f"run-{j['id']}" for j in todo], pure=False)
             bar = None
@@ -374,9 +369,7 @@ def main(argv=None) -> int:
             if bar:
                 bar.close()
         finally:
-            client.close()
-            if cluster:
-                cluster.close()
+            cluster.close()
     wall = time.monotonic() - t0
     results = [done[j["id"]] for j in jobs]
     summary = summarise(results, laws)

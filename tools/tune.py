@@ -1,7 +1,8 @@
 """Effort-matched tuning of the four laws (the reproduction's issue 6: fair tuning, as a tool).
 
     tools/tune [--config FILE] [--closedloop BIN] [--model bullet|amm] [--seeds 1,2,3]
-               [--workers 2] [--budget-evals N] [--quick] [--laws ANFSMC,NFTSMC,...]
+               [--family SPEC] [--workers 2] [--scheduler ADDRESS] [--storage URL] [--study NAME]
+               [--budget-evals N] [--quick] [--laws ANFSMC,NFTSMC,...]
                [--record FILE] [--rng-seed N] [--margin 0.10] [--dry-run]
 
 Protocol
@@ -18,32 +19,34 @@ Protocol
      IFTSMC) shares ANFSMC's tuned observer and adaptive STA (the paper: "the same HOSM observer
      and adaptive super-twisting approach law are adopted"), so only their own surface sections
      are searched. NFSMC (case study 2) uses ANFSMC's tuned equivalent law (surface and observer)
-     and searches its own [nfsmc] gains.
+     and searches its own [nfsmc] gains. CTPD, the baseline (computed-torque PD), shares ANFSMC's
+     tuned observer and searches its own [ctpd] gains.
   A candidate is infeasible if the library refuses the set (closedloop exits 2: sigma outside
   (0, 1/e), Gamma3 <= 1, condition (67), ...), if a run fails or is not finite, if it is unstable
   (a joint error above --e-max rad after --settle s), or (comparison laws) if it exceeds the budget.
 
 Evaluation
   Every candidate runs `closedloop --config FILE --model M --law LAW --seed S --set key=v[,v] ...`
-  for each sensor-noise seed S (the Bullet truth plant by default, in process) and is scored by the
-  MEAN over the seeds of analyze.metrics() on the configuration's window [scenario] window_start ..
-  duration; the budget is checked on the mean tau_peak and the mean dtau_rms, stability on every
-  seed. Runs go to a pool of --workers processes.
+  for each plant of the training family and each sensor-noise seed S (the Bullet truth plant by
+  default, in process) and is scored by the MEAN over those runs of analyze.metrics() on the
+  configuration's window [scenario] window_start .. duration; the budget is checked on the mean
+  tau_peak and the mean dtau_rms, stability on every run. The family is the nominal plant alone
+  unless --family names a campaign spec (tools/campaign.py: its plants, [truth] departures the
+  controller does not know). The runs go to Dask: a LocalCluster of --workers processes, or the
+  cluster of --scheduler (its workers must see the closedloop binary at the same path).
 
-Search (reproducible: numpy default_rng(--rng-seed), no wall-clock decisions)
-  Per law: candidate 0 is the configuration's own set; then a Latin-hypercube sample over the
-  ranges below (log-uniform where marked log), 40 % of the law's budget; then a coordinate
-  refinement from the best point in normalised coordinates (u in [0, 1] per parameter, log
-  parameters in log space): each parameter in turn is moved by +-step (both trials in parallel),
-  a move is kept if it improves the ranking; after a pass without improvement the step halves
-  (0.15 -> 0.0094), until the law's budget is spent. Ranking: feasible by mean E_XY, then
-  over-budget candidates by their relative excess, then unstable/refused ones. Per-joint gains are
-  searched equal for both joints (key=a,a). Values are rounded to 4 significant digits before they
-  are run, so what is written is exactly what was evaluated. The budget of candidate evaluations
-  (--budget-evals, total over the laws) is split in proportion to (number of parameters + 2).
-  The search is global only as far as the sample goes: with 124 ANFSMC candidates, widening C2 to
-  [0.1, 40], Gamma3 to [1.1, 4] and L to [0.1, 30] led the refinement into a worse basin (mean
-  E_XY 0.00124 m against 0.00105 m with the ranges below), so the ranges are part of the record.
+Search (Optuna; reproducible: a seeded sampler, batches asked and told in a fixed order)
+  Per law an Optuna study (TPE, multivariate, seeded from --rng-seed) over the ranges below
+  (log-uniform where marked log), its first trial the configuration's own set, then batches of as
+  many trials as there are workers, asked together, evaluated in parallel, told in order, until
+  the law's budget is spent. A trial's value is its ranking: mean E_XY when feasible, else 1 + the
+  relative excess over budget, 10 when unstable or failed, 100 when the library refuses the set.
+  Per-joint gains are searched equal for both joints (key=a,a). Values are rounded to 4
+  significant digits before they are run, so what is written is exactly what was evaluated. The
+  budget of candidate evaluations (--budget-evals, total over the laws) is split in proportion to
+  (number of parameters + 2). With --storage (an Optuna storage URL, sqlite:///tune.db) the
+  studies persist: a rerun with the same --study resumes them (the trials told count toward the
+  budget), and several machines can share them.
 
 Output
   The tuned values are written into the existing keys of the configuration file in place (comments
@@ -52,7 +55,6 @@ Output
   --record (default: tuning.json beside the configuration), which tools/report.py includes.
 """
 import argparse
-import concurrent.futures as cf
 import configparser
 import datetime
 import json
@@ -60,6 +62,7 @@ import math
 import os
 import pathlib
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -69,9 +72,9 @@ import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
-from analyze import metrics, series_csv  # noqa: E402
+from ini_set import ini_set  # noqa: E402
 
-LAWS = ["ANFSMC", "NFTSMC", "IFTSMC", "NFSMC"]
+LAWS = ["ANFSMC", "NFTSMC", "IFTSMC", "NFSMC", "CTPD"]
 PAPER_KEYS = ["E_theta1", "E_theta2", "E_X", "E_Y", "E_XY", "w_A"]
 MEAN_KEYS = PAPER_KEYS + ["tau_rms", "tau_peak", "dtau_rms", "e_late"]
 
@@ -109,9 +112,12 @@ SPACE = {
         ("nfsmc.Gamma8", "lin", 1.01, 3.0, False),    # > 1
         ("nfsmc.Gamma9", "lin", 0.1, 0.95, False),    # (0, 1)
     ],
+    "CTPD": [
+        ("ctpd.Kp", "log", 25.0, 1e4, True),
+        ("ctpd.Kd", "log", 2.0, 400.0, True),
+    ],
 }
-RANDOM_FRACTION = 0.4
-STEP0, STEP_MIN = 0.15, 0.01
+VALUE_UNSTABLE, VALUE_INVALID = 10.0, 100.0
 
 
 # ----------------------------------------------------------------------------------------------
@@ -195,27 +201,42 @@ def q4(x: float) -> float:
     return float(f"{x:.4g}")
 
 
-def from_u(spec, u: float):
-    name, kind, lo, hi, per_joint = spec
-    u = min(max(u, 0.0), 1.0)
-    if kind == "choice":
-        v = lo[min(int(u * len(lo)), len(lo) - 1)]
-    elif kind == "log":
-        v = q4(lo * (hi / lo) ** u)
-    else:
-        v = q4(lo + (hi - lo) * u)
-    return [v, v] if per_joint else v
+def distributions(law: str) -> dict:
+    """The law's search space as Optuna distributions, by library name."""
+    import optuna
+
+    d = {}
+    for name, kind, lo, hi, _ in SPACE[law]:
+        if kind == "choice":
+            d[name] = optuna.distributions.CategoricalDistribution(lo)
+        else:
+            d[name] = optuna.distributions.FloatDistribution(lo, hi, log=kind == "log")
+    return d
 
 
-def to_u(spec, v) -> float:
-    name, kind, lo, hi, per_joint = spec
-    x = float(np.mean(v)) if isinstance(v, (list, tuple)) else float(v)
-    if kind == "choice":
-        i = int(np.argmin([abs(c - x) for c in lo]))
-        return (i + 0.5) / len(lo)
-    if kind == "log":
-        return min(max(math.log(max(x, 1e-300) / lo) / math.log(hi / lo), 0.0), 1.0)
-    return min(max((x - lo) / (hi - lo), 0.0), 1.0)
+def candidate(law: str, params: dict) -> dict:
+    """A trial's values as they are run: rounded, per-joint gains as pairs."""
+    c = {}
+    for name, kind, lo, hi, per_joint in SPACE[law]:
+        v = params[name] if kind == "choice" else q4(params[name])
+        c[name] = [v, v] if per_joint else v
+    return c
+
+
+def in_space(law: str, cand: dict) -> bool:
+    """Whether a candidate (the configuration's own set) lies in the law's ranges, per-joint pairs equal."""
+    for name, kind, lo, hi, per_joint in SPACE[law]:
+        v = cand[name]
+        if isinstance(v, (list, tuple)) and len(set(v)) != 1:
+            return False
+        x = float(v[0]) if isinstance(v, (list, tuple)) else float(v)
+        if (kind == "choice" and x not in lo) or (kind != "choice" and not lo <= x <= hi):
+            return False
+    return True
+
+
+def trial_params(law: str, cand: dict) -> dict:
+    return {name: (cand[name][0] if isinstance(cand[name], (list, tuple)) else cand[name]) for name, *_ in SPACE[law]}
 
 
 def set_args(params: dict) -> list:
@@ -243,9 +264,17 @@ def space_doc(law: str) -> list:
 
 
 def run_one(job: dict) -> dict:
-    fd, csv = tempfile.mkstemp(suffix=".csv", dir=job["tmpdir"])
-    os.close(fd)
-    cmd = [job["closedloop"], "--config", job["config"], "--model", job["model"], "--law", job["law"],
+    """One closedloop run on a Dask worker: the plant's configuration is in the job (a worker
+    elsewhere has no file of ours but the binary), the metrics come back."""
+    if job["tools"] not in sys.path:
+        sys.path.insert(0, job["tools"])  # here, not at import: a remote scheduler unpickles this
+    from analyze import metrics, series_csv
+
+    work = tempfile.mkdtemp(prefix="ufm-tune-", dir="/dev/shm" if os.path.isdir("/dev/shm") else None)
+    cfg, csv = os.path.join(work, "config.ini"), os.path.join(work, "run.csv")
+    with open(cfg, "w") as f:
+        f.write(job["config_text"])
+    cmd = [job["closedloop"], "--config", cfg, "--model", job["model"], "--law", job["law"],
            "--seed", str(job["seed"]), *job["sets"], "--out", csv]
     try:
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=job["timeout"])
@@ -270,10 +299,7 @@ def run_one(job: dict) -> dict:
     except subprocess.TimeoutExpired:
         return {"status": "failed", "msg": "timeout"}
     finally:
-        try:
-            os.unlink(csv)
-        except OSError:
-            pass
+        shutil.rmtree(work, ignore_errors=True)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -281,12 +307,20 @@ def run_one(job: dict) -> dict:
 
 
 class Tuner:
-    def __init__(self, a, cfg):
+    """Evaluates candidates over the training family x seeds on a Dask cluster."""
+
+    def __init__(self, a, cfg, family: list):
+        from cluster import Cluster
+
         self.a = a
-        self.pool = cf.ProcessPoolExecutor(max_workers=a.workers)
-        self.tmp = tempfile.TemporaryDirectory(prefix="ufm-tune-", dir="/dev/shm" if os.path.isdir("/dev/shm") else None)
+        self.cluster = Cluster(a.scheduler, a.workers)
+        self.client = self.cluster.client
+        self.workers = self.cluster.n_workers()
+        base = pathlib.Path(a.config).read_text()
+        # (label, configuration text) per plant of the family: [truth] departures on the file
+        self.plants = [(label, ini_set(base, {("truth", k): v for k, v in truth.items()})) for label, truth in family]
         self.base = {
-            "closedloop": a.closedloop, "config": a.config, "model": a.model, "tmpdir": self.tmp.name,
+            "closedloop": a.closedloop, "model": a.model, "tools": str(ROOT / "tools"),
             "window_start": float(cfg["scenario"]["window_start"]), "duration": float(cfg["scenario"]["duration"]),
             "settle": a.settle, "e_max": a.e_max, "timeout": a.run_timeout,
         }
@@ -294,40 +328,42 @@ class Tuner:
         self.runs = 0
 
     def close(self):
-        self.pool.shutdown()
-        self.tmp.cleanup()
+        self.cluster.close()
 
     def evaluate(self, law: str, cands: list, fixed: dict) -> list:
-        """Mean metrics over the seeds for each candidate (a dict name -> value); parallel."""
+        """Mean metrics over the family and the seeds for each candidate (a dict name -> value)."""
         keys, todo = [], {}
         for c in cands:
             k = (law, json.dumps({**fixed, **c}, sort_keys=True))
             keys.append(k)
             if k not in self.cache and k not in todo:
                 todo[k] = {**fixed, **c}
-        futs = {}
+        jobs, where = [], []
         for k, params in todo.items():
-            for seed in self.a.seeds:
-                job = dict(self.base, law=law, seed=seed, sets=set_args(params))
-                futs[self.pool.submit(run_one, job)] = (k, seed)
+            for label, text in self.plants:
+                for seed in self.a.seeds:
+                    jobs.append(dict(self.base, law=law, seed=seed, sets=set_args(params), config_text=text))
+                    where.append((k, f"{label}/s{seed}"))
+        results = self.client.gather(self.client.map(run_one, jobs, pure=False)) if jobs else []
+        self.runs += len(results)
         per = {k: {} for k in todo}
-        for f in cf.as_completed(futs):
-            k, seed = futs[f]
-            per[k][seed] = f.result()
-            self.runs += 1
+        for (k, run), r in zip(where, results):
+            per[k][run] = r
         for k, res in per.items():
-            self.cache[k] = aggregate([res[s] for s in self.a.seeds], self.a.seeds)
+            self.cache[k] = aggregate(res)
         return [self.cache[k] for k in keys]
 
 
-def aggregate(results: list, seeds: list) -> dict:
+def aggregate(per_run: dict) -> dict:
+    """The candidate's verdict over its runs (plant/seed -> result): the worst status, else the means."""
+    results = list(per_run.values())
     bad = [r for r in results if r["status"] != "ok"]
     if bad:
         order = {"invalid": 0, "failed": 1, "unstable": 2}
         worst = min(bad, key=lambda r: order[r["status"]])
         return {"status": worst["status"], "msg": worst.get("msg", "")}
     mean = {k: float(np.mean([r["metrics"][k] for r in results])) for k in MEAN_KEYS}
-    per_seed = {str(s): {k: r["metrics"][k] for k in ("E_XY", "tau_peak", "dtau_rms")} for s, r in zip(seeds, results)}
+    per_seed = {run: {k: r["metrics"][k] for k in ("E_XY", "tau_peak", "dtau_rms")} for run, r in per_run.items()}
     return {"status": "ok", "mean": mean, "per_seed": per_seed}
 
 
@@ -343,74 +379,58 @@ def classify(res: dict, budget) -> tuple:
     return (0, m["E_XY"]), "feasible"
 
 
-def tune_law(t: Tuner, law: str, n_evals: int, fixed: dict, start: dict, budget, rng, log) -> dict:
-    space = SPACE[law]
+def value_of(key: tuple) -> float:
+    """The ranking as the study's value: feasible below 1, over budget from 1, then the rest."""
+    cls, x = key
+    return x if cls == 0 else 1.0 + x if cls == 1 else VALUE_UNSTABLE if cls == 2 else VALUE_INVALID
+
+
+def tune_law(t: Tuner, law: str, n_evals: int, fixed: dict, start: dict, budget, study, log) -> dict:
+    import optuna
+
     counts = {"feasible": 0, "over_budget": 0, "unstable": 0, "failed": 0, "invalid": 0}
     evaluated = []
+    dists = distributions(law)
 
-    def run(cands, phase):
-        out = []
-        for c, res in zip(cands, t.evaluate(law, cands, fixed)):
-            key, status = classify(res, budget)
-            counts[status] += 1
-            rec = {"params": c, "status": status, "key": key, "res": res, "phase": phase}
-            evaluated.append(rec)
-            out.append(rec)
-            if res["status"] == "ok":
-                m = res["mean"]
-                log(f"  {law} {phase:7s} #{len(evaluated):3d} {status:11s} E_XY {m['E_XY']:.5f} "
-                    f"dtau {m['dtau_rms']:6.2f} peak {m['tau_peak']:6.0f} " +
-                    " ".join(f"{n.split('.')[1]}={v[0] if isinstance(v, list) else v:.4g}" for n, v in c.items()))
-            else:
-                log(f"  {law} {phase:7s} #{len(evaluated):3d} {status:11s} {res.get('msg', '')[:100]}")
-        return out
+    def record(c, res, phase):
+        key, status = classify(res, budget)
+        counts[status] += 1
+        rec = {"params": c, "status": status, "key": key, "res": res, "phase": phase}
+        evaluated.append(rec)
+        if res["status"] == "ok":
+            m = res["mean"]
+            log(f"  {law} {phase:7s} #{len(evaluated):3d} {status:11s} E_XY {m['E_XY']:.5f} "
+                f"dtau {m['dtau_rms']:6.2f} peak {m['tau_peak']:6.0f} " +
+                " ".join(f"{n.split('.')[1]}={v[0] if isinstance(v, list) else v:.4g}" for n, v in c.items()))
+        else:
+            log(f"  {law} {phase:7s} #{len(evaluated):3d} {status:11s} {res.get('msg', '')[:100]}")
+        return rec
 
-    # Phase 0: the configuration's own set (no --set for the searched keys beyond their values).
-    best = run([start], "start")[0]
-    start_rec = best
-    # Phase 1: Latin hypercube over the ranges.
-    n_rand = max(0, int(round(RANDOM_FRACTION * n_evals)) - 1)
-    if n_rand:
-        d = len(space)
-        lhs = (np.stack([rng.permutation(n_rand) for _ in range(d)], axis=1) + rng.random((n_rand, d))) / n_rand
-        cands = [{sp[0]: from_u(sp, u[i]) for i, sp in enumerate(space)} for u in lhs]
-        for rec in run(cands, "random"):
-            if rec["key"] < best["key"]:
-                best = rec
-    # Phase 2: coordinate refinement.
-    left = n_evals - len(evaluated)
-    step = STEP0
-    while left >= 1 and step >= STEP_MIN:
-        improved = False
-        for sp in space:
-            if left < 1:
-                break
-            u0 = {s[0]: to_u(s, best["params"][s[0]]) for s in space}
-            trials = []
-            if sp[1] == "choice":
-                n = len(sp[2])
-                i0 = min(int(u0[sp[0]] * n), n - 1)
-                moves = [(i + 0.5) / n for i in (i0 - 1, i0 + 1) if 0 <= i < n]
-            else:
-                moves = [min(1.0, u0[sp[0]] + step), max(0.0, u0[sp[0]] - step)]
-            for u in moves:
-                c = dict(best["params"])
-                c[sp[0]] = from_u(sp, u)
-                if c[sp[0]] != best["params"][sp[0]] and c not in trials:
-                    trials.append(c)
-            trials = trials[:left]
-            if not trials:
-                continue
-            recs = run(trials, f"s{step:.3g}")
-            left -= len(recs)
-            r = min(recs, key=lambda x: x["key"])
-            if r["key"] < best["key"]:
-                best, improved = r, True
-        if not improved:
-            step /= 2
+    # The configuration's own set first; the study learns it when it lies in the ranges.
+    start_rec = record(start, t.evaluate(law, [start], fixed)[0], "start")
+    done = [tr for tr in study.trials if tr.state == optuna.trial.TrialState.COMPLETE]
+    if not done and in_space(law, start):
+        study.add_trial(optuna.trial.create_trial(params=trial_params(law, start), distributions=dists,
+                                                  value=value_of(start_rec["key"]),
+                                                  user_attrs={"phase": "start"}))
+    resumed = len(done)
+    left = n_evals - 1 - resumed
+    while left > 0:
+        trials = [study.ask(dists) for _ in range(min(t.workers, left))]
+        cands = [candidate(law, tr.params) for tr in trials]
+        for tr, c, res in zip(trials, cands, t.evaluate(law, cands, fixed)):
+            rec = record(c, res, "optuna")
+            study.tell(tr, value_of(rec["key"]))
+        left -= len(trials)
+    pool = evaluated + [{"params": candidate(law, tr.params), "key": (0, tr.value), "status": "feasible",
+                         "res": None, "phase": "resumed"}
+                        for tr in done if tr.value is not None and tr.value < 1.0]
+    best = min(pool, key=lambda r: r["key"])
+    if best["res"] is None:  # the best is a trial of an earlier session: its metrics again
+        best = record(best["params"], t.evaluate(law, [best["params"]], fixed)[0], "best")
     feasible = sorted([r for r in evaluated if r["status"] == "feasible"], key=lambda r: r["key"])
     return {"best": best, "start": start_rec, "counts": counts, "n_candidates": len(evaluated),
-            "top": feasible[:5], "final_step": step}
+            "top": feasible[:5], "resumed_trials": resumed}
 
 
 def main(argv=None) -> int:
@@ -420,7 +440,11 @@ def main(argv=None) -> int:
     ap.add_argument("--closedloop", default=str(ROOT / "build" / "tools" / "closedloop"))
     ap.add_argument("--model", default=None, help="bullet or amm (default: the configuration's [plant] model)")
     ap.add_argument("--seeds", default=None, help="sensor-noise seeds; the score is the mean over them (default 1,2,3)")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2, help="LocalCluster processes (without --scheduler)")
+    ap.add_argument("--scheduler", help="a Dask scheduler's address (default: a LocalCluster here)")
+    ap.add_argument("--family", help="a campaign spec (tools/campaign.py): score over its plants (default: nominal)")
+    ap.add_argument("--storage", help="an Optuna storage URL (sqlite:///tune.db): the studies persist and resume")
+    ap.add_argument("--study", default="ufm-tune", help="the studies' name prefix in --storage (one per law)")
     ap.add_argument("--budget-evals", type=int, default=None,
                     help="candidate evaluations over all laws (each runs every seed); default 360 (--quick: 24)")
     ap.add_argument("--quick", action="store_true", help="a short run: 24 candidate evaluations, seed 1 only")
@@ -450,12 +474,27 @@ def main(argv=None) -> int:
     cfg = read_config(a.config)
     a.model = a.model or cfg["plant"]["model"]
     log = lambda s: print(s, file=sys.stderr, flush=True)  # noqa: E731
+    family = [("nominal", {})]
+    if a.family:
+        import campaign
+        try:
+            spec = json.loads(pathlib.Path(a.family).read_text())
+            drawn = campaign.plants(spec, campaign.nominal_values(pathlib.Path(a.config).read_text()))
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise SystemExit(f"tune: --family {a.family}: {e}")
+        family = [(f"p{i:04d}", p) for i, p in enumerate(drawn)]
+        if not family:
+            raise SystemExit(f"tune: --family {a.family} has no plants")
+    import optuna
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
 
     weights = {l: len(SPACE[l]) + 2 for l in laws}
     alloc = {l: max(2, int(round(a.budget_evals * w / sum(weights.values())))) for l, w in weights.items()}
-    rng = np.random.default_rng(a.rng_seed)
     t0 = time.monotonic()
-    tuner = Tuner(a, cfg)
+    try:
+        tuner = Tuner(a, cfg, family)
+    except (OSError, TimeoutError) as e:
+        raise SystemExit(f"tune: no Dask scheduler at {a.scheduler}: {e}")
     results, budget, anfsmc_cap = {}, None, None
     shared = {}  # ANFSMC's tuned [anfsmc], [sta], [obs]: the comparison laws' fixed part
     try:
@@ -483,7 +522,10 @@ def main(argv=None) -> int:
                 b = budget
             log(f"tune: {law}: {alloc[law]} candidates x {len(a.seeds)} seeds"
                 + (f", budget tau_peak <= {b['tau_peak']:.1f}, dtau_rms <= {b['dtau_rms']:.2f}" if b else ""))
-            r = tune_law(tuner, law, alloc[law], fixed, start, b, rng, log)
+            study = optuna.create_study(
+                study_name=f"{a.study}-{law}", storage=a.storage, direction="minimize", load_if_exists=True,
+                sampler=optuna.samplers.TPESampler(seed=a.rng_seed + LAWS.index(law), multivariate=True))
+            r = tune_law(tuner, law, alloc[law], fixed, start, b, study, log)
             results[law] = r
             if r["best"]["status"] not in ("feasible",):
                 log(f"tune: {law}: NO feasible candidate (best is {r['best']['status']})")
@@ -519,7 +561,7 @@ def main(argv=None) -> int:
         return {"space": space_doc(law), "candidates": r["n_candidates"], "runs": r["n_candidates"] * len(a.seeds),
                 "counts": r["counts"], "infeasible": sum(v for k, v in r["counts"].items() if k != "feasible"),
                 "start": rec(r["start"]), "best": rec(r["best"]), "top5": [rec(x) for x in r["top"]],
-                "final_step": r["final_step"],
+                "resumed_trials": r["resumed_trials"],
                 "fixed_from_ANFSMC": sorted(shared) if law != "ANFSMC" else []}
 
     doc = {
@@ -530,8 +572,9 @@ def main(argv=None) -> int:
         "model": a.model,
         "window": [tuner.base["window_start"], tuner.base["duration"]],
         "seeds": a.seeds,
-        "score": "mean over the seeds of E_XY (analyze.metrics on the window); budget on the mean "
-                 "tau_peak and mean dtau_rms; stability on every seed",
+        "family": {"spec": a.family, "plants": len(family)} if a.family else {"spec": None, "plants": 1},
+        "score": "mean over the family's plants and the seeds of E_XY (analyze.metrics on the window); budget "
+                 "on the mean tau_peak and mean dtau_rms; stability on every run",
         "stability": {"settle_s": a.settle, "e_max_rad": a.e_max,
                       "also": "closedloop exit 0, finite, reaches the configured duration"},
         "effort_margin": a.margin,
@@ -539,12 +582,13 @@ def main(argv=None) -> int:
         "anfsmc_effort": a.anfsmc_effort,
         "anfsmc_cap": {k: (v if math.isfinite(v) else None) for k, v in anfsmc_cap.items()} if anfsmc_cap else None,
         "method": {
-            "rng": f"numpy default_rng({a.rng_seed})",
+            "rng": f"optuna TPESampler(seed={a.rng_seed} + the law's index, multivariate)",
             "phases": [
-                "candidate 0: the configuration's set",
-                f"Latin hypercube over the ranges ({int(100 * RANDOM_FRACTION)} % of the law's candidates)",
-                f"coordinate refinement in normalised coordinates, step {STEP0} halving to {STEP_MIN}",
+                "candidate 0: the configuration's set (told to the study when inside the ranges)",
+                f"Optuna {optuna.__version__} TPE in batches of {tuner.workers} trials, asked together and told in order",
             ],
+            "value": "mean E_XY if feasible, 1 + relative excess if over budget, 10 unstable or failed, 100 refused",
+            "storage": a.storage, "study": a.study,
             "per_joint": "per-joint gains searched equal for both joints",
             "rounding": "values rounded to 4 significant digits before they are run",
             "ranking": "feasible by mean E_XY < over budget by relative excess < unstable/failed < refused",
@@ -555,7 +599,7 @@ def main(argv=None) -> int:
         "candidates": sum(r["n_candidates"] for r in results.values()),
         "runs": tuner.runs,
         "wall_s": round(wall, 1),
-        "workers": a.workers,
+        "workers": tuner.workers,
         "laws": {law: law_doc(law, r) for law, r in results.items()},
         "edits": {f"{s}.{k}": v for (s, k), v in edits.items()},
     }

@@ -1,7 +1,8 @@
 """tools/tune.py in a quick mode: a handful of candidates on the AMM plant with one seed, into a
 temporary copy of the configuration. Checks that the line editor keeps comments and layout, that
 the tuned copy differs from the original only in the values of searched keys and still loads
-(closedloop runs with it), and that the search record is well formed.
+(closedloop runs with it), and that the search record is well formed; then ANFSMC over a
+training family with its study in SQLite, run twice: the second run resumes the first.
 
     check_tune.py CLOSEDLOOP_BIN CONFIG OUT_DIR
 """
@@ -84,7 +85,7 @@ def main() -> int:
             l.split(";")[0].strip() for l in b) for k, v in doc["edits"].items())))
         for k in ("method", "seeds", "budget", "candidates", "runs", "laws", "wall_s", "window"):
             checks.append((f"record has {k}", k in doc))
-        checks.append(("record: four laws", sorted(doc["laws"]) == sorted(tune.LAWS)))
+        checks.append(("record: every law", sorted(doc["laws"]) == sorted(tune.LAWS)))
         for law, d in doc["laws"].items():
             ok = ("best" in d and "params" in d["best"] and "counts" in d and "space" in d
                   and d["candidates"] == sum(d["counts"].values()))
@@ -96,7 +97,38 @@ def main() -> int:
             rr = subprocess.run([exe, "--config", str(cfg), "--model", "amm", "--law", law, "--duration", "0.05",
                                  "--out", str(out / f"{law}.csv")], capture_output=True, text=True)
             checks.append((f"tuned copy loads and runs {law} {rr.stderr.strip()[-200:]}", rr.returncode == 0))
+    check_family_and_resume(exe, config, out, checks)
     return report(checks)
+
+
+def check_family_and_resume(exe, config, out, checks):
+    """ANFSMC scored over config/campaigns/smoke.json's three plants, its study in SQLite: a second
+    run with the same storage resumes it (its earlier trials count) and ends with the same best."""
+    cfg = out / "family.ini"
+    shutil.copy(config, cfg)
+    storage = f"sqlite:///{out / 'studies.db'}"
+    docs = []
+    for i in (1, 2):
+        record = out / f"family{i}.json"
+        r = subprocess.run([sys.executable, str(ROOT / "tools" / "tune.py"), "--config", str(cfg), "--closedloop", exe,
+                            "--model", "amm", "--laws", "ANFSMC", "--budget-evals", str(3 * i), "--seeds", "1",
+                            "--family", str(ROOT / "config" / "campaigns" / "smoke.json"), "--storage", storage,
+                            "--anfsmc-effort", "none", "--dry-run", "--record", str(record)],
+                           capture_output=True, text=True, timeout=300)
+        checks.append((f"family run {i} exits 0 {r.stderr.strip()[-300:]}", r.returncode == 0))
+        if r.returncode != 0:
+            return
+        text = r.stdout
+        docs.append(json.loads(text[text.index("\n{") + 1:text.rindex("}") + 1]))
+    d1, d2 = docs
+    print(f"family: {d1['family']}; run 1 {d1['laws']['ANFSMC']['candidates']} candidates, run 2 "
+          f"{d2['laws']['ANFSMC']['candidates']} after {d2['laws']['ANFSMC']['resumed_trials']} resumed trials")
+    checks.append(("scored over the family's 3 plants, 3 runs per candidate",
+                   d1["family"]["plants"] == 3 and d1["runs"] == 3 * d1["candidates"]))
+    checks.append(("the best's metrics cover every plant", len(d1["laws"]["ANFSMC"]["best"]["per_seed"]) == 3))
+    checks.append(("run 2 resumes run 1's study: 3 trials told before", d2["laws"]["ANFSMC"]["resumed_trials"] == 3))
+    checks.append(("and spends only the rest of its budget (6 - 3 - the start again)",
+                   d2["laws"]["ANFSMC"]["candidates"] == 1 + 2))
 
 
 if __name__ == "__main__":
