@@ -11,8 +11,8 @@ ufm_command_test(NAME tools_mode_shapes
           ${PROJECT_SOURCE_DIR}/config/ufm.ini
   LABELS unit plant)
 # tools/campaign on Dask: a LocalCluster and a scheduler with two workers as separate processes
-# give the same results; a campaign resumes; bad specs are refused. Its workers take both CPUs.
+# give the same results; a campaign resumes; bad specs are refused. Deterministic (virtual time),
+# so it shares the CPUs like any test rather than waiting for both.
 ufm_command_test(NAME tools_campaign
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_campaign.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign
   LABELS integration TIMEOUT 600)
-ufm_test_alone(tools_campaign)
