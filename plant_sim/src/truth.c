@@ -66,16 +66,15 @@ ufm_cfg_status_t ufm_truth_load(const char *path, const ufm_arm_params_t *nomina
     ufm_cfg_status_t st = ufm_cfg_load_optional(path, keys, n, present, err, err_len);
     if (st != UFM_CFG_OK)
         return st;
-    /* The nominal value of an [arm]/[water] key: the same offset in *nominal as in *arm. */
+    /* Every key [truth] takes is a double (enabled and n_units are not among them). The nominal
+     * value of an [arm]/[water] key: the same offset in *nominal as in *arm. */
     for (size_t i = 0; i < n; ++i) {
         if (!present[i])
             continue;
-        const double v = keys[i].type == UFM_CFG_DOUBLE ? *(const double *)keys[i].dst
-                                                        : (double)*(const int *)keys[i].dst;
+        const double v = *(const double *)keys[i].dst;
         if (i < n_arm) {
             const size_t off = (size_t)((const char *)keys[i].dst - (const char *)arm);
-            const void *nom = (const char *)nominal + off;
-            const double v0 = keys[i].type == UFM_CFG_DOUBLE ? *(const double *)nom : (double)*(const int *)nom;
+            const double v0 = *(const double *)((const char *)nominal + off);
             if (v != v0)
                 note(t, keys[i].key, v, &v0);
         } else if (v != 0.0) {
