@@ -92,6 +92,8 @@ SPACE = {
         ("sta.k1", "log", 2.0, 100.0, False),
         ("sta.alpha_a", "log", 0.002, 0.08, False),
         ("obs.L", "log", 0.2, 30.0, False),
+        ("obs.k_acq", "log", 1.0, 50.0, False),       # acquisition gain, falling to L over t_acq
+        ("obs.t_acq", "lin", 0.1, 1.5, False),
     ],
     "NFTSMC": [
         ("nftsmc.C5", "log", 0.1, 30.0, True),

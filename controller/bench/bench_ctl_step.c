@@ -51,7 +51,8 @@ static void bench_params(ufm_ctl_params_t *p, int law)
     p->nfsmc = (ufm_ctl_nfsmc_params_t){{10, 10}, {30, 30}, 1.5, 0.5, 1};
     p->sta = (ufm_ctl_sta_params_t){20.0, 2.0, 0.02, 1.0, 4.0, 200.0, 30.0, 1.0, 1.0, 0.2,
                                     500.0, UFM_CTL_K2_PROOF};
-    p->obs = (ufm_ctl_obs_params_t){10.0, 100.0, 1e4, 1};
+    p->obs = (ufm_ctl_obs_params_t){.L = 10.0, .k_acq = 1.0, .t_acq = 0.0, .x2_max = 100.0, .x3_max = 1e4,
+                                    .e_from_x1_hat = 1};
     p->fast = (ufm_ctl_fast_params_t){.enabled = 1, .laws = (1 << UFM_CTL_N_LAWS) - 1, .form = UFM_FAST_DAMPING, .n_modes = 2, .Kd = {0.2, 0.2},
                                       .Kp = {0.0, 0.0}, .obs_pole = 0.7, .C3 = {1, 1}, .C4 = {0.05, 0.05}, .L = 1.0,
                                       .zeta2_max = 1e6, .zeta3_max = 1e6, .tau_max = 200.0};

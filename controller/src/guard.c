@@ -52,7 +52,7 @@ ufm_ctl_status_t ufm_step_inputs(const ufm_ctl_params_t *p, const ufm_ctl_state_
         w->ref = *in->ref;
     else
         ufm_reference(&p->ref, in->t, &w->ref);
-    ufm_hosm_gains(p->obs.L, &w->g);
+    ufm_hosm_gains(ufm_obs_L(&p->obs, x->primed ? in->t - x->t_primed : 0.0), &w->g); /* eq. (46) */
     w->lim = (ufm_hosm_limits_t){p->obs.x2_max, p->obs.x3_max};
     const double zero2[2] = {0.0, 0.0};
     ufm_model_accel(w->Minv, w->st, zero2, w->u_none);

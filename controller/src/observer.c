@@ -29,6 +29,14 @@ const double *ufm_u_of_age(const ufm_ctl_state_t *x, int age, const double u_non
     return k >= 0 ? x->u_hist[k] : u_none;
 }
 
+/* eq. (46)'s L, from k_acq L at priming down to L over t_acq (acquisition) */
+double ufm_obs_L(const ufm_ctl_obs_params_t *o, double age)
+{
+    if (!(o->t_acq > 0.0) || age >= o->t_acq)
+        return o->L;
+    return o->L * (1.0 + (o->k_acq - 1.0) * (1.0 - (age > 0.0 ? age : 0.0) / o->t_acq));
+}
+
 /* Both joints, one period: corrected by the samples f (the Livne-Levant step) or, f NULL, the
  * model alone. */
 void ufm_obs_period(const ufm_hosm_gains_t *g, const ufm_hosm_limits_t *lim, ufm_hosm_t z[2], double dt,
@@ -57,6 +65,7 @@ void ufm_step_correct(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, const ufm_c
 {
     w->gap = 0;
     if (!n->primed) {
+        n->t_primed = in->t;
         for (int i = 0; i < 2; ++i) {
             n->obs[i].z0 = in->theta[i];
             n->obs[i].z1 = 0.0;

@@ -67,6 +67,8 @@ static const key_t_ k_keys[] = {
     {"sta.w_max", P(sta.w_max), K_D1},
     {"sta.K2_form", P(sta.K2_form), K_INT},
     {"obs.L", P(obs.L), K_D1},
+    {"obs.k_acq", P(obs.k_acq), K_D1},
+    {"obs.t_acq", P(obs.t_acq), K_D1},
     {"obs.x2_max", P(obs.x2_max), K_D1},
     {"obs.x3_max", P(obs.x3_max), K_D1},
     {"obs.e_from_x1_hat", P(obs.e_from_x1_hat), K_INT},
@@ -225,6 +227,15 @@ static int chk_nonneg2(sink_t *k, const char *name, const double v[2])
     return 0;
 }
 
+static int chk_nonneg(sink_t *k, const char *name, double v)
+{
+    if (isnan(v))
+        return fail(k, "controller parameter %s is not set", name);
+    if (!isfinite(v) || !(v >= 0.0))
+        return fail(k, "controller parameter %s = %g must be finite and >= 0", name, v);
+    return 0;
+}
+
 static int chk_int(sink_t *k, const char *name, int v, int lo, int hi)
 {
     if (v == -1 && lo > -1)
@@ -330,7 +341,7 @@ static int check_sta(sink_t *k, const ufm_ctl_sta_params_t *s)
     CHK(chk_open(k, "sta.beta_a", s->beta_a, 0.0, inf));
     CHK(chk_open(k, "sta.kappa", s->kappa, 0.0, inf));
     CHK(chk_open(k, "sta.mu", s->mu, 0.0, inf));
-    CHK(chk_open(k, "sta.delta", s->delta, -1e-300, inf)); /* delta >= 0 */
+    CHK(chk_nonneg(k, "sta.delta", s->delta));
     CHK(chk_int(k, "sta.K2_form", s->K2_form, 0, 1));
     CHK(chk_open(k, "sta.w_max", s->w_max, 0.0, inf));
     CHK(chk_open(k, "sta.K_m", s->K_m, 0.0, inf));
@@ -352,6 +363,11 @@ static int check_observers(sink_t *k, const ufm_ctl_params_t *p)
 {
     const double inf = INFINITY;
     CHK(chk_open(k, "obs.L", p->obs.L, 0.0, inf));
+    if (isnan(p->obs.k_acq))
+        return fail(k, "controller parameter obs.k_acq is not set"), 1;
+    if (!(p->obs.k_acq >= 1.0) || !isfinite(p->obs.k_acq))
+        return fail(k, "controller parameter obs.k_acq = %g must be finite and >= 1", p->obs.k_acq), 1;
+    CHK(chk_nonneg(k, "obs.t_acq", p->obs.t_acq));
     CHK(chk_open(k, "obs.x2_max", p->obs.x2_max, 0.0, inf));
     CHK(chk_open(k, "obs.x3_max", p->obs.x3_max, 0.0, inf));
     CHK(chk_int(k, "obs.e_from_x1_hat", p->obs.e_from_x1_hat, 0, 1));

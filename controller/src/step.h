@@ -69,6 +69,7 @@ void ufm_step_saturate(const ufm_ctl_params_t *p, ufm_step_t *w, ufm_ctl_output_
 int ufm_step_finite(const ufm_step_t *w, const ufm_ctl_state_t *n);
 
 /* observer.c */
+double ufm_obs_L(const ufm_ctl_obs_params_t *o, double age);
 void ufm_model_accel(const double Minv[2][2], const ufm_slow_terms_t *st, const double tau[2], double u[2]);
 int ufm_hist_slot(const ufm_ctl_state_t *x, int age);
 const double *ufm_u_of_age(const ufm_ctl_state_t *x, int age, const double u_none[2]);

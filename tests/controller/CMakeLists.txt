@@ -7,6 +7,7 @@ target_link_libraries(ufm_ctl_test_fixture PUBLIC ufm_ctl)
 
 ufm_check_test(NAME test_ctl_laws SOURCES test_ctl_laws.c LIBS ufm_ctl_test_fixture
                LABELS controller TIMEOUT 300)
+target_include_directories(test_ctl_laws PRIVATE ${PROJECT_SOURCE_DIR}/controller/src) # ufm_obs_L
 ufm_check_test(NAME test_ctl_numeric SOURCES test_ctl_numeric.c LIBS ufm_ctl_test_fixture
                LABELS controller unit)
 ufm_check_test(NAME test_ctl_observer SOURCES test_ctl_observer.c LIBS ufm_ctl

@@ -45,7 +45,7 @@ void fx_params(ufm_ctl_params_t *p, int law)
                                     .K2_form = UFM_CTL_K2_PROOF};
     /* e from x1_hat: with e from the raw encoder, C1 h(0) 0.006 rad = 0.17 rad/s of noise in s
      * sits far above alpha_a and K1 climbs to ~115 with saturating chatter (measured). */
-    p->obs = (ufm_ctl_obs_params_t){.L = 10.0, .x2_max = 100.0, .x3_max = 1e4,
+    p->obs = (ufm_ctl_obs_params_t){.L = 10.0, .k_acq = 1.0, .t_acq = 0.0, .x2_max = 100.0, .x3_max = 1e4,
                                     .e_from_x1_hat = 1};
     p->fast = (ufm_ctl_fast_params_t){.enabled = 0, .laws = (1 << UFM_CTL_N_LAWS) - 1, .form = UFM_FAST_DAMPING, .n_modes = 1,
                                       .Kd = {0.2, 0.2}, .Kp = {0.0, 0.0}, .obs_pole = 0.7,

@@ -9,6 +9,7 @@
 #include <stdio.h>
 
 #include "fixture.h"
+#include "step.h" /* the private acquisition schedule, ufm_obs_L */
 #include "ufm_check.h"
 
 static const double TWO_PI = 6.283185307179586;
@@ -98,6 +99,72 @@ START_TEST(test_anfsmc_raw_encoder)
 }
 END_TEST
 
+/* The observer's acquisition gain (obs.k_acq, obs.t_acq): k_acq L at priming, linear to L at
+ * t_acq, L after, counted from the priming step's time (a restart acquires again). */
+START_TEST(test_acquisition_schedule)
+{
+    const ufm_ctl_obs_params_t o = {.L = 2.0, .k_acq = 11.0, .t_acq = 0.4, .x2_max = 1, .x3_max = 1};
+    ck_assert_double_eq_tol(ufm_obs_L(&o, 0.0), 22.0, 1e-12);
+    ck_assert_double_eq_tol(ufm_obs_L(&o, -1.0), 22.0, 1e-12);
+    ck_assert_double_eq_tol(ufm_obs_L(&o, 0.1), 2.0 * (1.0 + 10.0 * 0.75), 1e-12);
+    ck_assert_double_eq_tol(ufm_obs_L(&o, 0.3999), 2.0 * (1.0 + 10.0 * 0.00025), 1e-9);
+    ck_assert_double_eq(ufm_obs_L(&o, 0.4), 2.0);
+    ck_assert_double_eq(ufm_obs_L(&o, 7.0), 2.0);
+    const ufm_ctl_obs_params_t off = {.L = 2.0, .k_acq = 11.0, .t_acq = 0.0, .x2_max = 1, .x3_max = 1};
+    ck_assert_double_eq(ufm_obs_L(&off, 0.0), 2.0);
+    /* the schedule's clock starts at the priming step's time */
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    ufm_ctl_state_t x;
+    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+    const fx_arm_t a = fx_arm_nominal();
+    const double th[2] = {-2.0, 1.0}, dth[2] = {0.0, 0.0};
+    ufm_slow_terms_t st;
+    fx_slow_terms(&a, th, dth, &st);
+    ufm_ctl_input_t in = {.t = 2.5, .theta = {th[0], th[1]}, .slow = &st};
+    in.delay.applied_lag = -1;
+    ufm_ctl_output_t out;
+    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+    ck_assert_double_eq(x.t_primed, 2.5);
+}
+END_TEST
+
+/* On a plant heavier than the model (rods 1.25x, tip 1.5x) the reaching phase moves the lumped
+ * disturbance faster than L lets x3_hat follow; a higher gain while it lasts (15 L over 0.5 s)
+ * must cut the tracking error, most of which the transient makes, and leave the error after it
+ * as it was. Measured: rmse_xy 0.0167 m without, 0.0037 m with; max |e| after 1.5 s 0.0027-0.0035
+ * rad either way. */
+START_TEST(test_acquisition_heavy)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    /* the robust tuning's set before the acquisition was searched (docs/robustness.md) */
+    p.anfsmc.C1[0] = p.anfsmc.C1[1] = 12.89;
+    p.anfsmc.C2[0] = p.anfsmc.C2[1] = 13.86;
+    p.anfsmc.sigma = 0.3481;
+    p.anfsmc.Gamma3 = 1.92;
+    p.sta.K1_0 = 17.35;
+    p.sta.k1 = 13.4;
+    p.sta.alpha_a = 0.006587;
+    p.obs.L = 19.5;
+    fx_opts_t o = {.T = 3.0, .noise = 0.006, .seed = 12345, .dist_amp = 5.0, .mass_err = 0.25, .late_from = 1.5};
+    const fx_run_t off = fx_run(&p, &o);
+    p.obs.k_acq = 15.0;
+    p.obs.t_acq = 0.5;
+    const fx_run_t on = fx_run(&p, &o);
+    printf("acquisition, plant 1.25x heavier: rmse_xy %.5f m without, %.5f m with; max|e| after 1.5 s (%.5f, "
+           "%.5f), (%.5f, %.5f) rad; dtau_rms %.1f, %.1f N m\n",
+           off.rmse_xy, on.rmse_xy, off.max_late[0], off.max_late[1], on.max_late[0], on.max_late[1],
+           off.dtau_rms, on.dtau_rms);
+    fflush(stdout);
+    ck_assert_int_eq(off.status, 0);
+    ck_assert_int_eq(on.status, 0);
+    ck_assert_double_lt(on.rmse_xy, 0.4 * off.rmse_xy);
+    for (int i = 0; i < 2; ++i)
+        ck_assert_double_lt(on.max_late[i], 1.5 * fmax(off.max_late[0], off.max_late[1]));
+}
+END_TEST
+
 static Suite *suite(void)
 {
     Suite *s = suite_create("ctl_laws");
@@ -106,6 +173,8 @@ static Suite *suite(void)
     tcase_add_loop_test(tc, test_law_tracks, 0, UFM_CTL_N_LAWS);
     tcase_add_loop_test(tc, test_law_tracks_clean, 0, UFM_CTL_N_LAWS);
     tcase_add_test(tc, test_anfsmc_raw_encoder);
+    tcase_add_test(tc, test_acquisition_schedule);
+    tcase_add_test(tc, test_acquisition_heavy);
     suite_add_tcase(s, tc);
     return s;
 }

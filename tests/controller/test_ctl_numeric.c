@@ -146,6 +146,11 @@ START_TEST(test_validation)
     p = p0; p.dt = -1e-3; expect_reject(&p, "dt");
     p = p0; p.tau_max[0] = -1; expect_reject(&p, "tau_max");
     p = p0; p.obs.L = 0.0; expect_reject(&p, "obs.L");
+    p = p0; p.obs.k_acq = 0.9; expect_reject(&p, "obs.k_acq");   /* the acquisition gain is >= L */
+    p = p0; p.obs.k_acq = NAN; expect_reject(&p, "obs.k_acq");
+    p = p0; p.obs.k_acq = INFINITY; expect_reject(&p, "obs.k_acq");
+    p = p0; p.obs.t_acq = -0.1; expect_reject(&p, "obs.t_acq");
+    p = p0; p.sta.delta = -0.1; expect_reject(&p, "sta.delta");
     p = p0; p.sta.K_m = 0.5; expect_reject(&p, "sta.K_m");      /* SPEC's K_m violates (67) */
     p = p0; p.sta.K1_0 = 3.0; expect_reject(&p, "sta.K1_0");    /* below the (67) bound */
     p = p0; p.sta.K_max = 3.0; expect_reject(&p, "sta.K_max");  /* below K_m */

@@ -16,6 +16,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
 from checks import report  # noqa: E402
 import tune  # noqa: E402
+from ini_set import ini_set  # noqa: E402
 
 INI = """; header comment
 [anfsmc]
@@ -105,7 +106,8 @@ def check_family_and_resume(exe, config, out, checks):
     """ANFSMC scored over config/campaigns/smoke.json's three plants, its study in SQLite: a second
     run with the same storage resumes it (its earlier trials count) and ends with the same best."""
     cfg = out / "family.ini"
-    shutil.copy(config, cfg)
+    # a configuration whose ANFSMC set lies inside the ranges, so that the study is told it first
+    cfg.write_text(ini_set(pathlib.Path(config).read_text(), {("obs", "t_acq"): "0.5"}))
     storage = f"sqlite:///{out / 'studies.db'}"
     docs = []
     for i in (1, 2):

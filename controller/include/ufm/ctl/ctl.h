@@ -66,6 +66,7 @@ typedef struct {
     int shift_next;       /**< next slot of shifts */
     int lag;              /**< age of the command that acted over the period before the newest
                                sample (the echo's; base where it gave none) */
+    double t_primed;      /**< run time at which the observers were primed [s] */
 } ufm_ctl_state_t;
 
 /** Inputs of one step. */

@@ -73,6 +73,10 @@ typedef struct {
 /** Slow HOSM observer, eq. (46). */
 typedef struct {
     double L;      /**< bound on the lumped disturbance rate [rad/s^3] */
+    double k_acq;  /**< acquisition: the gain is k_acq L (>= 1) when the observer is primed and falls
+                        linearly to L over t_acq, while the reaching phase moves the disturbance
+                        fastest [-] */
+    double t_acq;  /**< [s]; 0: L throughout */
     double x2_max; /**< clamp of x2_hat [rad/s] */
     double x3_max; /**< clamp of x3_hat [rad/s^2] */
     int e_from_x1_hat; /**< 1: e = x1_hat - x1d (filtered); 0: e = measured theta - x1d (paper) */
