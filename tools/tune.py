@@ -29,7 +29,8 @@ Evaluation
   Every candidate runs `closedloop --config FILE --model M --law LAW --seed S --set key=v[,v] ...`
   for each plant of the training family and each sensor-noise seed S (the Bullet truth plant by
   default, in process) and is scored by the MEAN over those runs of analyze.metrics() on the
-  configuration's window [scenario] window_start .. duration; the budget is checked on the mean
+  configuration's window [scenario] window_start .. duration (--score rms: the root mean square
+  of E_XY over the runs instead, which weights a family's worst plants); the budget is checked on the mean
   tau_peak and the mean dtau_rms, stability on every run. The family is the nominal plant alone
   unless --family names a campaign spec (tools/campaign.py: its plants, [truth] departures the
   controller does not know). The runs go to Dask: a LocalCluster of --workers processes, or the
@@ -39,7 +40,7 @@ Search (Optuna; reproducible: a seeded sampler, batches asked and told in a fixe
   Per law an Optuna study (TPE, multivariate, seeded from --rng-seed) over the ranges below
   (log-uniform where marked log), its first trial the configuration's own set, then batches of as
   many trials as there are workers, asked together, evaluated in parallel, told in order, until
-  the law's budget is spent. A trial's value is its ranking: mean E_XY when feasible, else 1 + the
+  the law's budget is spent. A trial's value is its ranking: the score when feasible, else 1 + the
   relative excess over budget, 10 when unstable or failed, 100 when the library refuses the set.
   Per-joint gains are searched equal for both joints (key=a,a). Values are rounded to 4
   significant digits before they are run, so what is written is exactly what was evaluated. The
@@ -352,12 +353,13 @@ class Tuner:
         for (k, run), r in zip(where, results):
             per[k][run] = r
         for k, res in per.items():
-            self.cache[k] = aggregate(res)
+            self.cache[k] = aggregate(res, self.a.score)
         return [self.cache[k] for k in keys]
 
 
-def aggregate(per_run: dict) -> dict:
-    """The candidate's verdict over its runs (plant/seed -> result): the worst status, else the means."""
+def aggregate(per_run: dict, score: str = "mean") -> dict:
+    """The candidate's verdict over its runs (plant/seed -> result): the worst status, else the means
+    and the score (the mean E_XY, or with score "rms" its root mean square over the runs)."""
     results = list(per_run.values())
     bad = [r for r in results if r["status"] != "ok"]
     if bad:
@@ -366,7 +368,9 @@ def aggregate(per_run: dict) -> dict:
         return {"status": worst["status"], "msg": worst.get("msg", "")}
     mean = {k: float(np.mean([r["metrics"][k] for r in results])) for k in MEAN_KEYS}
     per_seed = {run: {k: r["metrics"][k] for k in ("E_XY", "tau_peak", "dtau_rms")} for run, r in per_run.items()}
-    return {"status": "ok", "mean": mean, "per_seed": per_seed}
+    exy = np.array([r["metrics"]["E_XY"] for r in results])
+    value = float(np.sqrt(np.mean(exy ** 2))) if score == "rms" else mean["E_XY"]
+    return {"status": "ok", "mean": mean, "score": value, "per_seed": per_seed}
 
 
 def classify(res: dict, budget) -> tuple:
@@ -378,7 +382,7 @@ def classify(res: dict, budget) -> tuple:
         excess = max(m["tau_peak"] / budget["tau_peak"], m["dtau_rms"] / budget["dtau_rms"]) - 1.0
         if excess > 1e-12:
             return (1, excess), "over_budget"
-    return (0, m["E_XY"]), "feasible"
+    return (0, res.get("score", m["E_XY"])), "feasible"
 
 
 def value_of(key: tuple) -> float:
@@ -402,6 +406,7 @@ def tune_law(t: Tuner, law: str, n_evals: int, fixed: dict, start: dict, budget,
         if res["status"] == "ok":
             m = res["mean"]
             log(f"  {law} {phase:7s} #{len(evaluated):3d} {status:11s} E_XY {m['E_XY']:.5f} "
+                + (f"(rms {res['score']:.5f}) " if t.a.score == "rms" else "") +
                 f"dtau {m['dtau_rms']:6.2f} peak {m['tau_peak']:6.0f} " +
                 " ".join(f"{n.split('.')[1]}={v[0] if isinstance(v, list) else v:.4g}" for n, v in c.items()))
         else:
@@ -445,6 +450,11 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2, help="LocalCluster processes (without --scheduler)")
     ap.add_argument("--scheduler", help="a Dask scheduler's address (default: a LocalCluster here)")
     ap.add_argument("--family", help="a campaign spec (tools/campaign.py): score over its plants (default: nominal)")
+    ap.add_argument("--params", default=None,
+                    help="search only these of ANFSMC's parameters (comma-separated library names), the others "
+                         "at the configuration's values: a later stage of a staged search")
+    ap.add_argument("--score", choices=("mean", "rms"), default="mean",
+                    help="a candidate's score over its runs: the mean E_XY, or its root mean square (weights the worst)")
     ap.add_argument("--storage", help="an Optuna storage URL (sqlite:///tune.db): the studies persist and resume")
     ap.add_argument("--study", default="ufm-tune", help="the studies' name prefix in --storage (one per law)")
     ap.add_argument("--budget-evals", type=int, default=None,
@@ -469,6 +479,12 @@ def main(argv=None) -> int:
     laws = [l.strip() for l in a.laws.split(",") if l.strip()]
     if any(l not in LAWS for l in laws) or not laws:
         raise SystemExit(f"tune: --laws must be among {LAWS}")
+    if a.params:
+        names = [n.strip() for n in a.params.split(",") if n.strip()]
+        known = [sp[0] for sp in SPACE["ANFSMC"]]
+        if not names or any(n not in known for n in names):
+            raise SystemExit(f"tune: --params must be among ANFSMC's {known}")
+        SPACE["ANFSMC"] = [sp for sp in SPACE["ANFSMC"] if sp[0] in names]
     if not os.access(a.closedloop, os.X_OK):
         raise SystemExit(f"tune: no closedloop binary at {a.closedloop} (build first, or --closedloop)")
     a.config = str(pathlib.Path(a.config).resolve())
@@ -575,7 +591,9 @@ def main(argv=None) -> int:
         "window": [tuner.base["window_start"], tuner.base["duration"]],
         "seeds": a.seeds,
         "family": {"spec": a.family, "plants": len(family)} if a.family else {"spec": None, "plants": 1},
-        "score": "mean over the family's plants and the seeds of E_XY (analyze.metrics on the window); budget "
+        "anfsmc_params": [sp[0] for sp in SPACE["ANFSMC"]],
+        "score": f"{'root mean square' if a.score == 'rms' else 'mean'} over the family's plants and the seeds of "
+                 "E_XY (analyze.metrics on the window); budget "
                  "on the mean tau_peak and mean dtau_rms; stability on every run",
         "stability": {"settle_s": a.settle, "e_max_rad": a.e_max,
                       "also": "closedloop exit 0, finite, reaches the configured duration"},

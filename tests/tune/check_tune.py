@@ -57,6 +57,20 @@ def check_editor(checks):
             checks.append((f"editor refuses to add {list(bad)[0]}", True))
 
 
+def check_score(checks):
+    """A candidate's score over its runs: the mean E_XY, or its root mean square (the worst weigh more);
+    one failed run fails the candidate whatever the score."""
+    def ok(e):
+        return {"status": "ok", "metrics": {k: 1.0 for k in tune.MEAN_KEYS} | {"E_XY": e}}
+    runs = {"p0/s1": ok(0.003), "p1/s1": ok(0.004), "p2/s1": ok(0.011)}
+    mean, rms = tune.aggregate(runs, "mean"), tune.aggregate(runs, "rms")
+    checks.append(("score mean: the mean E_XY", abs(mean["score"] - 0.006) < 1e-15))
+    checks.append(("score rms: the root mean square", abs(rms["score"] - (0.000146 / 3) ** 0.5) < 1e-15))
+    checks.append(("the ranking uses the score", tune.classify(rms, None) == ((0, rms["score"]), "feasible")))
+    bad = dict(runs, **{"p3/s1": {"status": "unstable", "msg": "x"}})
+    checks.append(("an unstable run fails the candidate", tune.aggregate(bad, "rms")["status"] == "unstable"))
+
+
 def main() -> int:
     exe, config, out = sys.argv[1], pathlib.Path(sys.argv[2]), pathlib.Path(sys.argv[3])
     if out.exists():
@@ -64,6 +78,7 @@ def main() -> int:
     out.mkdir(parents=True)
     checks = []
     check_editor(checks)
+    check_score(checks)
 
     cfg = out / "ufm.ini"
     shutil.copy(config, cfg)
@@ -103,8 +118,9 @@ def main() -> int:
 
 
 def check_family_and_resume(exe, config, out, checks):
-    """ANFSMC scored over config/campaigns/smoke.json's three plants, its study in SQLite: a second
-    run with the same storage resumes it (its earlier trials count) and ends with the same best."""
+    """ANFSMC's observer (a staged search, --params) scored by --score rms over
+    config/campaigns/smoke.json's three plants, its study in SQLite: a second run with the same
+    storage resumes it (its earlier trials count) and ends with the same best."""
     cfg = out / "family.ini"
     # a configuration whose ANFSMC set lies inside the ranges, so that the study is told it first
     cfg.write_text(ini_set(pathlib.Path(config).read_text(), {("obs", "t_acq"): "0.5"}))
@@ -115,7 +131,8 @@ def check_family_and_resume(exe, config, out, checks):
         r = subprocess.run([sys.executable, str(ROOT / "tools" / "tune.py"), "--config", str(cfg), "--closedloop", exe,
                             "--model", "amm", "--laws", "ANFSMC", "--budget-evals", str(3 * i), "--seeds", "1",
                             "--family", str(ROOT / "config" / "campaigns" / "smoke.json"), "--storage", storage,
-                            "--anfsmc-effort", "none", "--dry-run", "--record", str(record)],
+                            "--anfsmc-effort", "none", "--score", "rms", "--params", "obs.L,obs.k_acq,obs.t_acq",
+                            "--dry-run", "--record", str(record)],
                            capture_output=True, text=True, timeout=300)
         checks.append((f"family run {i} exits 0 {r.stderr.strip()[-300:]}", r.returncode == 0))
         if r.returncode != 0:
@@ -128,6 +145,10 @@ def check_family_and_resume(exe, config, out, checks):
     checks.append(("scored over the family's 3 plants, 3 runs per candidate",
                    d1["family"]["plants"] == 3 and d1["runs"] == 3 * d1["candidates"]))
     checks.append(("the best's metrics cover every plant", len(d1["laws"]["ANFSMC"]["best"]["per_seed"]) == 3))
+    staged = ["obs.L", "obs.k_acq", "obs.t_acq"]
+    checks.append(("--params: only the observer searched, the rest at the configuration's values",
+                   d1["anfsmc_params"] == staged and sorted(d1["laws"]["ANFSMC"]["best"]["params"]) == sorted(staged)))
+    checks.append(("--score rms in the record", d1["score"].startswith("root mean square")))
     checks.append(("run 2 resumes run 1's study: 3 trials told before", d2["laws"]["ANFSMC"]["resumed_trials"] == 3))
     checks.append(("and spends only the rest of its budget (6 - 3 - the start again)",
                    d2["laws"]["ANFSMC"]["candidates"] == 1 + 2))
