@@ -374,6 +374,11 @@ def tuning_section(tuning, path, mets: dict, info: dict) -> list:
     L.append(f"Record: `{path.name}` ({tuning.get('tool')}, {tuning.get('date_utc')}), plant **{tuning.get('model')}** "
              f"(closedloop, in process), window {tuning['window'][0]} .. {tuning['window'][1]:.4f} s, sensor-noise "
              f"seeds {tuning['seeds']}: {tuning.get('score')}.")
+    fam = tuning.get("family") or {}
+    if fam.get("spec"):
+        L.append("")
+        L.append(f"Training family: `{fam['spec']}`, {fam['plants']} plants the controller does not know "
+                 "([truth] departures); ANFSMC searched: " + ", ".join(tuning.get("anfsmc_params") or ["all"]) + ".")
     L.append("")
     L.append("Protocol: ANFSMC is tuned first to its lowest E_XY (stable: a joint error below "
              f"{tuning['stability']['e_max_rad']} rad after {tuning['stability']['settle_s']} s on every seed); each "

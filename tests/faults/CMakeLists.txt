@@ -10,7 +10,7 @@ ufm_command_test(NAME peer_restart
   LABELS faults integration NETNS TIMEOUT 180)
 set_tests_properties(peer_restart PROPERTIES ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
 ufm_test_alone(peer_restart)
-# A diverging estimate (the controller's carrier model off by 0.14 rad) fails safe, loudly.
+# A diverging estimate (the controller's carrier model off by 0.8 rad) fails safe, loudly.
 ufm_command_test(NAME estimate_divergence
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_estimate.py ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/estimate

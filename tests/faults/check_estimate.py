@@ -4,9 +4,10 @@ controller watches the innovation |theta - x1_hat| and enters its safe state (EV
 it stays above [controller] innovation_max for innovation_cycles fresh cycles.
 Lockstep, AMM plant, 8 s of the scenario, three runs:
   clean       both processes on config/ufm.ini: no EV_ESTIMATE, no safe state;
-  mismatch    the controller's carrier model is off by 0.14 rad of heading (alpha0 = -0.14, the
-              error a restarted process used to make): EV_ESTIMATE and safe entries, every one
-              left again, the true joint error stays below 0.3 rad after 0.5 s;
+  mismatch    the controller's carrier model is off by 0.8 rad of heading (alpha0 = -0.8; the
+              robust observer follows 0.14 rad, the error a restarted process used to make, and
+              0.4 rad with a true joint error of 0.006 and 0.018 rad): EV_ESTIMATE and safe
+              entries, every one left again, the true joint error stays below 0.3 rad after 0.5 s;
   unwatched   the same mismatch with the watch off (innovation_max = 10): printed beside it, and
               its true joint error must exceed the watched run's (what the watch prevents).
     check_estimate.py BUILD_DIR OUT_DIR         (inside a private network namespace)
@@ -74,8 +75,8 @@ def main() -> int:
     build, out = pathlib.Path(sys.argv[1]).resolve(), pathlib.Path(sys.argv[2])
     out.mkdir(parents=True, exist_ok=True)
     clean = run(build, out, "clean", ROOT / "config" / "ufm.ini")
-    mis = run(build, out, "mismatch", config(out, "mismatch", -0.14, 0.1))
-    off = run(build, out, "unwatched", config(out, "unwatched", -0.14, 10.0))
+    mis = run(build, out, "mismatch", config(out, "mismatch", -0.8, 0.1))
+    off = run(build, out, "unwatched", config(out, "unwatched", -0.8, 10.0))
     checks = [
         ("clean: exits 0, no EV_ESTIMATE, no safe state, no gaps",
          clean["rc"] == (0, 0) and not clean["estimate"] and clean["entered"] == 0 and clean["gaps"] == 0),
