@@ -1,7 +1,8 @@
 """Effort-matched tuning of the four laws (the reproduction's issue 6: fair tuning, as a tool).
 
     tools/tune [--config FILE] [--closedloop BIN] [--model bullet|amm] [--seeds 1,2,3]
-               [--family SPEC] [--workers 2] [--scheduler ADDRESS] [--storage URL] [--study NAME]
+               [--family SPEC] [--score mean|rms] [--params NAME,...] [--workers 2] [--scheduler ADDRESS]
+               [--storage URL] [--study NAME]
                [--budget-evals N] [--quick] [--laws ANFSMC,NFTSMC,...]
                [--record FILE] [--rng-seed N] [--margin 0.10] [--dry-run]
 
@@ -382,7 +383,7 @@ def classify(res: dict, budget) -> tuple:
         excess = max(m["tau_peak"] / budget["tau_peak"], m["dtau_rms"] / budget["dtau_rms"]) - 1.0
         if excess > 1e-12:
             return (1, excess), "over_budget"
-    return (0, res.get("score", m["E_XY"])), "feasible"
+    return (0, res["score"]), "feasible"
 
 
 def value_of(key: tuple) -> float:
