@@ -6,6 +6,15 @@ find_program(LCM_GEN lcm-gen)
 if(NOT LCM_GEN)
   message(FATAL_ERROR "lcm-gen not found (apt-get install liblcm-bin, or run ./tools/bootstrap)")
 endif()
+# The Python modules come from the lcm-gen of the pinned PyPI lcm (tools/requirements.txt), the
+# version of the Python runtime that decodes them: it writes each field's type and dimensions into
+# the class, from which tools/lcmtable.py reads a whole log at once.
+find_program(LCM_GEN_PY lcm-gen PATHS ${CMAKE_SOURCE_DIR}/.venv/bin NO_DEFAULT_PATH)
+if(NOT LCM_GEN_PY)
+  message(WARNING "no .venv/bin/lcm-gen (run ./tools/bootstrap): the Python types come from ${LCM_GEN}, "
+                  "without the reflection tools/analyze.py needs")
+  set(LCM_GEN_PY ${LCM_GEN})
+endif()
 find_package(Java 17 COMPONENTS Development)
 find_file(LCM_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
 
@@ -53,7 +62,7 @@ function(ufm_lcm_types)
   add_custom_command(
     OUTPUT ${pys}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${pdir}
-    COMMAND ${LCM_GEN} -p --ppath ${pdir} ${lcms}
+    COMMAND ${LCM_GEN_PY} -p --ppath ${pdir} ${lcms}
     DEPENDS ${lcms}
     COMMENT "lcm-gen (Python): ${L_PACKAGE}"
     VERBATIM)

@@ -34,11 +34,15 @@ def _types():
 
 
 def read_log(path) -> dict:
-    """All messages of the log, decoded, by channel, plus sequence gaps per channel that the log
-    has ("gaps") and the channels it has not ("absent": a lockstep run publishes no loop timing,
-    for instance; no messages is not no gaps). PATH may be a list of logs (tools/vstack writes one per node and start): their messages are merged in the
-    order of their header times, and each log's sequence numbers are checked on their own."""
+    """All messages of the log, by channel, plus sequence gaps per channel that the log has
+    ("gaps") and the channels it has not ("absent": a lockstep run publishes no loop timing,
+    for instance; no messages is not no gaps). A channel of a fixed-size type is an
+    lcmtable.Table (its .array decodes every message at once; iterating it gives the messages),
+    the others lists of messages. PATH may be a list of logs (tools/vstack writes one per node
+    and start): their messages are merged in the order of their header times, and each log's
+    sequence numbers are checked on their own."""
     import lcm
+    from lcmtable import Table, dtype_of
 
     ctrl_state_t, plant_truth_t, loop_timing_t, event_t, bus_stats_t = _types()
     decoders = {
@@ -47,29 +51,41 @@ def read_log(path) -> dict:
         "UFM_BUS_STATS": bus_stats_t,
     }
     paths = [path] if isinstance(path, (str, pathlib.Path)) else list(path)
-    out = {ch: [] for ch in decoders}
+    fixed = {ch for ch, dec in decoders.items() if dtype_of(dec) is not None}
+    out = {ch: (Table(dec) if ch in fixed else []) for ch, dec in decoders.items()}
     gaps = {ch: 0 for ch in decoders}
+
+    def count(seq) -> int:
+        """Messages missing from one publisher's run of sequence numbers (from 0, +1 each)."""
+        seq = np.asarray(seq, dtype=np.int64)
+        return int(seq[0]) + int(np.maximum(np.diff(seq) - 1, 0).sum()) if len(seq) else 0
+
     for p in paths:
-        last = {}
+        first = {ch: len(out[ch]) for ch in fixed}
+        seqs = {}
         for ev in lcm.EventLog(str(p), "r"):
             dec = decoders.get(ev.channel)
             if dec is None:
                 continue
+            if ev.channel in fixed:
+                out[ev.channel].append(ev.data)
+                continue
             m = dec.decode(ev.data)
-            seq = m.header.seq
             # Sequence numbers are per publisher: events come from both nodes on one channel.
-            key = (ev.channel, getattr(m, "node", ""))
-            if key in last and seq != last[key] + 1:
-                gaps[ev.channel] += max(0, seq - last[key] - 1)
-            elif key not in last and seq != 0:
-                gaps[ev.channel] += seq  # the first messages of this publisher are missing
-            last[key] = seq
+            seqs.setdefault((ev.channel, getattr(m, "node", "")), []).append(m.header.seq)
             out[ev.channel].append(m)
+        for ch in fixed:
+            seqs[(ch, "")] = out[ch].array["header"]["seq"][first[ch]:]
+        for (ch, _), seq in seqs.items():
+            gaps[ch] += count(seq)
     if len(paths) > 1:
-        for ch in decoders:
-            out[ch].sort(key=lambda m: m.header.t_mono_ns)  # stable: a node's own order is kept
-    out["gaps"] = {ch: n for ch, n in gaps.items() if out[ch]}
-    out["absent"] = [ch for ch in decoders if not out[ch]]
+        for ch in decoders:  # stable: a node's own order is kept
+            if ch in fixed:
+                out[ch].reorder(np.argsort(out[ch].array["header"]["t_mono_ns"], kind="stable"))
+            else:
+                out[ch].sort(key=lambda m: m.header.t_mono_ns)
+    out["gaps"] = {ch: n for ch, n in gaps.items() if len(out[ch])}
+    out["absent"] = [ch for ch in decoders if not len(out[ch])]
     return out
 
 
@@ -79,31 +95,43 @@ def vstack_logs(run_dir) -> list:
     return sorted(d.glob("*.lcmlog"), key=lambda p: (p.name.split(".")[0], len(p.suffixes), p.name))
 
 
+# The columns of series() and of tools/closedloop's CSV, in their order.
+SERIES = ["t", "th1_ref", "th2_ref", "th1", "th2", "x_ref", "y_ref", "x", "y", "w_tip", "w_qs", "q1", "q2",
+          "tau1", "tau2", "tau_slow1", "tau_slow2", "tau_fast1", "tau_fast2", "x1h1", "x1h2", "x2h1",
+          "x2h2", "x3h1", "x3h2", "K1_1", "K1_2", "s1", "s2", "dth1_ref", "dth2_ref", "dth1", "dth2",
+          "z1h1", "z2h1", "z1h2", "z2h2", "q1_meas", "q2_meas", "th1_meas", "th2_meas", "dq1", "dq2"]
+
+
 def series(log: dict) -> dict:
-    """Time-aligned arrays: controller cycles k (t = k dt) joined with the plant truth at the same t."""
-    cs = [m for m in log["UFM_CTRL_STATE"] if m.mode == 1]  # cycles computed in RUN
-    tr = log["UFM_PLANT_TRUTH"]
-    if not cs or not tr:
+    """Time-aligned arrays: controller cycles k (t = k dt) joined with the plant truth at the same t
+    (the last truth message of a period, where a restarted plant sent two)."""
+    cs = log["UFM_CTRL_STATE"].array
+    cs = cs[cs["mode"] == 1]  # cycles computed in RUN
+    tr = log["UFM_PLANT_TRUTH"].array
+    if not len(cs) or not len(tr):
         raise SystemExit("analyze: the log has no controller state in RUN or no plant truth")
-    t_c = np.array([m.header.t_sim for m in cs])
+    t_c = cs["header"]["t_sim"]
     dt = float(np.median(np.diff(t_c))) if len(t_c) > 1 else 1e-3
-    truth_by_k = {int(round(m.header.t_sim / dt)): m for m in tr}
-    rows = []
-    for m in cs:
-        k = int(round(m.header.t_sim / dt))
-        p = truth_by_k.get(k)
-        if p is None:
-            continue
-        rows.append((m.header.t_sim, *m.theta_ref, *p.theta, *m.ee_ref, *p.ee_task, p.w_tip, p.w_qs, p.q[0], p.q[1],
-                     *m.tau_cmd, *m.tau_slow, *m.tau_fast, *m.x1_hat, *m.x2_hat, *m.x3_hat, *m.K1,
-                     *m.s, *m.dtheta_ref, *p.dtheta, m.zeta_hat[0][0], m.zeta_hat[0][1], m.zeta_hat[1][0],
-                     m.zeta_hat[1][1], *m.q_meas, *m.theta_meas, *p.dq))
-    names = ["t", "th1_ref", "th2_ref", "th1", "th2", "x_ref", "y_ref", "x", "y", "w_tip", "w_qs", "q1", "q2",
-             "tau1", "tau2", "tau_slow1", "tau_slow2", "tau_fast1", "tau_fast2", "x1h1", "x1h2", "x2h1",
-             "x2h2", "x3h1", "x3h2", "K1_1", "K1_2", "s1", "s2", "dth1_ref", "dth2_ref", "dth1", "dth2",
-             "z1h1", "z2h1", "z1h2", "z2h2", "q1_meas", "q2_meas", "th1_meas", "th2_meas", "dq1", "dq2"]
-    a = np.array(rows)
-    return {n: a[:, i] for i, n in enumerate(names)} | {"dt": dt}
+    k_tr = np.rint(tr["header"]["t_sim"] / dt).astype(np.int64)
+    keys, last = np.unique(k_tr[::-1], return_index=True)
+    last = len(k_tr) - 1 - last  # the last message of each period
+    k_c = np.rint(t_c / dt).astype(np.int64)
+    at = np.minimum(np.searchsorted(keys, k_c), len(keys) - 1)
+    has = keys[at] == k_c
+    c, p = cs[has], tr[last[at[has]]]
+    cols = {"t": c["header"]["t_sim"], "w_tip": p["w_tip"], "w_qs": p["w_qs"]}
+    for src, pairs in ((c, ("th%d_ref theta_ref", "x_ref/y_ref ee_ref", "tau%d tau_cmd", "tau_slow%d tau_slow",
+                            "tau_fast%d tau_fast", "x1h%d x1_hat", "x2h%d x2_hat", "x3h%d x3_hat", "K1_%d K1",
+                            "s%d s", "dth%d_ref dtheta_ref", "q%d_meas q_meas", "th%d_meas theta_meas")),
+                       (p, ("th%d theta", "x/y ee_task", "q%d q", "dth%d dtheta", "dq%d dq"))):
+        for pair in pairs:  # "column field": column names per joint (%d: 1, 2) or "first/second"
+            col, field = pair.split()
+            names = col.split("/") if "/" in col else [col % 1, col % 2]
+            for j, n in enumerate(names):
+                cols[n] = src[field][:, j]
+    for i in (0, 1):  # zeta_hat[mode][state]: z1h1, z2h1 the first mode's, z1h2, z2h2 the second's
+        cols[f"z1h{i + 1}"], cols[f"z2h{i + 1}"] = c["zeta_hat"][:, i, 0], c["zeta_hat"][:, i, 1]
+    return {n: np.ascontiguousarray(cols[n], dtype=float) for n in SERIES} | {"dt": dt}
 
 
 def series_csv(path: str) -> dict:

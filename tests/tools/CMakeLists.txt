@@ -16,3 +16,8 @@ ufm_command_test(NAME tools_mode_shapes
 ufm_command_test(NAME tools_campaign
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_campaign.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/campaign
   LABELS integration TIMEOUT 600)
+# tools/lcmtable.py and analyze's read_log/series on messages whose contents are known.
+ufm_command_test(NAME tools_lcmtable
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_lcmtable.py $<TARGET_FILE:lcm_sample_encode>
+  LABELS unit python
+  ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
