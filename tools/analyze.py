@@ -251,26 +251,39 @@ def tip_vibration(s: dict) -> np.ndarray:
     return s["w_tip"] - s["w_qs"] if "w_qs" in s else vibration(s["w_tip"], s["dt"])
 
 
-def fast_mode_terms(config: str, build_dir: str) -> dict:
-    """The boundary layer's first mode at the plant's start pose (build/tools/slow_terms): its left
-    eigenvector l of N_qq K~ (unit, l[1] > 0, as the controller's fast_mode.c takes it), eps and
-    its frequency. Over the paper's circle l turns by less than 0.4 degrees."""
+def fast_mode_terms(config: str, build_dir: str, theta2=None) -> dict:
+    """The boundary layer's first mode (build/tools/slow_terms): its left eigenvector l of
+    N_qq K~ (unit, l[1] > 0, as the controller's fast_mode.c takes it), eps and its frequency, at
+    the plant's start pose; with theta2 (a run's joint-2 angles) l per sample, as the controller
+    takes it each step. The model depends on theta2 alone; l is interpolated between 9 angles
+    spanning the run. Over the paper's circle l turns by about 0.3 degrees, which moves eta = l . q
+    / eps^2 by 0.25 of its vibration's 2.7: measured in a fixed coordinate, that was error."""
     import subprocess
 
-    d = json.loads(subprocess.run([str(pathlib.Path(build_dir) / "tools" / "slow_terms"), "--config", config],
-                                  capture_output=True, text=True, check=True).stdout)
-    a = np.array(d["N_qq_Ktilde"])
-    w, v = np.linalg.eig(a.T)
-    i = int(np.argmin(w.real))
-    l = v[:, i].real / np.linalg.norm(v[:, i].real)
-    l = l if l[1] > 0 else -l
-    return {"l": l, "eps": d["eps"], "hz": d["boundary_layer_hz"][0]}
+    def at(th):
+        cmd = [str(pathlib.Path(build_dir) / "tools" / "slow_terms"), "--config", config]
+        d = json.loads(subprocess.run(cmd + ([] if th is None else ["--theta", f"0,{float(th)!r}"]),
+                                      capture_output=True, text=True, check=True).stdout)
+        w, v = np.linalg.eig(np.array(d["N_qq_Ktilde"]).T)
+        i = int(np.argmin(w.real))
+        l = v[:, i].real / np.linalg.norm(v[:, i].real)
+        return (l if l[1] > 0 else -l), d
+
+    l, d = at(None)
+    out = {"l": l, "eps": d["eps"], "hz": d["boundary_layer_hz"][0]}
+    if theta2 is not None:
+        grid = np.linspace(float(np.min(theta2)), float(np.max(theta2)), 9)
+        ls = np.array([at(th)[0] for th in grid])
+        per = np.stack([np.interp(theta2, grid, ls[:, j]) for j in (0, 1)])
+        out["l"] = per / np.linalg.norm(per, axis=0)
+    return out
 
 
 def fast_observer(s: dict, terms: dict, t0: float = 0.3) -> dict:
     """The damping form's observer against the truth from t0 on: eta = l . q / eps^2 and its
-    fast-time rate eta' = l . dq / eps (the series' z1h1, z2h1), each error's RMS relative to the
-    truth's RMS (eta about its mean, the part that vibrates), with the truth arrays."""
+    fast-time rate eta' = l . dq / eps (the series' z1h1, z2h1; l per sample where terms has it
+    so), each error's RMS relative to the truth's RMS (eta about its mean, the part that
+    vibrates), with the truth arrays."""
     l, eps = terms["l"], terms["eps"]
     eta = (l[0] * s["q1"] + l[1] * s["q2"]) / eps ** 2
     rate = (l[0] * s["dq1"] + l[1] * s["dq2"]) / eps

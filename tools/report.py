@@ -270,7 +270,8 @@ def vibration_results(loaded: dict, info: dict) -> tuple:
         vib["impulse"]["t"] = extra["impulse_t"]
     if "ANFSMC" in loaded and loaded["ANFSMC"][2]["fast"]:
         d = loaded["ANFSMC"][2]["dir"]
-        fo = fast_observer(loaded["ANFSMC"][0], fast_mode_terms(str(d / "config.ini"), str(build)))
+        s = loaded["ANFSMC"][0]  # l at the encoders' theta2, as the controller evaluated its model
+        fo = fast_observer(s, fast_mode_terms(str(d / "config.ini"), str(build), s["th2_meas"]))
         extra["fo"] = fo
         vib["fast_observer"] = {k: v for k, v in fo.items() if k not in ("eta", "rate")}
     return extra, vib

@@ -21,3 +21,8 @@ ufm_command_test(NAME tools_lcmtable
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_lcmtable.py $<TARGET_FILE:lcm_sample_encode>
   LABELS unit python
   ENVIRONMENT "PYTHONPATH=${UFM_LCM_PYTHONPATH}")
+# analyze.py's measure of the fast observer (l per sample, as the controller takes it).
+ufm_command_test(NAME tools_fast_observer
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_fast_observer.py ${CMAKE_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR}/config/ufm.ini
+  LABELS unit python)
