@@ -1,7 +1,8 @@
 """Closed loop in process against the plant's AMM model (no transport), the paper's scenario with
-the configured gains: each of the four laws tracks the circle without diverging (finite, joint
-error after the reaching phase below 0.1 rad), and ANFSMC's end-effector RMSE over [0.3, 2 pi] s
-is below 0.01 m (the control library's issue bar).
+the configured gains: each of the four laws tracks the circle, its end-effector RMSE over
+[0.3, 2 pi] s within 1.5x and its largest joint error after the reaching phase (t >= 1 s)
+within 2x of the figures measured at the committed gains (MEASURED; the run is deterministic, so
+the margins are for a change of gains or plant that keeps the law's quality, not for chance).
 
     check_closed_loop.py CLOSEDLOOP_BIN CONFIG OUT_DIR
 """
@@ -14,6 +15,12 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
 from analyze import metrics, series_csv  # noqa: E402
 from checks import report  # noqa: E402
+
+
+# law: (E_XY [m], max |e| after 1 s [rad]) measured at 0150e34's gains with the fast law of e0cf1c6
+MEASURED = {"ANFSMC": (0.0030, 0.0033), "NFTSMC": (0.0146, 0.0073), "IFTSMC": (0.0023, 0.0036),
+            "NFSMC": (0.0023, 0.0034)}
+E_XY_MARGIN, E_LATE_MARGIN = 1.5, 2.0
 
 
 def main() -> int:
@@ -36,9 +43,10 @@ def main() -> int:
               f"max |e| after 1 s {e_late:.4f} rad")
         checks.append((f"{law}: finite", m["finite"]))
         checks.append((f"{law}: reaches 2 pi (t_end {m['t_end']:.3f})", m["t_end"] > 6.2))
-        checks.append((f"{law}: joint error after 1 s below 0.1 rad ({e_late:.4f})", e_late < 0.1))
-        if law == "ANFSMC":
-            checks.append((f"ANFSMC: E_XY {m['E_XY']:.4f} m below 0.01 m", m["E_XY"] < 0.01))
+        exy, el = MEASURED[law]
+        checks.append((f"{law}: joint error after 1 s {e_late:.4f} rad within {E_LATE_MARGIN}x {el}",
+                       e_late <= E_LATE_MARGIN * el))
+        checks.append((f"{law}: E_XY {m['E_XY']:.4f} m within {E_XY_MARGIN}x {exy}", m["E_XY"] <= E_XY_MARGIN * exy))
     return report(checks)
 
 

@@ -69,7 +69,11 @@ START_TEST(test_settles)
         fflush(stdout);
         ck_assert_double_lt(r.s_max_late, 0.2);
         ck_assert_double_lt(r.s_mean_late, 0.05);
-        ck_assert_double_ge(r.K1_min_late, p.K_m);
+        /* K1 adapts: from K1_0 = 30 it falls while s stays in the band and is held above K_m
+         * by the escapes (measured, both forms: at least 6.6 and 7.6 on [2, 20] s, 13.1 and
+         * 13.5 at the end), never by the clamp at K_m = 4 */
+        ck_assert_double_gt(r.K1_min_late, p.K_m + 1.0);
+        ck_assert_double_lt(r.K1_end, 0.6 * p.K1_0);
         ck_assert_double_lt(r.K1_max, p.K_max);
     }
     ck_assert_double_eq_tol(ufm_sta_K2(&p, 10.0), 20.0, 1e-15); /* eq. (45) */
@@ -115,6 +119,43 @@ START_TEST(test_clamps_and_freeze)
 }
 END_TEST
 
+/* eqs. (43)-(45) one step at a time, with kappa and mu away from 1 so that each term shows:
+ * w moves by -K2 sgn(s) dt / 2, K1 by k1 sqrt(gamma1 / 2) dt up outside the band |s| > alpha_a
+ * and as much down inside it. */
+START_TEST(test_one_step)
+{
+    ufm_ctl_sta_params_t p = gains();
+    p.kappa = 1.7;
+    p.mu = 0.3;
+    const double dt = 1e-3, rate = p.k1 * sqrt(0.5 * p.gamma1) * dt;
+    p.K2_form = UFM_CTL_K2_PAPER;
+    ck_assert_double_eq_tol(ufm_sta_K2(&p, 10.0), 2.0 * 1.7 * 10.0, 1e-12); /* eq. (45) */
+    p.K2_form = UFM_CTL_K2_PROOF;
+    const double K2 = 2.0 * 1.7 * 10.0 + 0.3 + 4.0 * 1.7 * 1.7;
+    ck_assert_double_eq_tol(ufm_sta_K2(&p, 10.0), K2, 1e-12);
+    ufm_sta_t x = {10.0, 0.0};
+    ck_assert_double_eq_tol(ufm_sta_u(&x, 0.25), -10.0 * 0.5, 1e-12); /* eq. (43): -K1 |s|^1/2 sgn s + w */
+    ufm_sta_update(&p, &x, 0.5, dt, 0, 0);
+    ck_assert_double_eq_tol(x.w, -0.5 * K2 * dt, 1e-12);
+    ck_assert_double_eq_tol(x.K1, 10.0 + rate, 1e-12);
+    ufm_sta_t y = {10.0, 0.0};
+    ufm_sta_update(&p, &y, -0.01, dt, 0, 0); /* inside the band, s < 0 */
+    ck_assert_double_eq_tol(y.w, 0.5 * K2 * dt, 1e-12);
+    ck_assert_double_eq_tol(y.K1, 10.0 - rate, 1e-12);
+    /* a frozen w keeps only the increments away from the frozen side */
+    ufm_sta_t f = {10.0, 0.0};
+    ufm_sta_update(&p, &f, -0.5, dt, 1, 0); /* dw > 0 while frozen upwards */
+    ck_assert(f.w == 0.0);
+    ufm_sta_update(&p, &f, 0.5, dt, 1, 0); /* dw < 0 passes */
+    ck_assert_double_lt(f.w, 0.0);
+    ufm_sta_t g = {10.0, 0.0};
+    ufm_sta_update(&p, &g, 0.5, dt, -1, 0);
+    ck_assert(g.w == 0.0);
+    ufm_sta_update(&p, &g, -0.5, dt, -1, 0);
+    ck_assert_double_gt(g.w, 0.0);
+}
+END_TEST
+
 static Suite *suite(void)
 {
     Suite *s = suite_create("ctl_sta");
@@ -123,6 +164,7 @@ static Suite *suite(void)
     tcase_add_test(tc, test_settles);
     tcase_add_test(tc, test_noise_bounded);
     tcase_add_test(tc, test_clamps_and_freeze);
+    tcase_add_test(tc, test_one_step);
     suite_add_tcase(s, tc);
     return s;
 }

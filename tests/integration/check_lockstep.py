@@ -1,9 +1,14 @@
 """Integration: both processes on the loopback transport run the configured scenario in lockstep
 to the end, twice with the same seed. Checks: both exit 0, the run reaches the scenario's end,
-every value is finite, the loop never entered the safe state, the joint error stays bounded after
-the reaching phase, the plant's echo says every command acted over the period after its step
-(cmd_lag 0), the LCM log has no sequence gaps, and the two runs published bit-identical
-messages on every channel (lockstep is deterministic; only lcm-logger's receive times differ).
+every value is finite, the loop never entered the safe state, the joint error after the reaching
+phase and E_XY stay within stated margins of their measured figures, the plant's echo says every
+command acted over the period after its step (cmd_lag 0), the LCM log has no sequence gaps, and
+the two runs published bit-identical messages on every channel (lockstep is deterministic; only
+lcm-logger's receive times differ).
+Then two faulted runs of 2 s against the clean run: duplicated and unexpected frames (refused,
+counted, reported) leave every controller state and plant truth bit-identical to the clean run's
+over the same cycles; lost and corrupted frames (recovered by lockstep's re-sends) leave the
+plant truth bit-identical - the torque that acted each period was the same.
 
     check_lockstep.py BUILD_DIR OUT_DIR [--model bullet|amm]
 """
@@ -59,6 +64,42 @@ def frames_accounted(lg, tag: str) -> list:
     return checks
 
 
+# name -> (fault spec, channels that must equal the clean run's, counters that must have counted)
+FAULTED = {
+    "refused": ("fault:dup=0.05,unknown=0.05,seed=16:loopback", ("UFM_CTRL_STATE", "UFM_PLANT_TRUTH"),
+                ("rx_unknown_id", "rx_resent")),
+    "recovered": ("fault:loss=0.05,corrupt=0.02,seed=11:loopback", ("UFM_PLANT_TRUTH",),
+                  ("rx_bad_crc", "rx_resent")),
+}
+
+
+def faulted_checks(build: str, out: pathlib.Path, model, clean: dict) -> list:
+    """Each FAULTED run against the clean run's messages over the same cycles."""
+    from analyze import read_log
+
+    checks = []
+    for name, (spec, same, counted) in FAULTED.items():
+        d = out / name
+        cmd = [sys.executable, str(ROOT / "tools" / "run_stack.py"), "--lockstep", "--no-rt", "--quiet", "--no-record",
+               "--build-dir", build, "--out", str(d), "--timeout", "120", "--duration", "2", "--can", spec]
+        r = subprocess.run(cmd + (["--model", model] if model else []), capture_output=True, text=True)
+        checks.append((f"{name} ({spec}): exits 0", r.returncode == 0))
+        if r.returncode != 0 or not (d / "telemetry.lcmlog").exists():
+            print(r.stdout[-1500:], r.stderr[-1500:])
+            continue
+        p = payloads(d / "telemetry.lcmlog")
+        for ch in same:
+            n = len(p.get(ch, []))
+            checks.append((f"{name}: {ch}: its {n} messages equal the clean run's first {n}",
+                           n > 1900 and p[ch] == clean.get(ch, [])[:n]))
+        last = {b.node: b for b in read_log(str(d / "telemetry.lcmlog"))["UFM_BUS_STATS"]}
+        for node in ("controller", "plant"):
+            b = last.get(node)
+            got = {k: getattr(b, k) for k in counted} if b else {}
+            checks.append((f"{name}: {node} counted the faults {got}", b is not None and all(got.values())))
+    return checks
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("build")
@@ -99,7 +140,9 @@ def main() -> int:
             e = max(abs(sr["th1"] - sr["th1_ref"])[late].max(), abs(sr["th2"] - sr["th2_ref"])[late].max())
             print(f"run {i}: max joint error after 1 s {e:.4f} rad, E_XY {m.get('E_XY'):.4f} m, "
                   f"tau_peak {m.get('tau_peak'):.0f} N m")
-            checks.append((f"run {i} joint error after 1 s below 0.2 rad ({e:.4f})", e < 0.2))
+            # measured at e0cf1c6 (Bullet, the configured gains): 0.0033 rad and 0.0030 m
+            checks.append((f"run {i} joint error after 1 s {e:.4f} rad within 2x 0.0033", e <= 2 * 0.0033))
+            checks.append((f"run {i} E_XY {m.get('E_XY', 1):.4f} m within 1.5x 0.0030", m.get("E_XY", 1) <= 1.5 * 0.0030))
             # The plant's echo: in lockstep each command acts over the period after its step.
             lags = {m.cmd_lag for m in lg["UFM_CTRL_STATE"] if m.mode == 1}
             checks.append((f"run {i} the plant's echo says lag 0 in every cycle (lags seen {sorted(lags)})",
@@ -115,6 +158,7 @@ def main() -> int:
         for ch in sorted(set(p1) | set(p2)):
             same = p1.get(ch) == p2.get(ch)
             checks.append((f"channel {ch}: {len(p1.get(ch, []))} messages identical in both runs", same))
+        checks += faulted_checks(a.build, out, a.model, p1)
     return report(checks)
 
 

@@ -12,7 +12,8 @@ For every fault the stated behaviour is checked:
     right code on each node, and the count of its last event equals the node's final bus
     counter of that kind (nothing summarised away); the clean run has no such event;
   - the telemetry has no sequence gaps.
-In virtual time also: never in the safe state, and the joint error after 1 s below 0.1 rad. In
+In virtual time also: never in the safe state, the joint error after 1 s below 0.1 rad, and E_XY
+and that joint error against the clean run's over the same span (E_XY_VS_CLEAN below). In
 real time these depend on the host (a stall of the machine longer than a watchdog trips it by
 design, and a loaded host can keep the recovery's recover_frames fresh sets in a row from coming
 for a long while), so there they are printed as measured: each safe entry with its cause and the
@@ -61,6 +62,10 @@ CASES = {
     "reorder": ("fault:reorder=0.05,seed=18:loopback", 3.0, {"controller": [], "plant": ["late"]}),
     "flood": ("fault:flood=8,seed=19:loopback", 3.0, ["unknown"]),
 }
+# In virtual time a faulted run is compared with the clean run over the same span (the same
+# seeds: deterministic): E_XY within 1.25x (measured 0.93-1.11x) and the joint error after 1 s
+# within 2.5x (measured 1.0-1.9x, the 1.9 with jitter of two periods).
+E_XY_VS_CLEAN, E_LATE_VS_CLEAN = 1.25, 2.5
 TEXT = re.compile(r"^(\d+) (.*) \((\d+) so far\)$")
 
 
@@ -103,33 +108,42 @@ def run(build, d, spec, duration, virtual):
     return r.returncode, read_log(vstack_logs(d) if virtual else str(d / "telemetry.lcmlog"))
 
 
+def e_late(s, entries, lefts, t_end=float("inf")) -> float:
+    """The largest joint error from 1 s after the start (to t_end) and, after a safe state, from
+    1 s after it was left (the observers and gains start again: a new reaching phase)."""
+    late = (s["t"] >= 1.0) & (s["t"] <= t_end)
+    for x in entries:
+        back = min((t for t in lefts if t >= x["t"]), default=float("inf"))
+        late &= ~((s["t"] >= x["t"]) & (s["t"] < back + 1.0))
+    return float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max())) \
+        if late.any() else 0.0
+
+
 def main() -> int:
     build, out = sys.argv[1], pathlib.Path(sys.argv[2])
     virtual = "--virtual" in sys.argv[3:]
     checks = []
+    clean = None
     for name, (spec, duration, kinds) in CASES.items():
         d = out / name
         rc, lg = run(build, d, spec, duration, virtual)
         s = series(lg)
         m = metrics(s, 0.3, duration or 2 * np.pi)
+        clean = s if name == "clean" else clean
+        e_clean = e_late(clean, [], [], duration or float("inf"))
+        ratio = m["E_XY"] / metrics(clean, 0.3, duration or 2 * np.pi)["E_XY"]
         entries = safe_entries(lg)
         safe = len(entries)
         lefts = [ev.header.t_sim for ev in lg["UFM_EVENTS"] if ev.code == EV_SAFE_LEFT and ev.node == "controller"]
         left = len(lefts)
-        # Tracking is judged from 1 s after the start, and after an explained safe state from 1 s
-        # after it was left (the observers and gains start again: a new reaching phase).
-        late = s["t"] >= 1.0
-        for x in entries:
-            back = min((t for t in lefts if t >= x["t"]), default=float("inf"))
-            late &= ~((s["t"] >= x["t"]) & (s["t"] < back + 1.0))
-        e = float(max(np.abs(s["th1"] - s["th1_ref"])[late].max(), np.abs(s["th2"] - s["th2_ref"])[late].max())) \
-            if late.any() else 0.0
+        e = e_late(s, entries, lefts)
         gaps = sum(lg["gaps"].values())
         rep = {node: reported(lg["UFM_EVENTS"], node) for node in ("controller", "plant")}
         last_bus = {b.node: b for b in lg["UFM_BUS_STATS"]}
         run_states = [c for c in lg["UFM_CTRL_STATE"] if c.mode == 1]
         lags = {k: sum(1 for c in run_states if c.cmd_lag == k) for k in sorted({c.cmd_lag for c in run_states})}
         print(f"{name:8s} ({spec}): E_theta {m['E_theta1']:.4f}/{m['E_theta2']:.4f} rad, E_XY {m['E_XY']:.4f} m, "
+              f"({ratio:.2f}x the clean run's over the same span), "
               f"max |e| after 1 s {e:.4f} rad, safe {safe}, gaps {gaps}, exit {rc}, "
               f"command lag (cycles) {lags}")
         for x in entries:
@@ -165,6 +179,10 @@ def main() -> int:
         if virtual:
             checks.append((f"{name}: never in the safe state ({safe} entries)", safe == 0))
             checks.append((f"{name}: joint error after 1 s below 0.1 rad ({e:.4f})", e < 0.1))
+            checks.append((f"{name}: E_XY {ratio:.2f}x the clean run's over the same span (at most {E_XY_VS_CLEAN}x)",
+                           ratio <= E_XY_VS_CLEAN))
+            checks.append((f"{name}: joint error after 1 s {e / e_clean:.2f}x the clean run's over the same span "
+                           f"(at most {E_LATE_VS_CLEAN}x)", e <= E_LATE_VS_CLEAN * e_clean))
             continue
         for desc, ok in ((f"never in the safe state but after a stall of the machine ({safe} entries, "
                           f"{unexplained} unexplained)", unexplained == 0),
