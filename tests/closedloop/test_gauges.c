@@ -1,7 +1,9 @@
 /* From the plant's gauges to the controller's q: the strain the plant reports at the [gauges]
  * stations, solved by the controller's core, gives back the modal coordinates. Exact for the
  * AMM plant (the same two modes); for the Bullet chain, whose deflection is not a sum of two
- * modes, q1 agrees with its mass-weighted projection within the stated 5 %. */
+ * modes, each coordinate agrees with the chain's mass-weighted projection relative to its own
+ * size: q1 within 5 % (measured 1.5-2.8 %), q2, twenty to forty times smaller, within 15 %
+ * (measured 2.8-8.7 %), so that a q2 of zero or of the wrong sign fails. */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -36,7 +38,7 @@ static void round_trip(int model, double tol_q1, double tol_q2)
         printf("%s t=%.3f: q true (%.4e, %.4e) from gauges (%.4e, %.4e)\n", model ? "amm" : "bullet", tr.t,
                tr.q[0], tr.q[1], q[0], q[1]);
         ck_assert_double_le(fabs(q[0] - tr.q[0]), tol_q1 * fabs(tr.q[0]) + 1e-12);
-        ck_assert_double_le(fabs(q[1] - tr.q[1]), tol_q2 * fabs(tr.q[0]) + 1e-12);
+        ck_assert_double_le(fabs(q[1] - tr.q[1]), tol_q2 * fabs(tr.q[1]) + 1e-12);
         const double tau[2] = {200.0 * (k + 1), -100.0};
         ck_assert_int_eq(ufm_plant_advance(p, tau, 0, 0.01, err, sizeof err), 0);
     }
@@ -46,7 +48,7 @@ static void round_trip(int model, double tol_q1, double tol_q2)
 START_TEST(test_amm_exact) { round_trip(UFM_PLANT_AMM, 1e-9, 1e-9); }
 END_TEST
 
-START_TEST(test_bullet_close) { round_trip(UFM_PLANT_BULLET, 0.05, 0.05); }
+START_TEST(test_bullet_close) { round_trip(UFM_PLANT_BULLET, 0.05, 0.15); }
 END_TEST
 
 int main(void)

@@ -10,8 +10,9 @@
  *     releases the process skipped;
  *   - commands lost at random and in bursts of 5 and 15: told, the observer stays as close to
  *     the arm and tracking as close to the reference as without losses. This arm's torques
- *     change slowly, so the untold runs (printed) differ little; on the AMM plant, whose reaching
- *     phase changes the command by 1000 N m in 5 ms, they do (closed_loop_command_loss).
+ *     change slowly, so the untold runs differ little (asserted: they differ, and stay near); on
+ *     the AMM plant, whose reaching phase changes the command by 1000 N m in 5 ms, they differ
+ *     by more (closed_loop_command_loss).
  * The figures are printed; the bounds are the measured ones with margin. */
 #include <check.h>
 #include <math.h>
@@ -172,8 +173,11 @@ START_TEST(test_lost_commands)
             ck_assert_int_gt(told.cmd_lost, 100);
             ck_assert_double_lt(told.rmse_xy, 1.5 * clean.rmse_xy);
             ck_assert_double_lt(told.x1_err_max, 1.5 * clean.x1_err_max);
-            (void)untold; /* printed: this arm's torques change slowly, so it tells them apart
-                             little; closed_loop_command_loss does, on the AMM plant */
+            /* The echo is used: told and untold runs part once commands are lost (without losses
+             * they are bit-identical, test_steady_lag). By how much is the AMM plant's to show
+             * (closed_loop_command_loss): this arm's torques change slowly. */
+            ck_assert(told.rmse_xy != untold.rmse_xy || told.x1_err_max != untold.x1_err_max);
+            ck_assert_double_lt(untold.rmse_xy, 1.5 * clean.rmse_xy);
         }
     }
 }

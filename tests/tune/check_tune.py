@@ -1,11 +1,14 @@
 """tools/tune.py in a quick mode: a handful of candidates on the AMM plant with one seed, into a
 temporary copy of the configuration. Checks that the line editor keeps comments and layout, that
-the tuned copy differs from the original only in the values of searched keys and still loads
-(closedloop runs with it), and that the search record is well formed; then ANFSMC over a
+the tuned copy differs from the original only in the values of searched keys, that the search
+record is well formed and agrees with an independent run - closedloop on the tuned copy, read by
+analyze, gives each law's recorded best E_XY and dtau_rms, and a comparison law is within the
+recorded budget exactly when the record calls it feasible; then ANFSMC over a
 training family with its study in SQLite, run twice: the second run resumes the first.
 
     check_tune.py CLOSEDLOOP_BIN CONFIG OUT_DIR
 """
+import configparser
 import json
 import pathlib
 import shutil
@@ -14,6 +17,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
+from analyze import metrics, series_csv  # noqa: E402
 from checks import report  # noqa: E402
 import tune  # noqa: E402
 from ini_set import ini_set  # noqa: E402
@@ -109,10 +113,30 @@ def main() -> int:
         checks.append(("record: candidates add up", doc["candidates"] == sum(d["candidates"] for d in doc["laws"].values())))
         checks.append(("record: budget from ANFSMC", abs(doc["budget"]["dtau_rms"] -
                        1.1 * doc["laws"]["ANFSMC"]["best"]["mean"]["dtau_rms"]) < 1e-9))
+        # The record against an independent run: closedloop on the tuned copy, read by analyze, gives
+        # each law's recorded best figures, and the comparison laws keep to the recorded budget.
+        win = configparser.ConfigParser(inline_comment_prefixes=(";",))
+        win.read(cfg)
+        w0, w1 = float(win["scenario"]["window_start"]), float(win["scenario"]["duration"])
         for law in tune.LAWS:
-            rr = subprocess.run([exe, "--config", str(cfg), "--model", "amm", "--law", law, "--duration", "0.05",
-                                 "--out", str(out / f"{law}.csv")], capture_output=True, text=True)
+            csv = out / f"{law}.csv"
+            rr = subprocess.run([exe, "--config", str(cfg), "--model", "amm", "--law", law, "--seed", "1",
+                                 "--out", str(csv)], capture_output=True, text=True)
             checks.append((f"tuned copy loads and runs {law} {rr.stderr.strip()[-200:]}", rr.returncode == 0))
+            if rr.returncode != 0:
+                continue
+            m = metrics(series_csv(str(csv)), w0, w1)
+            best = doc["laws"][law]["best"]["mean"]
+            checks.append((f"{law}: the tuned copy's own run gives the recorded E_XY {best['E_XY']:.6g} "
+                           f"(ran {m['E_XY']:.6g}) and dtau_rms", abs(m["E_XY"] - best["E_XY"]) <= 1e-9 * best["E_XY"]
+                           and abs(m["dtau_rms"] - best["dtau_rms"]) <= 1e-9 * best["dtau_rms"]))
+            if law != "ANFSMC":
+                status = doc["laws"][law]["best"]["status"]
+                within = (m["dtau_rms"] <= doc["budget"]["dtau_rms"] * (1 + 1e-12)
+                          and m["tau_peak"] <= doc["budget"]["tau_peak"] * (1 + 1e-12))
+                checks.append((f"{law}: recorded {status}, and the run is {'within' if within else 'over'} the budget "
+                               f"(dtau_rms {m['dtau_rms']:.2f} against {doc['budget']['dtau_rms']:.2f}, tau_peak "
+                               f"{m['tau_peak']:.0f})", within == (status == "feasible")))
     check_family_and_resume(exe, config, out, checks)
     return report(checks)
 
