@@ -45,12 +45,16 @@ static int parse_law_list(const char *value, int *mask)
 /* Sections whose keys are the library's "<section>.<key>" names; [ctl] maps to bare names. */
 static const char *const k_sections[] = {"ctl", "ref", "anfsmc", "nftsmc", "iftsmc", "nfsmc", "ctpd", "sta", "obs", "fast"};
 
+enum { kMaxLibKeys = 256, kLibKeyLen = 64 };
+
 typedef struct {
     const char *path;
     ufm_ctl_params_t *p;
     ufm_cfg_status_t st;
     char *err;
     size_t err_len;
+    char seen[kMaxLibKeys][kLibKeyLen]; /* the keys given so far: each once, as in every section */
+    int n_seen;
 } lib_loader_t;
 
 static int is_lib_section(const char *s)
@@ -75,11 +79,23 @@ static int on_lib_pair(void *user, const char *section, const char *key, const c
     lib_loader_t *ld = user;
     if (!is_lib_section(section))
         return 1;
-    char name[96];
-    if (strcmp(section, "ctl") == 0)
-        snprintf(name, sizeof name, "%s", key);
-    else
-        snprintf(name, sizeof name, "%s.%s", section, key);
+    char name[kLibKeyLen];
+    const int len = strcmp(section, "ctl") == 0 ? snprintf(name, sizeof name, "%s", key)
+                                                : snprintf(name, sizeof name, "%s.%s", section, key);
+    if (len < 0 || (size_t)len >= sizeof name) {
+        lib_fail(ld, UFM_CFG_E_UNKNOWN, section, key, "key too long to be a controller parameter");
+        return 1;
+    }
+    for (int i = 0; i < ld->n_seen; ++i)
+        if (strcmp(ld->seen[i], name) == 0) {
+            lib_fail(ld, UFM_CFG_E_DUPLICATE, section, key, "given twice");
+            return 1;
+        }
+    if (ld->n_seen == kMaxLibKeys) {
+        lib_fail(ld, UFM_CFG_E_UNKNOWN, section, key, "more controller keys than there are parameters");
+        return 1;
+    }
+    memcpy(ld->seen[ld->n_seen++], name, (size_t)len + 1);
     /* Values that exist elsewhere in the file must not be given twice. */
     if (strcmp(name, "dt") == 0 || (strncmp(name, "ref.", 4) == 0 && strcmp(name, "ref.elbow") != 0)) {
         lib_fail(ld, UFM_CFG_E_UNKNOWN, section, key,
@@ -163,7 +179,8 @@ ufm_cfg_status_t ufm_ctl_config_load(const char *path, ufm_ctl_config_t *c, char
     }
 
     ufm_ctl_params_clear(&c->ctl);
-    lib_loader_t ld = {.path = path, .p = &c->ctl, .st = UFM_CFG_OK, .err = err, .err_len = err_len};
+    static lib_loader_t ld; /* 16 KiB of seen keys: not on a real-time thread's stack */
+    ld = (lib_loader_t){.path = path, .p = &c->ctl, .st = UFM_CFG_OK, .err = err, .err_len = err_len};
     FILE *f = fopen(path, "r");
     if (!f) {
         snprintf(err, err_len, "%s: cannot open: %s", path, strerror(errno));

@@ -1,7 +1,11 @@
 /* The controller's configuration loader on [fast] laws: law names (spaces or commas, any case)
  * become the bit mask the library tests with ufm_ctl_fast_on, "none" none; an unknown name, an
- * empty list or "none" beside a name is refused with a message naming the key. Each case is
- * config/ufm.ini with that one line changed. */
+ * empty list or "none" beside a name is refused with a message naming the key. Its gain-section
+ * parser and process keys refuse, each with a message naming the section and key: a value that
+ * is not one or two finite numbers (three, text, nan, 1e999), the wrong arity for the key, an
+ * unknown key, a key given twice, a key too long to be one of ours, a value the file has elsewhere
+ * ([ctl] dt), telemetry_slots not a power of two, and a line longer than the parser takes. Each
+ * case is config/ufm.ini with that one line changed. */
 #define _DEFAULT_SOURCE /* mkstemp */
 #include <check.h>
 #include <stdio.h>
@@ -41,6 +45,77 @@ static ufm_cfg_status_t load_with(const char *value, ufm_ctl_config_t *c, char *
     remove(path);
     return st;
 }
+
+/* config/ufm.ini with the first line of [@p section] that starts with @p prefix replaced by
+ * @p text (which may hold two lines); the load's status. */
+static ufm_cfg_status_t load_edit(const char *section, const char *prefix, const char *text, ufm_ctl_config_t *c,
+                                  char *err, size_t n)
+{
+    FILE *in = fopen(UFM_CONFIG, "r");
+    ck_assert_ptr_nonnull(in);
+    char path[] = "/tmp/ufm_ctl_config_XXXXXX";
+    const int fd = mkstemp(path);
+    ck_assert_int_ge(fd, 0);
+    FILE *out = fdopen(fd, "w");
+    char line[1024], head[64];
+    snprintf(head, sizeof head, "[%s]", section);
+    int inside = 0, replaced = 0;
+    while (fgets(line, sizeof line, in)) {
+        if (line[0] == '[')
+            inside = strncmp(line, head, strlen(head)) == 0;
+        if (inside && !replaced && strncmp(line, prefix, strlen(prefix)) == 0) {
+            fprintf(out, "%s\n", text);
+            ++replaced;
+        } else {
+            fputs(line, out);
+        }
+    }
+    fclose(in);
+    fclose(out);
+    ck_assert_msg(replaced == 1, "no line '%s' in [%s]", prefix, section);
+    const ufm_cfg_status_t st = ufm_ctl_config_load(path, c, err, n);
+    remove(path);
+    return st;
+}
+
+START_TEST(gain_sections_refused)
+{
+    static ufm_ctl_config_t c;
+    char longkey[160], longline[400];
+    memset(longkey, 'K', sizeof longkey - 8);
+    snprintf(longkey + sizeof longkey - 8, 8, " = 1");
+    snprintf(longline, sizeof longline, "C1 = 12.89%0300d", 0);
+    const struct {
+        const char *section, *prefix, *text, *says;
+        ufm_cfg_status_t st;
+    } bad[] = {
+        {"anfsmc", "C1 ", "C1 = 1 2 3", "[anfsmc] C1: expected one or two finite numbers", UFM_CFG_E_VALUE},
+        {"anfsmc", "C1 ", "C1 = fast", "[anfsmc] C1: expected one or two finite numbers", UFM_CFG_E_VALUE},
+        {"anfsmc", "C1 ", "C1 = nan", "[anfsmc] C1: expected one or two finite numbers", UFM_CFG_E_VALUE},
+        {"anfsmc", "C1 ", "C1 = 1e999", "[anfsmc] C1: expected one or two finite numbers", UFM_CFG_E_VALUE},
+        {"obs", "L ", "L = 15 16", "[obs] L: wrong number of values", UFM_CFG_E_VALUE},
+        {"anfsmc", "C1 ", "C99 = 1", "[anfsmc] C99: no such controller parameter", UFM_CFG_E_UNKNOWN},
+        {"anfsmc", "C2 ", "C2 = 13 13\nC2 = 14 14", "[anfsmc] C2: given twice", UFM_CFG_E_DUPLICATE},
+        {"anfsmc", "C1 ", longkey, "too long", UFM_CFG_E_UNKNOWN},
+        {"ctl", "law ", "dt = 0.001", "[ctl] dt: comes from [timing] rate_hz", UFM_CFG_E_UNKNOWN},
+        {"controller", "telemetry_slots", "telemetry_slots = 1000", "telemetry_slots = 1000 is not a power of two",
+         UFM_CFG_E_VALUE},
+        {"anfsmc", "C1 ", longline, "not 'key = value'", UFM_CFG_E_SYNTAX},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; ++i) {
+        char err[512] = "";
+        const ufm_cfg_status_t st = load_edit(bad[i].section, bad[i].prefix, bad[i].text, &c, err, sizeof err);
+        printf("[%s] '%.40s': %d %s\n", bad[i].section, bad[i].text, st, err);
+        ck_assert_msg(st == bad[i].st, "[%s] %.40s: status %d, want %d (%s)", bad[i].section, bad[i].text, st,
+                      bad[i].st, err);
+        ck_assert_msg(strstr(err, bad[i].says) != NULL, "'%s' does not say '%s'", err, bad[i].says);
+    }
+    /* and the same file unchanged loads */
+    char err[512] = "";
+    ck_assert_int_eq(load_edit("anfsmc", "C1 ", "C1 = 12.89 12.89", &c, err, sizeof err), UFM_CFG_OK);
+    ck_assert_double_eq(c.ctl.anfsmc.C1[1], 12.89);
+}
+END_TEST
 
 START_TEST(laws_by_name)
 {
@@ -108,6 +183,7 @@ int main(void)
     tcase_add_test(tc, laws_by_name);
     tcase_add_test(tc, laws_refused);
     tcase_add_test(tc, every_law_runs_on_the_shipped_config);
+    tcase_add_test(tc, gain_sections_refused);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }
