@@ -1,16 +1,92 @@
 /* Reads "<message> <counter> <values...>" lines on stdin and prints the frames our codec encodes as
- * "<id hex> <status> <data hex>", for test_can_dbc_agreement.py. */
+ * "<id hex> <status> <data hex>"; a line "decode <id hex> <data hex>" is decoded instead, printed
+ * as "<status> <counter> <values...>" in the order of encoding (%.17g: exact). For
+ * test_can_dbc_agreement.py. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "ufm/can_protocol.h"
 
+/* One frame through the decoder of its id. */
+static int decode(void)
+{
+    unsigned id;
+    char hex[20];
+    if (scanf("%x %19s", &id, hex) != 2)
+        return 2;
+    ufm_can_frame_t f = {.id = id, .dlc = (uint8_t)(strlen(hex) / 2)};
+    for (int i = 0; i < f.dlc && i < 8; ++i) {
+        unsigned b;
+        if (sscanf(hex + 2 * i, "%2x", &b) != 1)
+            return 2;
+        f.data[i] = (uint8_t)b;
+    }
+    uint8_t c = 0;
+    ufm_can_status_t st;
+    switch (id) {
+    case UFM_CAN_ID_TORQUE_CMD: {
+        ufm_msg_torque_t m = {0};
+        st = ufm_can_decode_torque(&f, &m, &c);
+        printf("%d %u %.17g %.17g %u\n", (int)st, c, m.tau[0], m.tau[1], m.mode);
+        break;
+    }
+    case UFM_CAN_ID_JOINT_ANGLES: {
+        ufm_msg_joints_t m = {0};
+        st = ufm_can_decode_joints(&f, &m, &c);
+        printf("%d %u %.17g %.17g %u\n", (int)st, c, m.theta[0], m.theta[1], m.applied);
+        break;
+    }
+    case UFM_CAN_ID_STRAIN: {
+        ufm_msg_strain_t m = {0};
+        st = ufm_can_decode_strain(&f, &m, &c);
+        printf("%d %u %.17g %.17g %u\n", (int)st, c, m.strain[0], m.strain[1], m.valid_mask);
+        break;
+    }
+    case UFM_CAN_ID_CARRIER_POSE: {
+        ufm_msg_carrier_pose_t m = {0};
+        st = ufm_can_decode_carrier_pose(&f, &m, &c);
+        printf("%d %u %.17g %.17g %.17g %u\n", (int)st, c, m.x0, m.y0, m.alpha, m.status);
+        break;
+    }
+    case UFM_CAN_ID_CARRIER_RATE: {
+        ufm_msg_carrier_rate_t m = {0};
+        st = ufm_can_decode_carrier_rate(&f, &m, &c);
+        printf("%d %u %.17g %.17g %.17g %u\n", (int)st, c, m.vx, m.vy, m.valpha, m.status);
+        break;
+    }
+    case UFM_CAN_ID_CTRL_STATUS: {
+        ufm_msg_ctrl_status_t m = {0};
+        st = ufm_can_decode_ctrl_status(&f, &m, &c);
+        printf("%d %u %u %u %u %u %u\n", (int)st, c, m.state, m.law, m.fault, m.misses, m.cycle);
+        break;
+    }
+    case UFM_CAN_ID_PLANT_STATUS: {
+        ufm_msg_plant_status_t m = {0};
+        st = ufm_can_decode_plant_status(&f, &m, &c);
+        printf("%d %u %u %u %u %.17g\n", (int)st, c, m.state, m.mode, m.fault, m.sim_time);
+        break;
+    }
+    default: {
+        ufm_msg_torque_t m = {0};
+        printf("%d\n", (int)ufm_can_decode_torque(&f, &m, &c)); /* an id no decoder takes */
+    }
+    }
+    return 0;
+}
+
 int main(void)
 {
     char name[32];
     unsigned counter;
-    while (scanf("%31s %u", name, &counter) == 2) {
+    while (scanf("%31s", name) == 1) {
+        if (strcmp(name, "decode") == 0) {
+            if (decode() != 0)
+                return 2;
+            continue;
+        }
+        if (scanf("%u", &counter) != 1)
+            return 2;
         ufm_can_frame_t f = {0};
         ufm_can_status_t st;
         double v[4] = {0};
