@@ -122,35 +122,6 @@ START_TEST(output_frames)
 }
 END_TEST
 
-/* A finer chain converges to the beam: N = 20 gives a first frequency closer to 28.51 Hz than
- * N = 10 does (the chain's own clamped eigenvalue, same construction as the dynamics). */
-START_TEST(finer_chain_converges)
-{
-    ufm_arm_params_t p = ufm_spec_arm_params();
-    p.water = 0;
-    ufm_bullet_options_t o;
-    ufm_bullet_default_options(&o);
-    double f10[2], f20[2], fb[2];
-    for (int pass = 0; pass < 2; ++pass) {
-        o.n_elements = pass ? 20 : 10;
-        ufm_bullet_t *h = pt_make(&p, &o, 0, 0, pt_carrier_rest());
-        ck_assert_ptr_nonnull(h);
-        ufm_bullet_info_t info;
-        ufm_bullet_get_info(h, &info);
-        for (int i = 0; i < 2; ++i) {
-            (pass ? f20 : f10)[i] = info.chain_freq[i];
-            fb[i] = info.beam_freq[i];
-        }
-        ufm_bullet_input_t in = {{0, 0}, {1, 1}, {0, 0}, pt_carrier_rest(), {0, 0}};
-        for (int k = 0; k < 1000; ++k) ck_assert_int_eq(ufm_bullet_step(h, &in), UFM_BULLET_OK);
-        ufm_bullet_destroy(h);
-    }
-    printf("chain f1, f2: N = 10 %.3f, %.3f Hz; N = 20 %.3f, %.3f Hz; beam %.3f, %.3f Hz\n",
-           f10[0], f10[1], f20[0], f20[1], fb[0], fb[1]);
-    for (int i = 0; i < 2; ++i) ck_assert_double_lt(fabs(f20[i] - fb[i]), fabs(f10[i] - fb[i]));
-}
-END_TEST
-
 /* RMS difference between dq and the central difference of q over two steps, relative to it, for
  * each mode, on a ringing arm (a uniform curvature released in water, joint 1 turning under a
  * torque, the carrier moving) stepped at dt for 0.3 s. */
@@ -262,7 +233,6 @@ int main(void)
     TCase *tc = tcase_create("core");
     tcase_add_test(tc, rejects_invalid_inputs);
     tcase_add_test(tc, output_frames);
-    tcase_add_test(tc, finer_chain_converges);
     tcase_add_test(tc, modal_rate_is_the_derivative);
 #ifndef UFM_SANITIZED
     tcase_add_test(tc, no_allocation_in_step);

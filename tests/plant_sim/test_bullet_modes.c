@@ -4,7 +4,9 @@
  * shape of one beam mode, and the frequency is the spectral peak of the tip deflection over 1 s.
  * Stated: within 1 % of the beam (issue #17), and in air within 0.1 % of what the trapezoidal
  * rule makes of the chain's own eigenfrequency f: 2 atan(pi f dt) / (2 pi dt), its only error
- * being the period's lengthening (no numerical damping, no other error of the scheme). */
+ * being the period's lengthening (no numerical damping, no other error of the scheme). The
+ * references are the test's own: the beam's frequency equation solved here (beam_root), the
+ * damping measured from the decay; a finer chain (N = 20) rings closer to the beam than N = 10. */
 #include <check.h>
 #include <stdlib.h>
 
@@ -51,12 +53,14 @@ static int test_steps(double dt[2])
 /* A plant with the joints held at step dt, link 2 in beam mode i (tip amplitude amp) about its
  * start (the static sag when sag is set), run free for 1 s: the spectral peak of the tip
  * deflection (modal < 0) or of q[modal] [Hz]. */
-static double free_freq(const ufm_arm_params_t *p, double dt, int i, double amp, int sag, int modal,
-                        ufm_bullet_info_t *info)
+static double free_freq_n(const ufm_arm_params_t *p, double dt, int n_el, int i, double amp, int sag, int modal,
+                          ufm_bullet_info_t *info)
 {
     ufm_bullet_options_t o;
     ufm_bullet_default_options(&o);
     o.dt = dt;
+    if (n_el > 0)
+        o.n_elements = n_el;
     ufm_bullet_t *h = pt_make(p, &o, 0.0, 0.0, pt_carrier_rest());
     ck_assert_ptr_nonnull(h);
     ufm_bullet_get_info(h, info);
@@ -78,6 +82,22 @@ static double free_freq(const ufm_arm_params_t *p, double dt, int i, double amp,
     return f;
 }
 
+static double free_freq(const ufm_arm_params_t *p, double dt, int i, double amp, int sag, int modal,
+                        ufm_bullet_info_t *info)
+{
+    return free_freq_n(p, dt, 0, i, amp, sag, modal, info);
+}
+
+static double beam_root(double mu, int n);
+
+/* Mode i of the clamped-free beam with the arm's tip mass, from the frequency equation solved
+ * here (beam_root), in air [Hz]. */
+static double beam_freq(const ufm_arm_params_t *p, int i)
+{
+    const double bl = beam_root(p->m_tip / (p->rho2 * p->l2), i + 1);
+    return bl * bl * sqrt(p->EI / (p->rho2 * pow(p->l2, 4))) / (2 * PT_PI);
+}
+
 static void check_freqs(double m_tip, const double f_spec[2])
 {
     ufm_arm_params_t p = ufm_spec_arm_params();
@@ -90,13 +110,14 @@ static void check_freqs(double m_tip, const double f_spec[2])
         for (int i = 0; i < 2; ++i) {
             ufm_bullet_info_t info;
             const double dt = dts[s], f = free_freq(&p, dt, i, 1e-3, 0, -1, &info);
-            const double fb = info.beam_freq[i], fc = info.chain_freq[i];
+            const double fb = beam_freq(&p, i), fc = info.chain_freq[i];
             const double f_trap = atan(PT_PI * fc * dt) / (PT_PI * dt);
             printf("m_tip = %.1f kg, mode %d, dt %.1e s: Bullet %.2f Hz; beam %.2f Hz (SPEC %.1f), "
                    "error %+.2f %%; chain eigenvalue %.2f Hz, by the trapezoidal rule %.2f Hz (%+.3f %%)\n",
                    m_tip, i + 1, dt, f, fb, f_spec[i], 100.0 * (f - fb) / fb, fc, f_trap,
                    100.0 * (f - f_trap) / f_trap);
             ck_assert_double_lt(fabs(fb - f_spec[i]) / f_spec[i], 0.002);
+            ck_assert_double_lt(fabs(info.beam_freq[i] - fb) / fb, 1e-6); /* what the plant reports */
             ck_assert_double_lt(fabs(f - fb) / fb, 0.01);
             ck_assert_double_lt(fabs(f - f_trap) / f_trap, 0.001);
         }
@@ -215,11 +236,29 @@ START_TEST(structural_damping)
                "eigenvalue %.4f (dampers c_j = k (%.3g + %.3g x_j/l2) s)\n",
                i + 1, zeta, np, p.zeta[i], info.chain_zeta[i], info.damper_beta,
                info.damper_gamma);
-        ck_assert_double_lt(fabs(info.chain_zeta[i] - p.zeta[i]) / p.zeta[i], 0.05);
-        ck_assert_double_lt(fabs(zeta - p.zeta[i]) / p.zeta[i], 0.15);
+        /* measured from the decay, not the design eigenvalue the plant reports (printed):
+         * within 0.3 % for both modes */
+        ck_assert_double_lt(fabs(zeta - p.zeta[i]) / p.zeta[i], 0.03);
         ufm_bullet_destroy(h);
     }
     free(w);
+}
+END_TEST
+
+/* A finer chain converges to the beam: with N = 20 elements the first two frequencies of the free
+ * ring (measured, as above) are closer to the beam's (beam_root) than with N = 10. */
+START_TEST(finer_chain_converges)
+{
+    ufm_arm_params_t p = ufm_spec_arm_params();
+    p.water = 0;
+    p.zeta[0] = p.zeta[1] = 0.0;
+    for (int i = 0; i < 2; ++i) {
+        ufm_bullet_info_t info;
+        const double fb = beam_freq(&p, i), f10 = free_freq_n(&p, 1e-4, 10, i, 1e-3, 0, -1, &info),
+                     f20 = free_freq_n(&p, 1e-4, 20, i, 1e-3, 0, -1, &info);
+        printf("mode %d: N = 10 %.3f Hz, N = 20 %.3f Hz, beam %.3f Hz\n", i + 1, f10, f20, fb);
+        ck_assert_double_lt(fabs(f20 - fb), fabs(f10 - fb));
+    }
 }
 END_TEST
 
@@ -232,6 +271,7 @@ int main(void)
     tcase_add_test(tc, freq_in_air_no_tip);
     tcase_add_test(tc, freq_in_water_tip_2kg);
     tcase_add_test(tc, structural_damping);
+    tcase_add_test(tc, finer_chain_converges);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_VERBOSE, CK_FORK_GETENV);
 }
