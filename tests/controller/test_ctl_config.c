@@ -3,7 +3,8 @@
  * empty list or "none" beside a name is refused with a message naming the key. Its gain-section
  * parser and process keys refuse, each with a message naming the section and key: a value that
  * is not one or two finite numbers (three, text, nan, 1e999), the wrong arity for the key, an
- * unknown key, a key given twice, a key too long to be one of ours, a value the file has elsewhere
+ * unknown key, a key given twice, a key too long to be one of ours, a string value longer than its
+ * buffer ([controller] can), a value the file has elsewhere
  * ([ctl] dt), telemetry_slots not a power of two, and a line longer than the parser takes. Each
  * case is config/ufm.ini with that one line changed. */
 #define _DEFAULT_SOURCE /* mkstemp */
@@ -81,10 +82,11 @@ static ufm_cfg_status_t load_edit(const char *section, const char *prefix, const
 START_TEST(gain_sections_refused)
 {
     static ufm_ctl_config_t c;
-    char longkey[160], longline[400];
+    char longkey[160], longline[400], longcan[180];
     memset(longkey, 'K', sizeof longkey - 8);
     snprintf(longkey + sizeof longkey - 8, 8, " = 1");
     snprintf(longline, sizeof longline, "C1 = 12.89%0300d", 0);
+    snprintf(longcan, sizeof longcan, "can = socketcan:%0150d", 0);
     const struct {
         const char *section, *prefix, *text, *says;
         ufm_cfg_status_t st;
@@ -101,6 +103,7 @@ START_TEST(gain_sections_refused)
         {"controller", "telemetry_slots", "telemetry_slots = 1000", "telemetry_slots = 1000 is not a power of two",
          UFM_CFG_E_VALUE},
         {"anfsmc", "C1 ", longline, "not 'key = value'", UFM_CFG_E_SYNTAX},
+        {"controller", "can ", longcan, "[controller] can is longer than 127 characters", UFM_CFG_E_VALUE},
     };
     for (size_t i = 0; i < sizeof bad / sizeof *bad; ++i) {
         char err[512] = "";
