@@ -17,6 +17,7 @@ endif()
 option(UFM_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(UFM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(UFM_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; implies ASan + UBSan)" OFF)
+option(UFM_COVERAGE "Instrument for gcov branch coverage (tools/coverage)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(UfmWarnings)

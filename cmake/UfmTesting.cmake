@@ -3,7 +3,9 @@
 # Every test carries labels from this fixed set, so that `ctest -L plant` and friends select
 # by concern; an unknown label is a configuration error, not a silently unselectable test.
 # `python`: no compiled code of ours runs in the test (the sanitizer run leaves it out).
-set(UFM_TEST_LABELS unit plant controller integration vcan timing faults python)
+# `realtime`: the test runs loops against the host's clock (ufm_test_alone gives it): its
+# outcome may depend on the scheduler, so coverage and mutation leave it out.
+set(UFM_TEST_LABELS unit plant controller integration vcan timing faults python realtime)
 
 function(_ufm_check_labels name)
   foreach(l IN LISTS ARGN)
@@ -34,6 +36,9 @@ set(UFM_CPU_ALL "${UFM_N_CPUS},cpus:1")
 
 function(ufm_test_alone)
   set_tests_properties(${ARGN} PROPERTIES RESOURCE_GROUPS "${UFM_CPU_ALL}")
+  foreach(t IN LISTS ARGN)
+    set_property(TEST ${t} APPEND PROPERTY LABELS realtime)
+  endforeach()
 endfunction()
 
 function(ufm_test_own_cpu)

@@ -27,6 +27,12 @@ elseif(UFM_SANITIZE)
                          -fno-sanitize-recover=undefined)
   target_link_options(ufm_defaults INTERFACE -fsanitize=address,undefined)
 endif()
+if(UFM_COVERAGE)
+  # gcov's arc counters (tools/coverage reads them with gcovr), unoptimised so that a branch of
+  # the source is a branch of the object code
+  target_compile_options(ufm_defaults INTERFACE --coverage -O0)
+  target_link_options(ufm_defaults INTERFACE --coverage)
+endif()
 
 function(ufm_target_defaults target)
   target_link_libraries(${target} PRIVATE ufm_defaults)

@@ -26,3 +26,7 @@ ufm_command_test(NAME tools_fast_observer
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_fast_observer.py ${CMAKE_BINARY_DIR}
           ${PROJECT_SOURCE_DIR}/config/ufm.ini
   LABELS unit python)
+# tools/mutate.py's classification of mutants by object code (no tree is mutated).
+ufm_command_test(NAME tools_mutate_classes
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_mutate.py
+  LABELS unit python)

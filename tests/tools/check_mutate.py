@@ -1,0 +1,46 @@
+"""tools/mutate.py's classification of mutants by object code, on a small C file whose answers are
+known: a mutant that changes nothing the compiler keeps (a comment, a redundant parenthesis) is
+equivalent to the original, one that changes the program is not, one that does not compile is
+invalid; and a one-line change is located and shown as it is.
+    check_mutate.py"""
+import pathlib
+import sys
+import tempfile
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
+from checks import report  # noqa: E402
+from mutate import change, object_hash  # noqa: E402
+
+SRC = """#include <math.h>
+double f(double x, double k)
+{
+    return k * fabs(x) + 1.0; /* the original */
+}
+"""
+
+
+def main() -> int:
+    cc = ["cc", "-std=c11"]
+    with tempfile.TemporaryDirectory() as td:
+        d = pathlib.Path(td)
+        h0 = object_hash(cc, d, SRC)
+        cases = {
+            "a comment changed": (SRC.replace("the original", "a comment"), "equivalent"),
+            "parentheses the compiler drops": (SRC.replace("k * fabs(x) + 1.0", "(k * fabs(x)) + 1.0"), "equivalent"),
+            "* to /": (SRC.replace("k * fabs", "k / fabs"), "different"),
+            "+ 1.0 to - 1.0": (SRC.replace("+ 1.0", "- 1.0"), "different"),
+            "a missing operand": (SRC.replace("+ 1.0;", "+ ;"), "invalid"),
+        }
+        checks = [("the original compiles", h0 is not None)]
+        for what, (text, want) in cases.items():
+            h = object_hash(cc, d, text)
+            got = "invalid" if h is None else "equivalent" if h == h0 else "different"
+            checks.append((f"{what}: {got} (want {want})", got == want))
+    line, diff = change(SRC, SRC.replace("k * fabs", "k / fabs"))
+    checks.append((f"the change is located at line {line} and shown", line == 4 and diff.startswith("- return k * fabs")
+                   and "+ return k / fabs" in diff))
+    return report(checks)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,379 @@
+"""Mutation testing of the C sources that decide behaviour, against the deterministic tests.
+
+    tools/mutate [--out DIR] [--dirs controller/src,protocol/src,common/src] [--files PATTERN]
+                 [--jobs N] [--sample N] [--seed S] [--report-only]
+
+Mutants come from universalmutator (PyPI, its C rules), one source file at a time. Each is first
+compiled on its own at -O2 without debug information, from the same flags as the build's: a
+mutant that does not compile is invalid (left out); one whose object code is byte for byte the
+original's is equivalent, listed with that reason; one whose object code equals an earlier
+mutant's is a duplicate of it (trivial compiler equivalence: the same program, tested once).
+The others are built into a copy of the tree, one per job (DIR/slots/K: its own build/), and
+run against the file's tests - the deterministic unit tests of its library, with their CTest
+timeouts tightened to a few times their own time: a mutant is killed when it does not build, a
+test fails or a test times out; it survives when every test passes.
+
+DIR/results/FILE.jsonl holds each tested mutant (a rerun skips those: resumable); DIR/report.md
+the survivors by file and line with their change, and the equivalent mutants with their reason.
+stdout: one JSON line per folder, {"bench": "mutation", "dir", "mutants", "killed", "equivalent",
+"score"} with score = killed / (mutants - equivalent) over the valid, distinct mutants tested
+("sampled": true and the sample size when --sample chose a subset). The full run takes hours on
+two cores; it is not part of ./tools/test or ./tools/bench.
+"""
+import argparse
+import concurrent.futures
+import difflib
+import fnmatch
+import hashlib
+import json
+import os
+import pathlib
+import queue
+import random
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+# The sources of each folder that decide behaviour, and the tests that judge their mutants
+# (ctest -R): the folder's deterministic unit tests. can_socket.c (SocketCAN, tested on vcan in
+# a VM), rt.c, clock.c and node.c (the real-time loop and its process, judged by timing tests
+# that measure rather than assert) are not mutated.
+PLAN = {
+    "controller/src": {"files": ["*.c"], "tests": r"^(test_ctl_.*|test_supervisor)$"},
+    "protocol/src": {"files": ["can_protocol.c", "can_mailbox.c", "can_watch.c", "can_fault.c", "can_mem.c",
+                               "can_bus.c"],
+                     "tests": r"^test_can_(protocol|watch|mem|dbc_agreement|bus_load|bus)$",
+                     "extra": {"can_fault.c": r"|^test_can_fault$", "can_mailbox.c": r"|^test_can_fault$"}},
+    "common/src": {"files": ["config.c", "arm_config.c", "scenario.c", "ring.c", "telemetry.c"],
+                   "tests": r"^(test_config|test_scenario|test_telemetry|test_ctl_config|test_truth|test_sensors)$"},
+}
+EQUIVALENT_REASON = "compiles to the original's object code at -O2 (trivial compiler equivalence)"
+
+
+def sh(cmd, **kw):
+    return subprocess.run(cmd, capture_output=True, text=True, **kw)
+
+
+def compile_command(build: pathlib.Path, src: pathlib.Path) -> list:
+    """The build's compiler and flags for src, without its output and input: what TCE compiles with."""
+    for e in json.loads((build / "compile_commands.json").read_text()):
+        if pathlib.Path(e["file"]).resolve() == src.resolve():
+            args = e["arguments"] if "arguments" in e else shlex.split(e["command"])
+            out, skip = [], False
+            for a in args:
+                if skip:
+                    skip = False
+                    continue
+                if a in ("-o", "-MF", "-MT", "-MQ"):
+                    skip = True
+                    continue
+                if a in ("-c", "-MD", "-MMD") or a == e["file"] or a.endswith(src.name):
+                    continue
+                if re.match(r"^-O\d|^-g", a):
+                    continue
+                out.append(a)
+            return out
+    raise SystemExit(f"mutate: {src} is not in {build}/compile_commands.json (build the tree first)")
+
+
+def object_hash(cc: list, src_dir: pathlib.Path, text: str):
+    """SHA-256 of the object code of text compiled as a file of src_dir, or None if it does not compile."""
+    with tempfile.TemporaryDirectory() as td:
+        o = pathlib.Path(td) / "m.o"
+        r = subprocess.run(cc + ["-O2", "-g0", "-w", "-iquote", str(src_dir), "-x", "c", "-c", "-", "-o", str(o)],
+                           input=text, capture_output=True, text=True)
+        return hashlib.sha256(o.read_bytes()).hexdigest() if r.returncode == 0 else None
+
+
+def generate(src: pathlib.Path, work: pathlib.Path) -> list:
+    """universalmutator's mutants of src: [(index, text)]."""
+    d = work / "gen" / src.name
+    shutil.rmtree(d, ignore_errors=True)
+    d.mkdir(parents=True)
+    r = sh([str(ROOT / ".venv" / "bin" / "mutate"), str(src), "c", "--noCheck", "--mutantDir", str(d)], cwd=d)
+    if r.returncode != 0:
+        raise SystemExit(f"mutate: universalmutator failed on {src}: {r.stderr.strip()[-300:]}")
+    out = []
+    for f in d.glob(f"{src.stem}.mutant.*{src.suffix}"):
+        out.append((int(f.name.split(".mutant.")[1].split(".")[0]), f.read_text()))
+    return sorted(out)
+
+
+def change(orig: str, text: str):
+    """(line, '- old / + new') of a one-line mutant."""
+    a, b = orig.splitlines(), text.splitlines()
+    for i, (x, y) in enumerate(zip(a, b)):
+        if x != y:
+            return i + 1, f"- {x.strip()}\n+ {y.strip()}"
+    d = list(difflib.unified_diff(a, b, lineterm="", n=0))
+    m = re.search(r"@@ -(\d+)", "\n".join(d))
+    return (int(m.group(1)) if m else 0), "\n".join(d[2:6])
+
+
+class Slot:
+    """A copy of the tree with its own build/, for one mutant at a time."""
+
+    def __init__(self, work: pathlib.Path, k: int):
+        self.root = work / "slots" / str(k)
+        self.build = self.root / "build"
+
+    def prepare(self) -> None:
+        """The tree as it is now (uncommitted changes too): a file is copied when its content
+        differs, with a new time stamp, so that the slot's build sees every change."""
+        top = {"build", ".venv", "out", ".git"}
+        for d, dirs, files in os.walk(ROOT):
+            if pathlib.Path(d) == ROOT:
+                dirs[:] = [n for n in dirs if n not in top and not n.startswith("build-")]
+            dest = self.root / pathlib.Path(d).relative_to(ROOT)
+            dest.mkdir(parents=True, exist_ok=True)
+            for n in files:
+                src, dst = pathlib.Path(d) / n, dest / n
+                if src.is_symlink() or not src.is_file():
+                    continue
+                data = src.read_bytes()
+                if not dst.exists() or dst.read_bytes() != data:
+                    dst.write_bytes(data)
+                    shutil.copymode(src, dst)
+        venv = self.root / ".venv"
+        if not venv.exists():
+            venv.symlink_to(ROOT / ".venv")
+        r = sh(["cmake", "-S", str(self.root), "-B", str(self.build), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Debug"])
+        if r.returncode != 0:
+            raise SystemExit(f"mutate: cmake in {self.root}: {r.stderr.strip()[-400:]}")
+
+    def tests(self, pattern: str) -> list:
+        """The tests matching the pattern: (name, command, environment, working directory)."""
+        d = json.loads(sh(["ctest", "--test-dir", str(self.build), "--show-only=json-v1", "-R", pattern]).stdout)
+        out = []
+        for t in d["tests"]:
+            props = {p["name"]: p["value"] for p in t.get("properties", [])}
+            env = dict(os.environ) | dict(v.split("=", 1) for v in props.get("ENVIRONMENT", []))
+            out.append((t["name"], t["command"], env, props.get("WORKING_DIRECTORY", str(self.build))))
+        return out
+
+    def targets(self, pattern: str) -> list:
+        """What the tests matching the pattern run (ninja targets): a check test's executable is
+        named after it, and CTest knows its command only once it is built; a scripted test's
+        programs are the arguments of its command under the build folder."""
+        d = json.loads(sh(["ctest", "--test-dir", str(self.build), "--show-only=json-v1", "-R", pattern]).stdout)
+        known = set(re.findall(r"^([^:\s]+): phony", sh(["ninja", "-C", str(self.build), "-t", "targets", "all"]).stdout,
+                               re.M))
+        out = {t["name"] for t in d["tests"] if t["name"] in known}
+        for t in d["tests"]:
+            out |= {str(pathlib.Path(a).relative_to(self.build)) for a in t.get("command", [])[1:]
+                    if a.startswith(str(self.build) + "/")}
+        return sorted(out)
+
+    def build_targets(self, targets: list) -> subprocess.CompletedProcess:
+        return sh(["ninja", "-C", str(self.build)] + targets)
+
+    def run_tests(self, tests: list, timeout: float) -> tuple:
+        """(the first test that failed or timed out, or None; seconds)."""
+        t0 = time.monotonic()
+        for name, cmd, env, cwd in tests:
+            env = env | {"CK_DEFAULT_TIMEOUT": str(timeout)}
+            try:
+                r = subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, timeout=timeout)
+            except subprocess.TimeoutExpired:
+                return f"{name} (timeout)", time.monotonic() - t0
+            if r.returncode != 0:
+                return name, time.monotonic() - t0
+        return None, time.monotonic() - t0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    ap.add_argument("--out", default=str(ROOT / "out" / "mutate"))
+    ap.add_argument("--dirs", default=",".join(PLAN), help="folders, comma-separated")
+    ap.add_argument("--files", help="only the files whose path matches this glob (e.g. '*sta.c')")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--sample", type=int, help="test this many of each folder's distinct mutants, drawn at random")
+    ap.add_argument("--seed", type=int, default=19)
+    ap.add_argument("--report-only", action="store_true", help="summarise DIR's results without running")
+    a = ap.parse_args(argv)
+    dirs = [d for d in a.dirs.split(",") if d]
+    bad = [d for d in dirs if d not in PLAN]
+    if bad or a.jobs < 1:
+        print(f"mutate: unknown folder {bad[0]} (known: {', '.join(PLAN)})" if bad else "mutate: --jobs needs 1 or more",
+              file=sys.stderr)
+        return 2
+    if not (ROOT / ".venv" / "bin" / "mutate").exists():
+        print("mutate: no universalmutator in .venv (run ./tools/bootstrap)", file=sys.stderr)
+        return 2
+    work = pathlib.Path(a.out).resolve()
+    (work / "results").mkdir(parents=True, exist_ok=True)
+    build = ROOT / "build"
+    if not (build / "compile_commands.json").exists():
+        print("mutate: build/ has no compile_commands.json: run ./tools/test (or cmake) first", file=sys.stderr)
+        return 2
+
+    # 1. the mutants, their classes by object code, the ones to test (with --sample, drawn in a
+    #    seeded order and classified until the sample is full)
+    todo, ledger = [], {}
+    rng = random.Random(a.seed)
+    for d in dirs:
+        plan = PLAN[d]
+        files = sorted({p for pat in plan["files"] for p in (ROOT / d).glob(pat)})
+        if a.files:
+            files = [p for p in files if fnmatch.fnmatch(str(p.relative_to(ROOT)), a.files)]
+        pending, info = [], {}
+        for src in files:
+            rel = str(src.relative_to(ROOT))
+            res_file = work / "results" / (rel.replace("/", "__") + ".jsonl")
+            done = {}
+            if res_file.exists():
+                for line in res_file.read_text().splitlines():
+                    r = json.loads(line)
+                    done[r["id"]] = r
+            ledger[rel] = {"dir": d, "file": res_file, "done": done}
+            if a.report_only:
+                continue
+            orig = src.read_text()
+            cc = compile_command(build, src)
+            info[rel] = {"orig": orig, "cc": cc, "dir": src.parent, "h0": object_hash(cc, src.parent, orig),
+                         "seen": {r.get("object"): r["id"] for r in done.values() if r["status"] in ("killed", "survived")},
+                         "tests": plan["tests"] + plan.get("extra", {}).get(src.name, "")}
+            pending += [(rel, i, text) for i, text in generate(src, work) if f"{rel}#{i}" not in done]
+        if a.report_only:
+            continue
+        if a.sample:
+            rng.shuffle(pending)
+            want = a.sample - sum(1 for rel in info for r in ledger[rel]["done"].values()
+                                  if r["status"] in ("killed", "survived"))
+        else:
+            want = len(pending)
+        t0, chunk, n_class = time.monotonic(), 8 * a.jobs, 0
+        with concurrent.futures.ThreadPoolExecutor(a.jobs) as ex:
+            while pending and want > 0:
+                batch, pending = pending[:chunk], pending[chunk:]
+                hashes = ex.map(lambda m: object_hash(info[m[0]]["cc"], info[m[0]]["dir"], m[2]), batch)
+                for (rel, i, text), h in zip(batch, hashes):
+                    f, mid = info[rel], f"{rel}#{i}"
+                    line, diff = change(f["orig"], text)
+                    rec = {"id": mid, "file": rel, "line": line, "change": diff, "object": h}
+                    n_class += 1
+                    if h is None:
+                        rec["status"] = "invalid"
+                    elif h == f["h0"]:
+                        rec |= {"status": "equivalent", "reason": EQUIVALENT_REASON}
+                    elif h in f["seen"]:
+                        rec |= {"status": "duplicate", "reason": f"the same object code as {f['seen'][h]}"}
+                    elif want > 0:
+                        f["seen"][h] = mid
+                        todo.append(rec | {"text": text, "tests": f["tests"]})
+                        want -= 1
+                        continue
+                    else:
+                        continue  # beyond the sample: left for a later run
+                    ledger[rel]["done"][mid] = rec
+                    with ledger[rel]["file"].open("a") as fh:
+                        fh.write(json.dumps(rec) + "\n")
+        print(f"mutate: {d}: {n_class} mutants classified in {time.monotonic() - t0:.0f} s, "
+              f"{sum(1 for r in todo if ledger[r['file']]['dir'] == d)} to test", file=sys.stderr)
+
+    # 2. the distinct valid mutants, built and tested in the slots
+    if todo and not a.report_only:
+        slots = [Slot(work, k) for k in range(a.jobs)]
+        for s in slots:
+            s.prepare()
+        base = {}
+        for pat in sorted({r["tests"] for r in todo}):
+            tg = slots[0].targets(pat)
+            for s in slots:
+                r = s.build_targets(tg)
+                if r.returncode != 0:
+                    print(f"mutate: the unmutated tree does not build: {r.stdout[-400:]}", file=sys.stderr)
+                    return 2
+            bad, secs = slots[0].run_tests(slots[0].tests(pat), 600)
+            if bad:
+                print(f"mutate: the unmutated tree fails {bad}", file=sys.stderr)
+                return 2
+            # per slot: the same tests with the slot's own paths
+            base[pat] = ({id(s): s.tests(pat) for s in slots}, tg, max(10.0, 5 * secs))
+        free = queue.Queue()
+        for s in slots:
+            free.put(s)
+
+        def test(rec):
+            s = free.get()
+            try:
+                path = s.root / rec["file"]
+                orig = path.read_text()
+                tests, tg, timeout = base[rec["tests"]]
+                try:
+                    path.write_text(rec["text"])
+                    t0 = time.monotonic()
+                    if s.build_targets(tg).returncode != 0:
+                        return rec | {"status": "killed", "by": "build"}
+                    bad, _ = s.run_tests(tests[id(s)], timeout)
+                    out = rec | {"seconds": round(time.monotonic() - t0, 2)}
+                    return out | ({"status": "killed", "by": bad} if bad else {"status": "survived"})
+                finally:
+                    path.write_text(orig)
+            finally:
+                free.put(s)
+
+        t0 = time.monotonic()
+        n = 0
+        with concurrent.futures.ThreadPoolExecutor(a.jobs) as ex:
+            for rec in ex.map(test, todo):
+                rec.pop("text")
+                rec.pop("tests")
+                led = ledger[rec["file"]]
+                led["done"][rec["id"]] = rec
+                with led["file"].open("a") as f:
+                    f.write(json.dumps(rec) + "\n")
+                n += 1
+                if n % 25 == 0 or n == len(todo):
+                    print(f"mutate: {n}/{len(todo)} tested, {time.monotonic() - t0:.0f} s", file=sys.stderr)
+
+    # 3. the summary and the report
+    lines, summary = [], {}
+    for rel, led in ledger.items():
+        s = summary.setdefault(led["dir"], {"mutants": 0, "killed": 0, "equivalent": 0, "survived": [],
+                                            "equivalents": [], "seconds": 0.0})
+        for r in led["done"].values():
+            if r["status"] in ("invalid", "duplicate"):
+                continue
+            s["mutants"] += 1
+            s["seconds"] += r.get("seconds", 0.0)
+            if r["status"] == "killed":
+                s["killed"] += 1
+            elif r["status"] == "equivalent":
+                s["equivalent"] += 1
+                s["equivalents"].append(r)
+            else:
+                s["survived"].append(r)
+    md = ["# Mutation testing", "", "| folder | mutants | killed | equivalent | survived | score |", "|---|---|---|---|---|---|"]
+    for d, s in summary.items():
+        tested = s["mutants"] - s["equivalent"]
+        score = round(s["killed"] / tested, 4) if tested else None
+        row = {"bench": "mutation", "dir": d, "mutants": s["mutants"], "killed": s["killed"],
+               "equivalent": s["equivalent"], "score": score}
+        if a.sample:
+            row |= {"sampled": True, "sample": a.sample}
+        lines.append(json.dumps(row))
+        md.append(f"| {d} | {s['mutants']} | {s['killed']} | {s['equivalent']} | {len(s['survived'])} | "
+                  f"{'-' if score is None else f'{100 * score:.1f} %'} |")
+    for d, s in summary.items():
+        md += ["", f"## {d}: survivors", ""]
+        for r in sorted(s["survived"], key=lambda r: (r["file"], r["line"])):
+            md += [f"- `{r['file']}:{r['line']}` ({r['id']})", "", "```diff", r["change"], "```"]
+        md += ["", f"## {d}: equivalent mutants", ""]
+        md += [f"- `{r['file']}:{r['line']}` `{r['change'].splitlines()[-1][2:]}`: {r['reason']}"
+               for r in sorted(s["equivalents"], key=lambda r: (r["file"], r["line"]))]
+    (work / "report.md").write_text("\n".join(md) + "\n")
+    print("\n".join(lines))
+    print(f"mutate: {work / 'report.md'}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
