@@ -5,7 +5,9 @@ within 2x of the figures measured at the committed gains (MEASURED; the run is d
 the margins are for a change of gains or plant that keeps the law's quality, not for chance) -
 on the paper's circle and on another (centre (-1.6, 0.4) m, radius 0.3 m, 1.5 rad/s). And the
 fast-subsystem law on each plant: with it ANFSMC's w_vib at most 0.5x and E_XY at most 1.1x the
-run without it (issue #16's bar; measured AMM 0.34x and 1.04x, Bullet 0.38x and 1.04x).
+run without it (issue #16's bar; measured AMM 0.34x and 1.04x, Bullet 0.38x and 1.04x). And
+issue #18's bar on a plant the controller does not know: the Bullet plant's tip mass 1.5x
+nominal ([truth] m_tip = 3 kg), ANFSMC's E_XY at most 0.0046 m (measured 0.0032 m).
 
     check_closed_loop.py CLOSEDLOOP_BIN CONFIG OUT_DIR
 """
@@ -79,6 +81,14 @@ def main() -> int:
         checks.append((f"{model}: the fast law takes w_vib to {rv:.2f}x (at most {W_VIB_FAST}x: {m1['w_vib']:.2e} "
                        f"against {m0['w_vib']:.2e} m)", rv <= W_VIB_FAST))
         checks.append((f"{model}: ... at E_XY {rx:.3f}x (at most {E_XY_FAST}x)", rx <= E_XY_FAST))
+    heavy = out / "heavy_tip.ini"
+    heavy.write_text(ini_set(pathlib.Path(config).read_text(), {("truth", "m_tip"): 3.0}))
+    s, err = run(exe, heavy, out, "heavy_tip", "--model", "bullet")
+    checks.append((f"tip mass 1.5x: closedloop exits 0 {err}", s is not None))
+    if s is not None:
+        m = metrics(s, 0.3, 2 * np.pi)
+        checks.append((f"tip mass 1.5x (unknown to the controller): ANFSMC E_XY {m['E_XY']:.4f} m at most 0.0046 m",
+                       m["finite"] and m["E_XY"] <= 0.0046))
     return report(checks)
 
 
