@@ -41,7 +41,8 @@ def main(argv=None) -> int:
             f.unlink()
         t = subprocess.run(["ctest", "--test-dir", str(b), "-LE", "realtime|vcan", "-j", jobs,
                             "--resource-spec-file", str(b / "cpus.json")], capture_output=True, text=True)
-        print("\n".join(t.stdout.splitlines()[-4:]), file=sys.stderr)
+        print("\n".join(ln for ln in t.stdout.splitlines() if "tests passed" in ln or "Total Test time" in ln),
+              file=sys.stderr)
         if t.returncode != 0:
             print(f"coverage: some tests failed; the figures count what ran\n{t.stdout[-2000:]}", file=sys.stderr)
     gcovr = [str(ROOT / ".venv" / "bin" / "gcovr"), "--root", str(ROOT), "--object-directory", str(b),

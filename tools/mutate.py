@@ -41,11 +41,13 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 # The sources of each folder that decide behaviour, and the tests that judge their mutants
-# (ctest -R): the folder's deterministic unit tests. can_socket.c (SocketCAN, tested on vcan in
+# (ctest -R): the folder's deterministic unit tests, and for the control library the closed loop
+# on the AMM plant too (the only test of its process-facing core.c). They run fastest first, and
+# a mutant stops at the first that fails. can_socket.c (SocketCAN, tested on vcan in
 # a VM), rt.c, clock.c and node.c (the real-time loop and its process, judged by timing tests
 # that measure rather than assert) are not mutated.
 PLAN = {
-    "controller/src": {"files": ["*.c"], "tests": r"^(test_ctl_.*|test_supervisor)$"},
+    "controller/src": {"files": ["*.c"], "tests": r"^(test_ctl_.*|test_supervisor|test_gauges|closed_loop_amm)$"},
     "protocol/src": {"files": ["can_protocol.c", "can_mailbox.c", "can_watch.c", "can_fault.c", "can_mem.c",
                                "can_bus.c"],
                      "tests": r"^test_can_(protocol|watch|mem|dbc_agreement|bus_load|bus)$",
@@ -162,12 +164,11 @@ class Slot:
         named after it, and CTest knows its command only once it is built; a scripted test's
         programs are the arguments of its command under the build folder."""
         d = json.loads(sh(["ctest", "--test-dir", str(self.build), "--show-only=json-v1", "-R", pattern]).stdout)
-        known = set(re.findall(r"^([^:\s]+): phony", sh(["ninja", "-C", str(self.build), "-t", "targets", "all"]).stdout,
-                               re.M))
+        known = set(re.findall(r"^([^:\s]+):", sh(["ninja", "-C", str(self.build), "-t", "targets", "all"]).stdout, re.M))
         out = {t["name"] for t in d["tests"] if t["name"] in known}
         for t in d["tests"]:
             out |= {str(pathlib.Path(a).relative_to(self.build)) for a in t.get("command", [])[1:]
-                    if a.startswith(str(self.build) + "/")}
+                    if a.startswith(str(self.build) + "/")} & known
         return sorted(out)
 
     def build_targets(self, targets: list) -> subprocess.CompletedProcess:
@@ -228,10 +229,13 @@ def main(argv=None) -> int:
             rel = str(src.relative_to(ROOT))
             res_file = work / "results" / (rel.replace("/", "__") + ".jsonl")
             done = {}
+            tests = plan["tests"] + plan.get("extra", {}).get(src.name, "")
             if res_file.exists():
                 for line in res_file.read_text().splitlines():
                     r = json.loads(line)
                     done[r["id"]] = r
+            # a survivor of other tests is tested again (more tests can only kill more)
+            done = {k: r for k, r in done.items() if not (r["status"] == "survived" and r.get("tests") != tests)}
             ledger[rel] = {"dir": d, "file": res_file, "done": done}
             if a.report_only:
                 continue
@@ -239,7 +243,7 @@ def main(argv=None) -> int:
             cc = compile_command(build, src)
             info[rel] = {"orig": orig, "cc": cc, "dir": src.parent, "h0": object_hash(cc, src.parent, orig),
                          "seen": {r.get("object"): r["id"] for r in done.values() if r["status"] in ("killed", "survived")},
-                         "tests": plan["tests"] + plan.get("extra", {}).get(src.name, "")}
+                         "tests": tests}
             pending += [(rel, i, text) for i, text in generate(src, work) if f"{rel}#{i}" not in done]
         if a.report_only:
             continue
@@ -291,12 +295,15 @@ def main(argv=None) -> int:
                 if r.returncode != 0:
                     print(f"mutate: the unmutated tree does not build: {r.stdout[-400:]}", file=sys.stderr)
                     return 2
-            bad, secs = slots[0].run_tests(slots[0].tests(pat), 600)
-            if bad:
-                print(f"mutate: the unmutated tree fails {bad}", file=sys.stderr)
-                return 2
-            # per slot: the same tests with the slot's own paths
-            base[pat] = ({id(s): s.tests(pat) for s in slots}, tg, max(10.0, 5 * secs))
+            cost = {}
+            for t in slots[0].tests(pat):
+                bad, cost[t[0]] = slots[0].run_tests([t], 600)
+                if bad:
+                    print(f"mutate: the unmutated tree fails {bad}", file=sys.stderr)
+                    return 2
+            # per slot: the same tests with the slot's own paths, the fastest first
+            base[pat] = ({id(s): sorted(s.tests(pat), key=lambda t: cost[t[0]]) for s in slots}, tg,
+                         max(10.0, 5 * sum(cost.values())))
         free = queue.Queue()
         for s in slots:
             free.put(s)
@@ -325,7 +332,6 @@ def main(argv=None) -> int:
         with concurrent.futures.ThreadPoolExecutor(a.jobs) as ex:
             for rec in ex.map(test, todo):
                 rec.pop("text")
-                rec.pop("tests")
                 led = ledger[rec["file"]]
                 led["done"][rec["id"]] = rec
                 with led["file"].open("a") as f:
