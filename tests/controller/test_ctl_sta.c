@@ -119,7 +119,7 @@ START_TEST(test_clamps_and_freeze)
 }
 END_TEST
 
-/* eqs. (43)-(45) one step at a time, with kappa and mu away from 1 so that each term shows:
+/* eqs. (43)-(45) one step at a time, with kappa, mu and gamma1 / 2 away from 1 so that each term shows:
  * w moves by -K2 sgn(s) dt / 2, K1 by k1 sqrt(gamma1 / 2) dt up outside the band |s| > alpha_a
  * and as much down inside it. */
 START_TEST(test_one_step)
@@ -127,6 +127,7 @@ START_TEST(test_one_step)
     ufm_ctl_sta_params_t p = gains();
     p.kappa = 1.7;
     p.mu = 0.3;
+    p.gamma1 = 3.0;
     const double dt = 1e-3, rate = p.k1 * sqrt(0.5 * p.gamma1) * dt;
     p.K2_form = UFM_CTL_K2_PAPER;
     ck_assert_double_eq_tol(ufm_sta_K2(&p, 10.0), 2.0 * 1.7 * 10.0, 1e-12); /* eq. (45) */
