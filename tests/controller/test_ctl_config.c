@@ -20,33 +20,6 @@
 #error "UFM_CONFIG must name config/ufm.ini"
 #endif
 
-/* config/ufm.ini with its "laws = ..." line replaced by "laws = @p value"; the load's status. */
-static ufm_cfg_status_t load_with(const char *value, ufm_ctl_config_t *c, char *err, size_t n)
-{
-    FILE *in = fopen(UFM_CONFIG, "r");
-    ck_assert_ptr_nonnull(in);
-    char path[] = "/tmp/ufm_ctl_config_XXXXXX";
-    const int fd = mkstemp(path);
-    ck_assert_int_ge(fd, 0);
-    FILE *out = fdopen(fd, "w");
-    char line[1024];
-    int replaced = 0;
-    while (fgets(line, sizeof line, in)) {
-        if (strncmp(line, "laws = ", 7) == 0) {
-            fprintf(out, "laws = %s\n", value);
-            ++replaced;
-        } else {
-            fputs(line, out);
-        }
-    }
-    fclose(in);
-    fclose(out);
-    ck_assert_int_eq(replaced, 1);
-    const ufm_cfg_status_t st = ufm_ctl_config_load(path, c, err, n);
-    remove(path);
-    return st;
-}
-
 /* config/ufm.ini with the first line of [@p section] that starts with @p prefix replaced by
  * @p text (which may hold two lines); the load's status. */
 static ufm_cfg_status_t load_edit(const char *section, const char *prefix, const char *text, ufm_ctl_config_t *c,
@@ -77,6 +50,14 @@ static ufm_cfg_status_t load_edit(const char *section, const char *prefix, const
     const ufm_cfg_status_t st = ufm_ctl_config_load(path, c, err, n);
     remove(path);
     return st;
+}
+
+/* config/ufm.ini with its "laws = ..." line replaced by "laws = @p value"; the load's status. */
+static ufm_cfg_status_t load_with(const char *value, ufm_ctl_config_t *c, char *err, size_t n)
+{
+    char line[256];
+    snprintf(line, sizeof line, "laws = %s", value);
+    return load_edit("fast", "laws = ", line, c, err, n);
 }
 
 START_TEST(gain_sections_refused)

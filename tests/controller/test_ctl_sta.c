@@ -120,8 +120,8 @@ START_TEST(test_clamps_and_freeze)
 END_TEST
 
 /* eqs. (43)-(45) one step at a time, with kappa, mu and gamma1 / 2 away from 1 so that each term
- * shows: w moves by -K2 sgn(s) dt / 2, K1 by k1 sqrt(gamma1 / 2) dt up outside the band |s| > alpha_a
- * and as much down inside it. */
+ * shows: w moves by -K2 sgn(s) dt / 2, K1 by k1 sqrt(gamma1 / 2) dt up outside the band
+ * |s| > alpha_a and as much down inside it. */
 START_TEST(test_one_step)
 {
     ufm_ctl_sta_params_t p = gains();
