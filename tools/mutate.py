@@ -357,7 +357,8 @@ def main(argv=None) -> int:
                 s["equivalents"].append(r)
             else:
                 s["survived"].append(r)
-    md = ["# Mutation testing", "", "| folder | mutants | killed | equivalent | survived | score |", "|---|---|---|---|---|---|"]
+    md = ["# Mutation testing", "", "| folder | mutants | killed | equivalent | survived | score | building and testing (s) |",
+          "|---|---|---|---|---|---|---|"]
     for d, s in summary.items():
         tested = s["mutants"] - s["equivalent"]
         score = round(s["killed"] / tested, 4) if tested else None
@@ -367,7 +368,7 @@ def main(argv=None) -> int:
             row |= {"sampled": True, "sample": a.sample}
         lines.append(json.dumps(row))
         md.append(f"| {d} | {s['mutants']} | {s['killed']} | {s['equivalent']} | {len(s['survived'])} | "
-                  f"{'-' if score is None else f'{100 * score:.1f} %'} |")
+                  f"{'-' if score is None else f'{100 * score:.1f} %'} | {s['seconds']:.0f} |")
     for d, s in summary.items():
         md += ["", f"## {d}: survivors", ""]
         for r in sorted(s["survived"], key=lambda r: (r["file"], r["line"])):
