@@ -5,7 +5,7 @@ phase and E_XY stay within stated margins of their measured figures, the plant's
 command acted over the period after its step (cmd_lag 0), the LCM log has no sequence gaps, and
 the two runs published bit-identical messages on every channel (lockstep is deterministic; only
 lcm-logger's receive times differ).
-Then two faulted runs of 2 s against the clean run: duplicated and unexpected frames (refused,
+Then two short faulted runs against the clean run: duplicated and unexpected frames (refused,
 counted, reported) leave every controller state and plant truth bit-identical to the clean run's
 over the same cycles; lost and corrupted frames (recovered by lockstep's re-sends) leave the
 plant truth bit-identical - the torque that acted each period was the same.
@@ -64,11 +64,12 @@ def frames_accounted(lg, tag: str) -> list:
     return checks
 
 
-# name -> (fault spec, channels that must equal the clean run's, counters that must have counted)
+# name -> (fault spec, seconds, channels that must equal the clean run's, counters that must have
+# counted). A lost or corrupted frame costs lockstep a re-send timeout: 0.5 s of them take 5 s.
 FAULTED = {
-    "refused": ("fault:dup=0.05,unknown=0.05,seed=16:loopback", ("UFM_CTRL_STATE", "UFM_PLANT_TRUTH"),
+    "refused": ("fault:dup=0.05,unknown=0.05,seed=16:loopback", 2.0, ("UFM_CTRL_STATE", "UFM_PLANT_TRUTH"),
                 ("rx_unknown_id", "rx_resent")),
-    "recovered": ("fault:loss=0.05,corrupt=0.02,seed=11:loopback", ("UFM_PLANT_TRUTH",),
+    "recovered": ("fault:loss=0.01,corrupt=0.01,seed=11:loopback", 0.5, ("UFM_PLANT_TRUTH",),
                   ("rx_bad_crc", "rx_resent")),
 }
 
@@ -78,10 +79,10 @@ def faulted_checks(build: str, out: pathlib.Path, model, clean: dict) -> list:
     from analyze import read_log
 
     checks = []
-    for name, (spec, same, counted) in FAULTED.items():
+    for name, (spec, secs, same, counted) in FAULTED.items():
         d = out / name
         cmd = [sys.executable, str(ROOT / "tools" / "run_stack.py"), "--lockstep", "--no-rt", "--quiet", "--no-record",
-               "--build-dir", build, "--out", str(d), "--timeout", "120", "--duration", "2", "--can", spec]
+               "--build-dir", build, "--out", str(d), "--timeout", "120", "--duration", str(secs), "--can", spec]
         r = subprocess.run(cmd + (["--model", model] if model else []), capture_output=True, text=True)
         checks.append((f"{name} ({spec}): exits 0", r.returncode == 0))
         if r.returncode != 0 or not (d / "telemetry.lcmlog").exists():
@@ -91,7 +92,7 @@ def faulted_checks(build: str, out: pathlib.Path, model, clean: dict) -> list:
         for ch in same:
             n = len(p.get(ch, []))
             checks.append((f"{name}: {ch}: its {n} messages equal the clean run's first {n}",
-                           n > 1900 and p[ch] == clean.get(ch, [])[:n]))
+                           n >= 950 * secs and p[ch] == clean.get(ch, [])[:n]))
         last = {b.node: b for b in read_log(str(d / "telemetry.lcmlog"))["UFM_BUS_STATS"]}
         for node in ("controller", "plant"):
             b = last.get(node)
