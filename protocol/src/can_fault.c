@@ -126,7 +126,7 @@ static int bump_counter(ufm_can_frame_t *f, unsigned add)
     SET_COUNTER(UFM_CAN_ID_CARRIER_POSE, carrier_pose, 0)
     SET_COUNTER(UFM_CAN_ID_CARRIER_RATE, carrier_rate, 0)
     SET_COUNTER(UFM_CAN_ID_CTRL_STATUS, ctrl_status, 0)
-    SET_COUNTER(UFM_CAN_ID_PLANT_STATUS, plant_status, 0)
+    SET_COUNTER(UFM_CAN_ID_PLANT_STATUS, plant_status, 1)
     }
     return 0;
 }
@@ -429,17 +429,24 @@ static int wait_next(ufm_can_fault_t *fl, int64_t wake, int64_t mono)
     return ppoll(&pfd, 1, tsp, NULL) < 0 && errno != EINTR ? -1 : 0;
 }
 
+/* A held frame whose successor did not come by its deadline is released in place. */
+static void release_expired(ufm_can_fault_t *fl)
+{
+    if (fl->have_held && mono_of(fl) >= fl->held_deadline)
+        push_held(fl);
+}
+
 static ufm_bus_status_t fault_recv(void *state, ufm_can_frame_t *f, int64_t timeout_ns)
 {
     ufm_can_fault_t *fl = state;
     const int64_t deadline = timeout_ns > 0 ? mono_of(fl) + timeout_ns : 0;
     ufm_bus_status_t st;
     for (;;) {
-        if (fl->have_held && mono_of(fl) >= fl->held_deadline)
-            push_held(fl); /* no successor came in time: released in place */
+        release_expired(fl); /* before reading: a successor that comes after the deadline is late */
         st = fill(fl);
         if (st != UFM_BUS_OK)
             break;
+        release_expired(fl); /* a frame held in this fill may be due already (hold_ms=0) */
         const int64_t mono = mono_of(fl);
         if (pop_due(fl, f, mono))
             break;

@@ -1,6 +1,9 @@
 # The fault: transport end to end through the mailbox, on the loopback bus in a private network
 # namespace (protocol/include/ufm/can_fault.h states each fault's behaviour).
 ufm_check_test(NAME test_can_fault SOURCES test_can_fault.c LIBS ufm_protocol LABELS faults NETNS TIMEOUT 180)
+# Each fault's draws, exactly, against a reference of ufm/can_fault.h on the in-memory wire in
+# virtual time; the generator against splitmix64's published sequence.
+ufm_check_test(NAME test_can_fault_model SOURCES test_can_fault_model.c LIBS ufm_protocol LABELS unit faults)
 # A peer process killed and restarted, in real time on the loopback bus with the AMM plant: the
 # plant, then the controller, each SIGKILLed and started again (check_peer_restart.py says what
 # is checked). Alone: two real-time loops and the recorder must not share 2 cores with other tests.

@@ -319,6 +319,17 @@ START_TEST(test_candump_log_format)
     ufm_can_log_format(&f, "vcan0", line, sizeof line);
     ck_assert_str_eq(line, "(0.000005) vcan0 007#");
     ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, 10), -1);
+    /* exactly the room it needs (the line and its NUL), no more: and nothing past out_len */
+    f = (ufm_can_frame_t){.id = 0x100, .dlc = 2, .data = {0xAB, 0xCD}, .t_ns = 1000000000};
+    ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, sizeof line), 25);
+    ck_assert_str_eq(line, "(1.000000) vcan0 100#ABCD");
+    ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, 26), 25);
+    for (size_t len = 1; len <= 25; ++len) {
+        memset(line, '~', sizeof line);
+        ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, len), -1);
+        for (size_t k = len; k < sizeof line; ++k)
+            ck_assert_msg(line[k] == '~', "out_len %zu: byte %zu written", len, k);
+    }
 }
 END_TEST
 

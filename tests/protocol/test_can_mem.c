@@ -162,6 +162,24 @@ START_TEST(test_drain_is_bounded)
     for (size_t k = 0; k < sizeof want / sizeof *want; ++k)
         ck_assert_int_eq(ufm_can_mailbox_drain(&mb, b, &cb.base, 0, seen), want[k]);
     ck_assert_uint_eq(mb.unknown_id, 200);
+    /* an accepted frame stamps its slot with the receiver's clock (slot 0, TorqueCmd, too); a
+     * refused one stamps nothing */
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_TORQUE) | UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
+    struct { int64_t before, seen[UFM_MSG_COUNT], after; } g;
+    memset(&g, 0, sizeof g);
+    const ufm_msg_torque_t tq = {{1.0, 2.0}, UFM_TORQUE_MODE_RUN};
+    ufm_can_frame_t f;
+    ufm_can_encode_torque(&tq, 1, &f);
+    ca.now_ns = 5000;
+    ck_assert_int_eq(ufm_can_bus_send(a, &f), UFM_BUS_OK);
+    send_ok(a, 0x000, 1);
+    cb.now_ns = 7000;
+    ck_assert_int_eq(ufm_can_mailbox_drain(&mb, b, &cb.base, 0, g.seen), 2);
+    ck_assert_int_eq(g.seen[UFM_MSG_TORQUE], 7000);
+    for (int k = 1; k < UFM_MSG_COUNT; ++k)
+        ck_assert_int_eq(g.seen[k], 0);
+    ck_assert_int_eq(g.before, 0);
+    ck_assert_int_eq(g.after, 0);
     ufm_can_bus_close(a);
     ufm_can_bus_close(b);
     ufm_can_mem_destroy(w);
@@ -519,6 +537,18 @@ START_TEST(test_open_errors)
     ck_assert_ptr_null(ufm_can_mem_create(0, err, sizeof err));
     ck_assert_str_ne(err, "");
     ck_assert_ptr_null(ufm_can_mem_create(SIZE_MAX / 2, NULL, 0));
+    /* the largest queue is what the address space holds for 8 handles: one more is refused, that
+     * one itself is tried and fails for memory (the message says which) */
+    ck_assert_ptr_null(ufm_can_mem_create(SIZE_MAX / 2, err, sizeof err));
+    unsigned long long most = 0;
+    ck_assert_msg(sscanf(err, "mem: queue of %*u frames: need 1 .. %llu", &most) == 1, "%s", err);
+    const size_t per = sizeof(ufm_can_frame_t) * UFM_CAN_MEM_MAX_HANDLES;
+    ck_assert_uint_le(most, SIZE_MAX / per);
+    ck_assert_uint_ge(most, SIZE_MAX / per - 1000);
+    ck_assert_ptr_null(ufm_can_mem_create((size_t)most + 1, err, sizeof err));
+    ck_assert_ptr_nonnull(strstr(err, "need 1 .."));
+    ck_assert_ptr_null(ufm_can_mem_create((size_t)most, err, sizeof err));
+    ck_assert_msg(strstr(err, "mem: out of memory for ") == err, "%s", err);
     ufm_can_mem_destroy(NULL);
     ufm_can_bus_close(NULL);
 

@@ -159,11 +159,163 @@ START_TEST(test_malformed_refused)
 }
 END_TEST
 
+/* Every codec, through one table: a NULL argument is refused (E_ARG) and a decode leaves its
+ * outputs alone; the wrong id, the wrong length and (where the DBC has a CRC) any damaged byte
+ * are refused; the counter is taken mod 16 (a counter of 0x13 goes out as 3), and the 4-bit
+ * status fields are masked the same way. */
+typedef struct {
+    const char *name;
+    uint32_t id;
+    int crc;
+    ufm_can_status_t (*enc)(const void *m, uint8_t c, ufm_can_frame_t *f);
+    ufm_can_status_t (*dec)(const ufm_can_frame_t *f, void *m, uint8_t *c);
+    const void *msg;
+    size_t size;
+} codec_t;
+
+#define CODEC(msg, type)                                                                           \
+    static ufm_can_status_t enc_##msg(const void *m, uint8_t c, ufm_can_frame_t *f)                \
+    {                                                                                              \
+        return ufm_can_encode_##msg((const type *)m, c, f);                                        \
+    }                                                                                              \
+    static ufm_can_status_t dec_##msg(const ufm_can_frame_t *f, void *m, uint8_t *c)               \
+    {                                                                                              \
+        return ufm_can_decode_##msg(f, (type *)m, c);                                              \
+    }
+CODEC(torque, ufm_msg_torque_t)
+CODEC(joints, ufm_msg_joints_t)
+CODEC(strain, ufm_msg_strain_t)
+CODEC(carrier_pose, ufm_msg_carrier_pose_t)
+CODEC(carrier_rate, ufm_msg_carrier_rate_t)
+CODEC(ctrl_status, ufm_msg_ctrl_status_t)
+CODEC(plant_status, ufm_msg_plant_status_t)
+
+static const ufm_msg_torque_t e_tq = {{12.5, -3.25}, UFM_TORQUE_MODE_HOLD};
+static const ufm_msg_joints_t e_jo = {{0.5, -1.25}, 9};
+static const ufm_msg_strain_t e_sg = {{2e-4, -1e-4}, 0x1A};       /* status masked to 0xA */
+static const ufm_msg_carrier_pose_t e_cp = {10.5, -2.25, 0.5, 0x17}; /* status masked to 7 */
+static const ufm_msg_carrier_rate_t e_cr = {0.5, -0.25, 0.05, 0x12};
+static const ufm_msg_ctrl_status_t e_cs = {2, 4, 0x81, 700, 0x123456};
+static const ufm_msg_plant_status_t e_ps = {3, 1, 0x42, 1234.5};
+
+static const codec_t codecs[] = {
+    {"torque", UFM_CAN_ID_TORQUE_CMD, 1, enc_torque, dec_torque, &e_tq, sizeof e_tq},
+    {"joints", UFM_CAN_ID_JOINT_ANGLES, 1, enc_joints, dec_joints, &e_jo, sizeof e_jo},
+    {"strain", UFM_CAN_ID_STRAIN, 1, enc_strain, dec_strain, &e_sg, sizeof e_sg},
+    {"carrier_pose", UFM_CAN_ID_CARRIER_POSE, 0, enc_carrier_pose, dec_carrier_pose, &e_cp, sizeof e_cp},
+    {"carrier_rate", UFM_CAN_ID_CARRIER_RATE, 0, enc_carrier_rate, dec_carrier_rate, &e_cr, sizeof e_cr},
+    {"ctrl_status", UFM_CAN_ID_CTRL_STATUS, 0, enc_ctrl_status, dec_ctrl_status, &e_cs, sizeof e_cs},
+    {"plant_status", UFM_CAN_ID_PLANT_STATUS, 1, enc_plant_status, dec_plant_status, &e_ps, sizeof e_ps},
+};
+
+START_TEST(test_every_codec_edges)
+{
+    for (size_t k = 0; k < sizeof codecs / sizeof *codecs; ++k) {
+        const codec_t *cd = &codecs[k];
+        ufm_can_frame_t f, g, h;
+        uint8_t out[64], ref[64], c = 0xEE;
+        ck_assert_msg(cd->enc(cd->msg, 0x13, &f) == UFM_CAN_OK, "%s", cd->name);
+        ck_assert_uint_eq(f.id, cd->id);
+        ck_assert_uint_eq(f.dlc, 8);
+        ck_assert_msg(cd->enc(cd->msg, 3, &g) == UFM_CAN_OK && memcmp(f.data, g.data, 8) == 0,
+                      "%s: counter 0x13 is not sent as 3", cd->name);
+        memset(out, 0, sizeof out);
+        ck_assert_int_eq(cd->dec(&f, out, &c), UFM_CAN_OK);
+        ck_assert_msg(c == 3, "%s: counter %u", cd->name, c);
+        /* decode(encode(decode(f))) is f: every field (and mask) survives the round trip */
+        ck_assert_int_eq(cd->enc(out, c, &h), UFM_CAN_OK);
+        ck_assert_msg(memcmp(h.data, f.data, 8) == 0, "%s: no round trip", cd->name);
+        /* NULL arguments */
+        ck_assert_int_eq(cd->enc(NULL, 0, &g), UFM_CAN_E_ARG);
+        ck_assert_int_eq(cd->enc(cd->msg, 0, NULL), UFM_CAN_E_ARG);
+        memset(ref, 0x5A, sizeof ref);
+        memcpy(out, ref, sizeof out);
+        c = 0xEE;
+        ck_assert_int_eq(cd->dec(NULL, out, &c), UFM_CAN_E_ARG);
+        ck_assert_int_eq(cd->dec(&f, NULL, &c), UFM_CAN_E_ARG);
+        ck_assert_int_eq(cd->dec(&f, out, NULL), UFM_CAN_E_ARG);
+        /* the wrong id, the wrong length, a damaged byte */
+        g = f;
+        g.id = cd->id ^ 0x400;
+        ck_assert_int_eq(cd->dec(&g, out, &c), UFM_CAN_E_ID);
+        for (uint8_t dlc = 0; dlc < 8; ++dlc) {
+            g = f;
+            g.dlc = dlc;
+            ck_assert_int_eq(cd->dec(&g, out, &c), UFM_CAN_E_DLC);
+        }
+        if (cd->crc)
+            for (int b = 0; b < 8; ++b) {
+                g = f;
+                g.data[b] ^= 0x81;
+                ck_assert_msg(cd->dec(&g, out, &c) == UFM_CAN_E_CRC, "%s: byte %d", cd->name, b);
+            }
+        ck_assert_msg(memcmp(out, ref, sizeof out) == 0 && c == 0xEE, "%s: a refused frame wrote its outputs",
+                      cd->name);
+    }
+    ufm_msg_strain_t s;
+    ufm_can_frame_t f;
+    uint8_t c;
+    ufm_can_encode_strain(&e_sg, 0, &f);
+    ck_assert_int_eq(ufm_can_decode_strain(&f, &s, &c), UFM_CAN_OK);
+    ck_assert_uint_eq(s.valid_mask, 0xA);
+    ufm_msg_carrier_pose_t p;
+    ufm_can_encode_carrier_pose(&e_cp, 0, &f);
+    ck_assert_int_eq(ufm_can_decode_carrier_pose(&f, &p, &c), UFM_CAN_OK);
+    ck_assert_uint_eq(p.status, 7);
+    ufm_msg_ctrl_status_t cs;
+    ufm_can_encode_ctrl_status(&e_cs, 0, &f);
+    ck_assert_int_eq(ufm_can_decode_ctrl_status(&f, &cs, &c), UFM_CAN_OK);
+    ck_assert_uint_eq(cs.cycle, 0x123456);
+    ck_assert_uint_eq(cs.fault, 0x81);
+    ck_assert_uint_eq(cs.misses, 700);
+}
+END_TEST
+
+/* Raw values no encoder produces, each on its own (the others valid), with a valid CRC where
+ * there is one, are refused: the status fields' enums and PlantStatus's reserved bits. */
+START_TEST(test_status_raw_ranges)
+{
+    ufm_can_frame_t f, g;
+    uint8_t c = 0;
+    ufm_msg_plant_status_t ps;
+    const ufm_msg_plant_status_t ps0 = {0, 0, 0, 1.0};
+    ck_assert_int_eq(ufm_can_encode_plant_status(&ps0, 1, &f), UFM_CAN_OK);
+    static const struct { uint8_t byte0, byte6_or; } bad_ps[] = {{0x04, 0}, {0x0F, 0}, {0x20, 0}, {0xF0, 0},
+                                                                 {0x00, 0x01}, {0x00, 0x08}};
+    for (size_t i = 0; i < sizeof bad_ps / sizeof *bad_ps; ++i) {
+        g = f;
+        g.data[0] = bad_ps[i].byte0;
+        g.data[6] |= bad_ps[i].byte6_or;
+        g.data[7] = ufm_can_crc8(g.data, 7);
+        ck_assert_msg(ufm_can_decode_plant_status(&g, &ps, &c) == UFM_CAN_E_RANGE, "plant status case %zu", i);
+    }
+    g = f;
+    g.data[0] = 0x13; /* state 3, mode 1: the largest valid */
+    g.data[7] = ufm_can_crc8(g.data, 7);
+    ck_assert_int_eq(ufm_can_decode_plant_status(&g, &ps, &c), UFM_CAN_OK);
+    ck_assert_uint_eq(ps.state, 3);
+    ck_assert_uint_eq(ps.mode, 1);
+    ufm_msg_ctrl_status_t cs;
+    const ufm_msg_ctrl_status_t cs0 = {0, 0, 0, 0, 0};
+    ck_assert_int_eq(ufm_can_encode_ctrl_status(&cs0, 1, &f), UFM_CAN_OK);
+    static const uint8_t bad_cs[] = {0x04, 0x0F, 0x50, 0xF0};
+    for (size_t i = 0; i < sizeof bad_cs; ++i) {
+        g = f;
+        g.data[0] = bad_cs[i];
+        ck_assert_msg(ufm_can_decode_ctrl_status(&g, &cs, &c) == UFM_CAN_E_RANGE, "ctrl status case %zu", i);
+    }
+    g = f;
+    g.data[0] = 0x43; /* state 3, law 4 */
+    ck_assert_int_eq(ufm_can_decode_ctrl_status(&g, &cs, &c), UFM_CAN_OK);
+    ck_assert_uint_eq(cs.law, 4);
+}
+END_TEST
+
 START_TEST(test_rolling_counter)
 {
     ufm_can_seq_t s = {0};
     ck_assert_int_eq(ufm_can_seq_update(&s, 14), 0);
-    ck_assert_int_eq(ufm_can_seq_update(&s, 15), 0);
+    ck_assert_int_eq(ufm_can_seq_update(&s, 15 + 16), 0); /* taken mod 16 */
     ck_assert_int_eq(ufm_can_seq_update(&s, 0), 0);  /* wraps */
     ck_assert_int_eq(ufm_can_seq_update(&s, 0), -1); /* duplicate */
     ck_assert_int_eq(ufm_can_seq_update(&s, 3), 2);  /* 1 and 2 lost ... */
@@ -197,6 +349,13 @@ START_TEST(test_rolling_counter)
     ck_assert_int_eq(ufm_can_seq_update(&w, 3), 10); /* not late: 3 is 5 behind 8 */
     ck_assert_uint_eq(w.late, 0);
     ck_assert_uint_eq(w.lost, 16);
+    /* The first frame marks nothing missing: a frame behind it is late, and nothing was lost. */
+    ufm_can_seq_t v;
+    memset(&v, 0, sizeof v);
+    v.missing = 0xFFFF; /* whatever the struct held before */
+    ufm_can_seq_update(&v, 5);
+    ck_assert_int_eq(ufm_can_seq_update(&v, 3), -2);
+    ck_assert_uint_eq(v.lost, 0);
 }
 END_TEST
 
@@ -331,6 +490,8 @@ int main(void)
     tcase_add_test(tc, test_nonfinite_refused);
     tcase_add_test(tc, test_out_of_range_clamped_not_wrapped);
     tcase_add_test(tc, test_malformed_refused);
+    tcase_add_test(tc, test_every_codec_edges);
+    tcase_add_test(tc, test_status_raw_ranges);
     tcase_add_test(tc, test_rolling_counter);
     tcase_add_test(tc, test_mailbox_classifies);
     tcase_add_test(tc, test_mailbox_resend);

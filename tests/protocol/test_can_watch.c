@@ -3,7 +3,9 @@
  * interval has passed, and a count that shrinks (a lost frame found late) is not reported as
  * negative growth. */
 #include <check.h>
+#include <stddef.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "ufm/can_watch.h"
 #include "ufm_check.h"
@@ -97,6 +99,53 @@ START_TEST(test_lost_found_late)
 }
 END_TEST
 
+/* Each transport counter lands in its own kind (a send refused while down counts as down, not
+ * as failed), and every kind has its own description. */
+START_TEST(test_bus_counters_by_kind)
+{
+    static const struct { size_t offset; uint64_t by; ufm_can_watch_kind_t kind; } cases[] = {
+        {offsetof(ufm_can_bus_stats_t, rx_malformed), 3, UFM_WATCH_MALFORMED},
+        {offsetof(ufm_can_bus_stats_t, rx_error_frames), 4, UFM_WATCH_ERROR_FRAMES},
+        {offsetof(ufm_can_bus_stats_t, rx_dropped), 5, UFM_WATCH_RX_DROPPED},
+        {offsetof(ufm_can_bus_stats_t, tx_failed), 6, UFM_WATCH_TX_FAILED},
+        {offsetof(ufm_can_bus_stats_t, rx_down), 7, UFM_WATCH_DOWN},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; ++i) {
+        ufm_can_mailbox_t mb;
+        ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
+        ufm_can_watch_t w;
+        ufm_can_watch_init(&w, 1000);
+        ufm_can_bus_stats_t bus;
+        memset(&bus, 0, sizeof bus);
+        *(uint64_t *)((char *)&bus + cases[i].offset) = cases[i].by;
+        ufm_can_report_t out[UFM_WATCH_COUNT];
+        ck_assert_int_eq(ufm_can_watch_poll(&w, &mb, &bus, 0, out), 1);
+        ck_assert_int_eq(out[0].kind, cases[i].kind);
+        ck_assert_uint_eq(out[0].total, cases[i].by);
+        ck_assert_uint_eq(out[0].since, cases[i].by);
+    }
+    /* two sends refused while down: two down reports, no failures */
+    ufm_can_mailbox_t mb;
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
+    ufm_can_watch_t w;
+    ufm_can_watch_init(&w, 1000);
+    ufm_can_bus_stats_t bus;
+    memset(&bus, 0, sizeof bus);
+    bus.tx_failed = bus.tx_down = 2;
+    ufm_can_report_t out[UFM_WATCH_COUNT];
+    ck_assert_int_eq(ufm_can_watch_poll(&w, &mb, &bus, 0, out), 1);
+    ck_assert_int_eq(out[0].kind, UFM_WATCH_DOWN);
+    ck_assert_uint_eq(out[0].total, 2);
+    for (int a = 0; a < UFM_WATCH_COUNT; ++a) {
+        const char *wa = ufm_can_watch_what((ufm_can_watch_kind_t)a);
+        ck_assert_msg(strcmp(wa, "?") != 0, "kind %d has no description", a);
+        for (int b = 0; b < a; ++b)
+            ck_assert_str_ne(wa, ufm_can_watch_what((ufm_can_watch_kind_t)b));
+    }
+    ck_assert_str_eq(ufm_can_watch_what(UFM_WATCH_COUNT), "?");
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_watch");
@@ -104,6 +153,7 @@ int main(void)
     tcase_add_test(tc, test_quiet_stream_reports_nothing);
     tcase_add_test(tc, test_batched_not_lost);
     tcase_add_test(tc, test_lost_found_late);
+    tcase_add_test(tc, test_bus_counters_by_kind);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }
