@@ -2,6 +2,7 @@
  * refused with a message that names the key, and the shipped config/ufm.ini holds SPEC's arm. */
 #define _POSIX_C_SOURCE 200809L
 #include <check.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -140,6 +141,121 @@ START_TEST(test_optional_keys)
 }
 END_TEST
 
+/* The loader's edges: every status has its own text; a table of 256 keys is fine and 257 are
+ * not; an incomplete entry or INT bounds beyond an int are refused before the file is read (at
+ * exactly INT_MIN / INT_MAX they are fine); every boolean word in any case; an integer given as
+ * 1e1; a string of 127 characters, not 128, copied with its end; keys of the same name in two
+ * sections kept apart; the first key of a table reported missing too; the message never written
+ * outside its buffer, and emptied on success. */
+START_TEST(test_loader_edges)
+{
+    for (int a = 0; a <= UFM_CFG_E_TABLE; ++a) {
+        ck_assert_str_ne(ufm_cfg_strerror((ufm_cfg_status_t)a), "");
+        ck_assert_str_ne(ufm_cfg_strerror((ufm_cfg_status_t)a), "unknown status");
+        for (int b = 0; b < a; ++b)
+            ck_assert_str_ne(ufm_cfg_strerror((ufm_cfg_status_t)a), ufm_cfg_strerror((ufm_cfg_status_t)b));
+    }
+    ck_assert_str_eq(ufm_cfg_strerror(UFM_CFG_OK), "ok");
+    ck_assert_str_eq(ufm_cfg_strerror((ufm_cfg_status_t)99), "unknown status");
+
+    struct { char before[8]; char err[256]; char after[8]; } m;
+    memset(&m, 'x', sizeof m);
+    static double many[257];
+    static ufm_cfg_key_t table[257];
+    static char names[257][8];
+    for (int i = 0; i < 257; ++i) {
+        snprintf(names[i], sizeof names[i], "k%d", i);
+        table[i] = (ufm_cfg_key_t){"sec", names[i], UFM_CFG_DOUBLE, &many[i], 0, 1};
+    }
+    const char *p = write_ini("[sec]\nk0 = 0.5\nk255 = 0.25\n");
+    ck_assert_int_eq(ufm_cfg_load_optional(p, table, 256, NULL, m.err, sizeof m.err), UFM_CFG_OK);
+    ck_assert_str_eq(m.err, ""); /* emptied */
+    ck_assert(many[0] == 0.5 && many[255] == 0.25);
+    ck_assert_int_eq(ufm_cfg_load_optional(p, table, 257, NULL, m.err, sizeof m.err), UFM_CFG_E_TABLE);
+    ck_assert_ptr_nonnull(strstr(m.err, "key table of 257 entries (at most 256)"));
+    unlink(p); /* (write_ini reuses one path) */
+    /* the first key missing is reported */
+    const char *q = write_ini("[sec]\nk1 = 0.5\n");
+    ck_assert_int_eq(ufm_cfg_load(q, table, 2, m.err, sizeof m.err), UFM_CFG_E_MISSING);
+    ck_assert_ptr_nonnull(strstr(m.err, "[sec] k0 is missing"));
+    unlink(q);
+    /* an incomplete entry is refused even when the file sets it (nothing is stored through it) */
+    ufm_cfg_key_t hole[2] = {table[0], {"sec", "k1", UFM_CFG_DOUBLE, NULL, 0, 1}};
+    const char *r = write_ini("[sec]\nk0 = 0.5\nk1 = 0.5\n");
+    ck_assert_int_eq(ufm_cfg_load(r, hole, 2, m.err, sizeof m.err), UFM_CFG_E_TABLE);
+    ck_assert_ptr_nonnull(strstr(m.err, "entry 1 is incomplete"));
+    unlink(r);
+    /* INT bounds */
+    int iv = 0;
+    const char *s = write_ini("[sec]\ni = 1e1\n");
+    static const struct { double lo, hi; ufm_cfg_status_t st; } bounds[] = {
+        {INT_MIN, INT_MAX, UFM_CFG_OK}, {-1e10, 10, UFM_CFG_E_TABLE}, {0, 1e10, UFM_CFG_E_TABLE},
+        {(double)INT_MIN - 1, 10, UFM_CFG_E_TABLE}, {0, (double)INT_MAX + 1, UFM_CFG_E_TABLE}};
+    for (size_t i = 0; i < sizeof bounds / sizeof *bounds; ++i) {
+        ufm_cfg_key_t ik = {"sec", "i", UFM_CFG_INT, &iv, bounds[i].lo, bounds[i].hi};
+        iv = 0;
+        ck_assert_msg(ufm_cfg_load(s, &ik, 1, m.err, sizeof m.err) == bounds[i].st, "bounds %zu: %s", i, m.err);
+        if (bounds[i].st == UFM_CFG_OK)
+            ck_assert_int_eq(iv, 10);
+        else
+            ck_assert_ptr_nonnull(strstr(m.err, "[sec] i: integer bounds beyond int"));
+    }
+    unlink(s);
+    /* booleans */
+    static const struct { const char *word; int v; } words[] = {
+        {"1", 1}, {"true", 1}, {"TRUE", 1}, {"Yes", 1}, {"on", 1}, {"ON", 1},
+        {"0", 0}, {"false", 0}, {"False", 0}, {"no", 0}, {"NO", 0}, {"off", 0}, {"Off", 0}};
+    for (size_t i = 0; i < sizeof words / sizeof *words; ++i) {
+        char text[64];
+        snprintf(text, sizeof text, "[sec]\nb = %s\n", words[i].word);
+        int bv = !words[i].v;
+        ufm_cfg_key_t bk = {"sec", "b", UFM_CFG_BOOL, &bv, 0, 1};
+        const char *bp = write_ini(text);
+        ck_assert_msg(ufm_cfg_load(bp, &bk, 1, m.err, sizeof m.err) == UFM_CFG_OK, "%s: %s", words[i].word, m.err);
+        ck_assert_msg(bv == words[i].v, "%s read as %d", words[i].word, bv);
+        unlink(bp);
+    }
+    /* strings: 127 characters with their end, not 128 */
+    char sv[UFM_CFG_STRLEN];
+    ufm_cfg_key_t sk = {"sec", "s", UFM_CFG_STRING, sv, 0, 0};
+    char text[300], value[200];
+    memset(value, 'v', 127);
+    value[127] = '\0';
+    snprintf(text, sizeof text, "[sec]\ns = %s\n", value);
+    const char *sp = write_ini(text);
+    memset(sv, 'X', sizeof sv);
+    ck_assert_int_eq(ufm_cfg_load(sp, &sk, 1, m.err, sizeof m.err), UFM_CFG_OK);
+    ck_assert_str_eq(sv, value);
+    unlink(sp);
+    sp = write_ini("[sec]\ns = ab\n");
+    memset(sv, 'X', sizeof sv);
+    ck_assert_int_eq(ufm_cfg_load(sp, &sk, 1, m.err, sizeof m.err), UFM_CFG_OK);
+    ck_assert_str_eq(sv, "ab");
+    unlink(sp);
+    value[127] = 'v';
+    value[128] = '\0';
+    snprintf(text, sizeof text, "[sec]\ns = %s\n", value);
+    sp = write_ini(text);
+    ck_assert_int_eq(ufm_cfg_load(sp, &sk, 1, m.err, sizeof m.err), UFM_CFG_E_VALUE);
+    ck_assert_ptr_nonnull(strstr(m.err, "line 2: [sec] s is longer than 127 characters"));
+    unlink(sp);
+    /* the same key name in two sections */
+    double xa = 0, xb = 0;
+    ufm_cfg_key_t two[2] = {{"a", "x", UFM_CFG_DOUBLE, &xa, 0, 10}, {"b", "x", UFM_CFG_DOUBLE, &xb, 0, 10}};
+    const char *tp = write_ini("[b]\nx = 2\n[a]\nx = 1\n");
+    ck_assert_int_eq(ufm_cfg_load(tp, two, 2, m.err, sizeof m.err), UFM_CFG_OK);
+    ck_assert(xa == 1 && xb == 2);
+    unlink(tp);
+    /* the message: a path longer than the buffer truncates inside it */
+    ck_assert_int_eq(ufm_cfg_load("/nonexistent/a/rather/long/path/to/ufm.ini", table, 1, m.err, 16), UFM_CFG_E_OPEN);
+    ck_assert_int_eq((int)strlen(m.err), 15);
+    ck_assert_int_eq(ufm_cfg_load("/nonexistent/ufm.ini", table, 1, m.err, sizeof m.err), UFM_CFG_E_OPEN);
+    ck_assert_ptr_nonnull(strstr(m.err, "/nonexistent/ufm.ini: cannot open: "));
+    for (int i = 0; i < 8; ++i)
+        ck_assert(m.before[i] == 'x' && m.after[i] == 'x');
+}
+END_TEST
+
 START_TEST(test_shipped_config_is_spec)
 {
     ufm_arm_params_t p, s = ufm_spec_arm_params();
@@ -164,6 +280,7 @@ int main(void)
     tcase_add_loop_test(tc, test_bad_file, 0, (int)(sizeof bad / sizeof *bad));
     tcase_add_test(tc, test_missing_file);
     tcase_add_test(tc, test_optional_keys);
+    tcase_add_test(tc, test_loader_edges);
     tcase_add_test(tc, test_shipped_config_is_spec);
     suite_add_tcase(su, tc);
     return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);

@@ -124,6 +124,278 @@ START_TEST(test_bad_url_is_refused)
 }
 END_TEST
 
+/* ---- every channel, field by field, from a "plant" node ------------------------------------ */
+
+typedef struct {
+    int truth, timing, bus, events, other, drop_events;
+    ufm_plant_truth_t last_truth;
+    ufm_loop_timing_t last_timing;
+    int64_t bus_fields[19];
+    char bus_node[32], bus_iface[32];
+    int32_t codes[64];
+    int8_t sev[64];
+    int64_t count[64];
+    double value[64], t_sim[64];
+    char text[64][160];
+    int64_t drop_count_last;
+    int64_t truth_seq_next, seq_gaps;
+} plant_seen_t;
+
+static void read_plant(const char *path, plant_seen_t *s)
+{
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+    ck_assert_ptr_nonnull(log);
+    for (lcm_eventlog_event_t *ev; (ev = lcm_eventlog_read_next_event(log)) != NULL; lcm_eventlog_free_event(ev)) {
+        if (strcmp(ev->channel, UFM_CH_PLANT_TRUTH) == 0) {
+            ck_assert_int_ge(ufm_plant_truth_t_decode(ev->data, 0, (int)ev->datalen, &s->last_truth), 0);
+            ck_assert_int_ge(s->last_truth.header.seq, s->truth_seq_next); /* per channel, increasing */
+            s->seq_gaps += s->last_truth.header.seq - s->truth_seq_next;
+            s->truth_seq_next = s->last_truth.header.seq + 1;
+            s->truth++;
+        } else if (strcmp(ev->channel, UFM_CH_TIMING_PLANT) == 0) {
+            ck_assert_int_ge(ufm_loop_timing_t_decode(ev->data, 0, (int)ev->datalen, &s->last_timing), 0);
+            s->timing++;
+        } else if (strcmp(ev->channel, UFM_CH_BUS_STATS) == 0) {
+            ufm_bus_stats_t m;
+            ck_assert_int_ge(ufm_bus_stats_t_decode(ev->data, 0, (int)ev->datalen, &m), 0);
+            const int64_t f[19] = {m.tx, m.tx_failed, m.tx_down, m.rx, m.rx_dropped, m.rx_error_frames,
+                                   m.rx_malformed, m.rx_down, m.rx_unknown_id, m.rx_bad_dlc, m.rx_bad_crc,
+                                   m.rx_bad_range, m.rx_lost, m.rx_repeated, m.rx_late, m.rx_accepted,
+                                   m.rx_resent, m.header.t_mono_ns, (int64_t)(m.header.t_sim * 1000)};
+            memcpy(s->bus_fields, f, sizeof f);
+            snprintf(s->bus_node, sizeof s->bus_node, "%s", m.node);
+            snprintf(s->bus_iface, sizeof s->bus_iface, "%s", m.iface);
+            ufm_bus_stats_t_decode_cleanup(&m);
+            s->bus++;
+        } else if (strcmp(ev->channel, UFM_CH_EVENTS) == 0) {
+            ufm_event_t m;
+            ck_assert_int_ge(ufm_event_t_decode(ev->data, 0, (int)ev->datalen, &m), 0);
+            ck_assert_str_eq(m.node, "plant");
+            if (m.code == UFM_EVENT_T_EV_TELEMETRY_DROP) {
+                s->drop_events++;
+                s->drop_count_last = m.count;
+                char want[96];
+                snprintf(want, sizeof want, "telemetry ring was full: %lld records not published", (long long)m.count);
+                ck_assert_str_eq(m.text, want);
+                ck_assert_double_eq(m.value, (double)m.count);
+                ck_assert_int_eq(m.severity, UFM_EVENT_T_SEV_WARN);
+                ck_assert_int_eq(m.header.t_mono_ns, 777); /* the time of the record that found room */
+                ck_assert_double_eq(m.header.t_sim, 7.5);
+            } else if (s->events < 64) {
+                const int k = s->events++;
+                s->codes[k] = m.code;
+                s->sev[k] = m.severity;
+                s->count[k] = m.count;
+                s->value[k] = m.value;
+                s->t_sim[k] = m.header.t_sim;
+                snprintf(s->text[k], sizeof s->text[k], "%s", m.text);
+            }
+            ufm_event_t_decode_cleanup(&m);
+        } else
+            s->other++;
+    }
+    lcm_eventlog_destroy(log);
+}
+
+/* Runs @p body with stderr in a file; the file's text into @p out. */
+static void capture_stderr_begin(const char *path, int *saved)
+{
+    fflush(stderr);
+    *saved = dup(2);
+    FILE *f = freopen(path, "w", stderr);
+    ck_assert_ptr_nonnull(f);
+}
+
+static void capture_stderr_end(const char *path, int saved, char *out, size_t len)
+{
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    FILE *f = fopen(path, "r");
+    ck_assert_ptr_nonnull(f);
+    size_t n = fread(out, 1, len - 1, f);
+    out[n] = '\0';
+    fclose(f);
+}
+
+START_TEST(test_plant_channels_field_by_field)
+{
+    char dir[] = "/tmp/ufm_tel_XXXXXX", path[64], url[96], errpath[80];
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/tel.lcmlog", dir);
+    snprintf(errpath, sizeof errpath, "%s/stderr.txt", dir);
+    snprintf(url, sizeof url, "file://%s?mode=w", path);
+    char err[256], said[8192];
+    int saved;
+    capture_stderr_begin(errpath, &saved);
+    ufm_tel_t *t = ufm_tel_start("plant", url, 64, err, sizeof err);
+    ck_assert_msg(t != NULL, "%s", err);
+    ufm_tel_wait_when_full(t, 1);
+    for (int i = 0; i < 500; ++i) {
+        ufm_plant_truth_t m = {0};
+        m.theta[0] = 0.5 * i;
+        m.w_tip = -1e-3 * i;
+        ck_assert_int_eq(ufm_tel_plant_truth(t, &m), 1);
+    }
+    ufm_loop_timing_t l = {0};
+    l.cycle = 42;
+    ck_assert_int_eq(ufm_tel_timing(t, &l), 1);
+    ufm_can_bus_stats_t bus = {.tx = 1, .tx_failed = 30, .rx = 4, .rx_dropped = 5, .rx_error_frames = 6,
+                               .rx_malformed = 7, .tx_down = 3, .rx_down = 8};
+    ufm_can_mailbox_t mb;
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
+    mb.unknown_id = 9;
+    mb.bad_dlc = 10;
+    mb.bad_crc = 11;
+    mb.bad_range = 12;
+    mb.seq[UFM_MSG_JOINTS].lost = 13;
+    mb.seq[UFM_MSG_JOINTS].repeated = 14;
+    mb.seq[UFM_MSG_JOINTS].late = 15;
+    mb.seq[UFM_MSG_JOINTS].received = 16;
+    mb.resent[UFM_MSG_JOINTS] = 17;
+    ck_assert_int_eq(ufm_tel_can_stats(t, 1234, 2.5, "vcan0", &bus, &mb), 1);
+    /* the faults, one event per kind grown, with its code, total, growth and text */
+    ufm_can_watch_t w;
+    ufm_can_watch_init(&w, 0);
+    ck_assert_int_eq(ufm_tel_report_faults(t, &w, &mb, &bus, 5000, 3.25), 12);
+    ck_assert_int_eq(ufm_tel_report_faults(t, &w, &mb, &bus, 6000, 3.5), 0); /* nothing grew */
+    ufm_tel_event(t, 1, 4.0, UFM_EVENT_T_SEV_ERROR, UFM_EVENT_T_EV_NONFINITE, 1, 0.0, "an error");
+    ufm_tel_event(t, 2, 4.5, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STOPPED, 1, 0.0, NULL);
+    ufm_tel_stop(t);
+    capture_stderr_end(errpath, saved, said, sizeof said);
+    plant_seen_t s;
+    memset(&s, 0, sizeof s);
+    read_plant(path, &s);
+    ck_assert_int_eq(s.truth, 500);
+    ck_assert_int_eq(s.seq_gaps, 0);
+    ck_assert_double_eq(s.last_truth.theta[0], 0.5 * 499);
+    ck_assert_double_eq(s.last_truth.w_tip, -1e-3 * 499);
+    ck_assert_int_eq(s.timing, 1);
+    ck_assert_int_eq(s.last_timing.cycle, 42);
+    ck_assert_int_eq(s.bus, 1);
+    for (int k = 0; k < 17; ++k)
+        ck_assert_msg(s.bus_fields[k] == (k == 1 ? 30 : k + 1), "bus stats field %d: %lld", k, (long long)s.bus_fields[k]);
+    ck_assert_int_eq(s.bus_fields[17], 1234);
+    ck_assert_int_eq(s.bus_fields[18], 2500);
+    ck_assert_str_eq(s.bus_node, "plant");
+    ck_assert_str_eq(s.bus_iface, "vcan0");
+    ck_assert_int_eq(s.other, 0);
+    ck_assert_int_eq(s.drop_events, 0);
+    /* the 12 fault kinds in the order of ufm/can_watch.h, then the two events */
+    static const int32_t code[12] = {
+        UFM_EVENT_T_EV_FRAME_LOST, UFM_EVENT_T_EV_FRAME_LATE, UFM_EVENT_T_EV_FRAME_REPEATED,
+        UFM_EVENT_T_EV_BAD_FRAME,  UFM_EVENT_T_EV_BAD_FRAME,  UFM_EVENT_T_EV_BAD_FRAME,
+        UFM_EVENT_T_EV_BAD_FRAME,  UFM_EVENT_T_EV_BUS_ERROR,  UFM_EVENT_T_EV_BUS_ERROR,
+        UFM_EVENT_T_EV_BUS_ERROR,  UFM_EVENT_T_EV_BUS_ERROR,  UFM_EVENT_T_EV_BUS_ERROR};
+    static const int64_t total[12] = {13, 15, 14, 11, 10, 12, 9, 7, 6, 5, 30 - 3, 8 + 3};
+    ck_assert_int_eq(s.events, 14);
+    for (int k = 0; k < 12; ++k) {
+        ck_assert_msg(s.codes[k] == code[k], "report %d: code %d, want %d", k, s.codes[k], code[k]);
+        ck_assert_int_eq(s.sev[k], UFM_EVENT_T_SEV_WARN);
+        ck_assert_double_eq(s.t_sim[k], 3.25);
+        char want[160];
+        snprintf(want, sizeof want, "%lld %s (%lld so far)", (long long)s.count[k],
+                 ufm_can_watch_what((ufm_can_watch_kind_t)k), (long long)s.count[k]);
+        ck_assert_str_eq(s.text[k], want);
+        ck_assert_double_eq(s.value[k], (double)s.count[k]); /* all grew from 0 */
+        ck_assert_msg(s.count[k] == total[k], "report %d: total %lld, want %lld", k, (long long)s.count[k],
+                      (long long)total[k]);
+    }
+    ck_assert_int_eq(s.codes[12], UFM_EVENT_T_EV_NONFINITE);
+    ck_assert_int_eq(s.sev[12], UFM_EVENT_T_SEV_ERROR);
+    ck_assert_str_eq(s.text[12], "an error");
+    ck_assert_str_eq(s.text[13], "");
+    /* what the terminal was told: warnings and errors marked, and the summary at stop */
+    ck_assert_ptr_nonnull(strstr(said, "plant: [t=3.250] warning: 13 frames lost"));
+    ck_assert_ptr_nonnull(strstr(said, "plant: [t=4.000] error: an error\n"));
+    ck_assert_ptr_nonnull(strstr(said, "plant: [t=4.500] \n"));
+    char summary[128];
+    snprintf(summary, sizeof summary, "plant: telemetry: %d published, 0 refused by the full ring, 0 publish errors\n",
+             500 + 1 + 1 + 12 + 2);
+    ck_assert_msg(strstr(said, summary) != NULL, "%s", said);
+    unlink(path);
+    unlink(errpath);
+    rmdir(dir);
+}
+END_TEST
+
+/* A full ring refuses records (push returns 0) and counts them; the first record that finds room
+ * again brings an event saying how many were lost, stamped with that record's times. Every push
+ * is either published or counted dropped; whether the publisher thread keeps up is the host's. */
+START_TEST(test_full_ring_says_so)
+{
+    char dir[] = "/tmp/ufm_tel_XXXXXX", path[64], url[96];
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/tel.lcmlog", dir);
+    snprintf(url, sizeof url, "file://%s?mode=w", path);
+    char err[256];
+    ufm_tel_t *t = ufm_tel_start("plant", url, 2, err, sizeof err);
+    ck_assert_msg(t != NULL, "%s", err);
+    uint64_t taken = 0;
+    enum { N = 3000 };
+    ufm_plant_truth_t m = {0};
+    for (int i = 0; i < N; ++i)
+        taken += (uint64_t)ufm_tel_plant_truth(t, &m);
+    const uint64_t dropped = ufm_tel_dropped(t);
+    ck_assert_uint_eq(taken + dropped, N);
+    /* once the publisher has emptied the ring, the next record is taken and the loss is said */
+    for (int k = 0; k < 20000 && ufm_tel_published(t) < taken; ++k) { /* at most 20 s */
+        struct timespec ts = {0, 1000000};
+        nanosleep(&ts, NULL);
+    }
+    ck_assert_uint_eq(ufm_tel_published(t), taken);
+    m.header.t_mono_ns = 777;
+    m.header.t_sim = 7.5;
+    ck_assert_int_eq(ufm_tel_plant_truth(t, &m), 1);
+    ufm_tel_stop(t);
+    plant_seen_t s;
+    memset(&s, 0, sizeof s);
+    read_plant(path, &s);
+    ck_assert_uint_eq((uint64_t)s.truth, taken + 1);
+    ck_assert_int_eq(s.drop_events, dropped > 0);
+    ck_assert_int_eq(s.seq_gaps, (int64_t)dropped); /* the refused records' numbers are the gaps */
+    if (dropped > 0)
+        ck_assert_int_eq(s.drop_count_last, (int64_t)dropped);
+    printf("full ring: %llu of %d taken, %llu dropped, %d drop events\n", (unsigned long long)taken, N,
+           (unsigned long long)dropped, s.drop_events);
+    unlink(path);
+    rmdir(dir);
+}
+END_TEST
+
+/* A provider that cannot publish (a log opened for reading): every record is a publish error. */
+START_TEST(test_publish_errors_counted)
+{
+    char dir[] = "/tmp/ufm_tel_XXXXXX", path[64], url[96];
+    ck_assert_ptr_nonnull(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/tel.lcmlog", dir);
+    snprintf(url, sizeof url, "file://%s?mode=w", path);
+    char err[256];
+    ufm_tel_t *t = ufm_tel_start("plant", url, 8, err, sizeof err);
+    ck_assert_ptr_nonnull(t);
+    ufm_loop_timing_t first = {0};
+    ufm_tel_timing(t, &first);
+    ufm_tel_stop(t); /* a log of one message, to read */
+    snprintf(url, sizeof url, "file://%s?mode=r", path);
+    t = ufm_tel_start("plant", url, 8, err, sizeof err);
+    ck_assert_msg(t != NULL, "%s", err);
+    ufm_tel_wait_when_full(t, 1);
+    for (int i = 0; i < 20; ++i) {
+        ufm_loop_timing_t l = {0};
+        ck_assert_int_eq(ufm_tel_timing(t, &l), 1);
+    }
+    for (int k = 0; k < 20000 && ufm_tel_publish_errors(t) < 20; ++k) { /* at most 20 s */
+        struct timespec ts = {0, 1000000};
+        nanosleep(&ts, NULL);
+    }
+    ck_assert_uint_eq(ufm_tel_publish_errors(t), 20);
+    ck_assert_uint_eq(ufm_tel_published(t), 0);
+    ufm_tel_stop(t);
+    unlink(path);
+    rmdir(dir);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("telemetry");
@@ -131,6 +403,9 @@ int main(void)
     tcase_set_timeout(tc, 30);
     tcase_add_test(tc, test_burst_arrives_without_gaps);
     tcase_add_test(tc, test_bad_url_is_refused);
+    tcase_add_test(tc, test_plant_channels_field_by_field);
+    tcase_add_test(tc, test_full_ring_says_so);
+    tcase_add_test(tc, test_publish_errors_counted);
     suite_add_tcase(su, tc);
     return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }
