@@ -27,12 +27,15 @@ void ufm_echo_sent(ufm_echo_t *e, uint8_t counter) { e->sent_at[counter & 0x0F] 
 
 void ufm_echo_frame(ufm_echo_t *e, long long cycle, uint8_t counter, uint8_t applied, int slack)
 {
-    const long long since = e->have_sample ? cycle - e->sample_cycle : 1;
-    long long gap = (counter - e->sample_counter) & 0x0F;
-    while (gap + 8 < since)
-        gap += 16;
-    if (gap == 0 || llabs(gap - since) > slack)
-        gap = since < 1 ? 1 : since;
+    long long gap = 1; /* the first sample: no counter before it */
+    if (e->have_sample) {
+        const long long since = cycle - e->sample_cycle;
+        gap = (counter - e->sample_counter) & 0x0F;
+        while (gap + 8 < since)
+            gap += 16;
+        if (gap == 0 || llabs(gap - since) > slack)
+            gap = since < 1 ? 1 : since;
+    }
     if (gap > UFM_CTL_MAX_SKIP)
         gap = UFM_CTL_MAX_SKIP;
     e->fresh = 1;

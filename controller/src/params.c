@@ -282,6 +282,8 @@ static int check_ref(sink_t *k, const ufm_ref_params_t *r)
     CHK(chk_open(k, "ref.phase", r->phase, -inf, inf));
     CHK(chk_open(k, "ref.l1", r->l1, 0.0, inf));
     CHK(chk_open(k, "ref.l2", r->l2, 0.0, inf));
+    if (isnan(r->elbow))
+        return fail(k, "controller parameter ref.elbow is not set"), 1;
     if (!(r->elbow == 1.0 || r->elbow == -1.0))
         return fail(k, "controller parameter ref.elbow = %g must be +1 or -1", r->elbow), 1;
     const ufm_ref_status_t rs = ufm_ref_check(r);

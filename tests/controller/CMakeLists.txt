@@ -33,3 +33,6 @@ ufm_check_test(NAME test_ctl_echo SOURCES test_ctl_echo.c LIBS ufm_ctl_test_fixt
 # The controller's configuration loader (controller/app/ctl_config.c) on config/ufm.ini variants.
 ufm_check_test(NAME test_ctl_config SOURCES test_ctl_config.c LIBS ufm_ctl_config LABELS controller unit)
 target_compile_definitions(test_ctl_config PRIVATE UFM_CONFIG="${PROJECT_SOURCE_DIR}/config/ufm.ini")
+# The per-cycle core against its header's contract, on the shipped configuration.
+ufm_check_test(NAME test_ctl_core SOURCES test_ctl_core.c LIBS ufm_ctl_config LABELS controller unit)
+target_compile_definitions(test_ctl_core PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")

@@ -19,6 +19,7 @@
 #include <stdio.h>
 
 #include "fixture.h"
+#include "ufm/ctl/echo.h"
 #include "ufm/ctl/hosm.h"
 #include "ufm_check.h"
 
@@ -183,6 +184,109 @@ START_TEST(test_lost_commands)
 }
 END_TEST
 
+/* The bookkeeping itself (ufm/ctl/echo.h), frame by frame: the sample gap from 4-bit counters
+ * taken modulo 16 as near the cycles since as the slack allows, the cycles instead where the
+ * counters cannot explain them (a repeat, a jump), capped at UFM_CTL_MAX_SKIP; the sample index
+ * as the sum of the gaps; the echo's command and its lag; "commands arrive" after two moves. */
+START_TEST(test_frame_gaps)
+{
+    static const struct {
+        long long cycle; uint8_t counter; int slack; int gap;
+    } seq[] = {
+        {10, 3, 2, 1},  /* first frame: gap 1 */
+        {11, 4, 2, 1},  /* the next counter, the next cycle */
+        {12, 4, 2, 1},  /* the same counter again: the cycles count (1) */
+        {15, 7, 2, 3},  /* 3 counters in 3 cycles */
+        {16, 15, 2, 1}, /* 8 counters in 1 cycle, beyond the slack: the cycles (1) */
+        {16, 1, 1, 1},  /* 2 counters in the same cycle, beyond the slack: at least 1 */
+        {18, 4, 2, 3},  /* 3 counters in 2 cycles: within the slack, the counters */
+        {28, 5, 8, 17}, /* 1 counter (or 17) in 10 cycles, slack 8: 17 is nearer */
+        {38, 6, 2, 10}, /* the same, slack 2: neither fits, the cycles (10) */
+        {138, 7, 2, UFM_CTL_MAX_SKIP}, /* 100 cycles: capped */
+    };
+    ufm_echo_t e;
+    ufm_echo_init(&e, 1);
+    long long index = 0;
+    for (size_t k = 0; k < sizeof seq / sizeof *seq; ++k) {
+        ufm_echo_cycle(&e, 0);
+        ufm_echo_frame(&e, seq[k].cycle, seq[k].counter, 0, seq[k].slack);
+        ck_assert_msg(e.gap == seq[k].gap, "frame %zu: gap %d, want %d", k, e.gap, seq[k].gap);
+        index += seq[k].gap;
+        ck_assert_int_eq(e.sample, index);
+        ck_assert_int_eq(ufm_echo_delay(&e).sample_gap, seq[k].gap);
+    }
+}
+END_TEST
+
+START_TEST(test_echo_names_the_command)
+{
+    ufm_echo_t e;
+    ufm_echo_init(&e, 1);
+    ck_assert_int_eq(e.acted, UFM_ECHO_UNKNOWN);
+    for (int i = 0; i < 5; ++i)
+        ufm_echo_sent(&e, (uint8_t)(i + 16)); /* counters taken mod 16: 0..4 */
+    /* the plant says command 2 acted: 3 commands sent after it... */
+    ufm_echo_cycle(&e, 0);
+    ufm_echo_frame(&e, 1, 0, 2, 2);
+    ck_assert_int_eq(e.acted, 2);
+    ufm_ctl_delay_t d = ufm_echo_delay(&e);
+    ck_assert_int_eq(d.applied_lag, 2); /* 4 is the last: 2 is two steps before it */
+    ck_assert_int_eq(d.echo_shift, e.sample - 2);
+    /* ... a counter never sent: unknown; an echo that stands still twice: commands do not arrive */
+    ufm_echo_cycle(&e, 0);
+    ufm_echo_frame(&e, 2, 1, 9, 2);
+    ck_assert_int_eq(e.acted, UFM_ECHO_UNKNOWN);
+    ck_assert_int_eq(ufm_echo_delay(&e).applied_lag, -1);
+    ck_assert_int_eq(e.echo_moves, 2); /* 0 -> 2 -> 9 */
+    ck_assert(ufm_echo_commands_arrive(&e));
+    ufm_echo_cycle(&e, 0);
+    ufm_echo_frame(&e, 3, 2, 9, 2); /* the echo stands still */
+    ck_assert_int_eq(e.echo_moves, 0);
+    ck_assert(!ufm_echo_commands_arrive(&e));
+    ufm_echo_cycle(&e, 0);
+    ufm_echo_frame(&e, 4, 3, 10, 2);
+    ck_assert(!ufm_echo_commands_arrive(&e)); /* one move is not yet two */
+    ufm_echo_cycle(&e, 0);
+    ufm_echo_frame(&e, 5, 4, 11, 2);
+    ck_assert(ufm_echo_commands_arrive(&e));
+    /* use_echo 0: every echo unknown */
+    ufm_echo_t off;
+    ufm_echo_init(&off, 0);
+    ufm_echo_sent(&off, 0);
+    ufm_echo_cycle(&off, 3);
+    ufm_echo_frame(&off, 1, 0, 0, 2);
+    d = ufm_echo_delay(&off);
+    ck_assert_int_eq(d.applied_lag, -1);
+    ck_assert_int_eq(d.skipped, 3);
+    /* a command from before the run counts as the one before the run's first */
+    ufm_echo_t r;
+    ufm_echo_init(&r, 1);
+    for (int i = 0; i < 6; ++i)
+        ufm_echo_sent(&r, (uint8_t)i);
+    ufm_echo_run(&r); /* the run starts with command 6 */
+    ufm_echo_sent(&r, 6);
+    ufm_echo_sent(&r, 7);
+    ufm_echo_cycle(&r, 0);
+    ufm_echo_frame(&r, 1, 0, 1, 2); /* command 1 acted: before the run */
+    ck_assert_int_eq(ufm_echo_delay(&r).applied_lag, 7 - 5);
+    /* too old: UFM_CTL_LAG_MAX steps or more */
+    for (int i = 0; i < UFM_CTL_LAG_MAX - 3; ++i)
+        ufm_echo_sent(&r, 0); /* command 5 is now 15 steps old: still known */
+    ufm_echo_cycle(&r, 0);
+    ufm_echo_frame(&r, 2, 1, 5, 2);
+    ck_assert_int_eq(ufm_echo_delay(&r).applied_lag, UFM_CTL_LAG_MAX - 1);
+    ufm_echo_sent(&r, 0); /* 16 steps: not any more */
+    ufm_echo_cycle(&r, 0);
+    ufm_echo_frame(&r, 3, 2, 5, 2);
+    ck_assert_int_eq(ufm_echo_delay(&r).applied_lag, -1);
+    /* no fresh sample this cycle: nothing known */
+    ufm_echo_cycle(&r, 0);
+    d = ufm_echo_delay(&r);
+    ck_assert_int_eq(d.applied_lag, -1);
+    ck_assert_int_eq(d.sample_gap, 0);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("ctl_echo");
@@ -191,6 +295,8 @@ int main(void)
     tcase_add_test(tc, test_steady_lag);
     tcase_add_test(tc, test_by_hand);
     tcase_add_test(tc, test_lost_commands);
+    tcase_add_test(tc, test_frame_gaps);
+    tcase_add_test(tc, test_echo_names_the_command);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

@@ -174,6 +174,251 @@ START_TEST(test_validation)
 }
 END_TEST
 
+/* Every named parameter against its domain, for every law: each value outside it (a bound of an
+ * open interval, a non-integer or out-of-range flag, a non-finite value, one joint's gain alone)
+ * is refused with a message naming the parameter, unset (NaN / -1) as "not set"; a parameter the
+ * law does not read may stay unset. The domains are those stated in ufm/ctl/params.h and
+ * ufm_ctl_params_validate's comment. */
+typedef enum { D_OPEN, D_FINITE, D_NONNEG, D_GT1, D_GE1, D_INT, D_ELBOW, D_POS2, D_NONNEG2 } dom_t;
+static const struct {
+    const char *key;
+    dom_t dom;
+    double lo, hi;
+    const char *user; /* "" every law; a law's section; "sta" the STA laws; "fast*" the fast law */
+} domains[] = {
+    {"law", D_INT, 0, UFM_CTL_N_LAWS - 1, ""}, {"dt", D_OPEN, 0, 1, ""}, {"tau_max", D_POS2, 0, 0, ""},
+    {"det_tol", D_OPEN, 0, 1e-3, ""}, {"ref.y_joint1", D_FINITE, 0, 0, ""}, {"ref.cx", D_FINITE, 0, 0, ""},
+    {"ref.cy", D_FINITE, 0, 0, ""}, {"ref.radius", D_OPEN, 0, INFINITY, ""}, {"ref.rate", D_FINITE, 0, 0, ""},
+    {"ref.phase", D_FINITE, 0, 0, ""}, {"ref.l1", D_OPEN, 0, INFINITY, ""}, {"ref.l2", D_OPEN, 0, INFINITY, ""},
+    {"ref.elbow", D_ELBOW, 0, 0, ""},
+    {"anfsmc.sigma", D_OPEN, 0, 0.36787944117144233, "anfsmc"}, {"anfsmc.Gamma3", D_GT1, 0, 0, "anfsmc"},
+    {"anfsmc.C1", D_POS2, 0, 0, "anfsmc"}, {"anfsmc.C2", D_POS2, 0, 0, "anfsmc"},
+    {"nftsmc.C5", D_POS2, 0, 0, "nftsmc"}, {"nftsmc.C6", D_POS2, 0, 0, "nftsmc"},
+    {"nftsmc.Gamma4", D_OPEN, -1 /* Gamma5 */, INFINITY, "nftsmc"}, {"nftsmc.Gamma5", D_OPEN, 1, 2, "nftsmc"},
+    {"iftsmc.C7", D_POS2, 0, 0, "iftsmc"}, {"iftsmc.C8", D_POS2, 0, 0, "iftsmc"}, {"iftsmc.C9", D_POS2, 0, 0, "iftsmc"},
+    {"iftsmc.Gamma6", D_OPEN, 1, INFINITY, "iftsmc"}, {"iftsmc.Gamma7", D_OPEN, 0, 1, "iftsmc"},
+    {"iftsmc.I_max", D_OPEN, 0, INFINITY, "iftsmc"},
+    {"nfsmc.C10", D_POS2, 0, 0, "nfsmc"}, {"nfsmc.C11", D_POS2, 0, 0, "nfsmc"},
+    {"nfsmc.Gamma8", D_OPEN, 1, INFINITY, "nfsmc"}, {"nfsmc.Gamma9", D_OPEN, 0, 1, "nfsmc"},
+    {"nfsmc.M_scaled", D_INT, 0, 1, "nfsmc"},
+    {"ctpd.Kp", D_POS2, 0, 0, "ctpd"}, {"ctpd.Kd", D_POS2, 0, 0, "ctpd"},
+    {"sta.k1", D_OPEN, 0, INFINITY, "sta"}, {"sta.gamma1", D_OPEN, 0, INFINITY, "sta"},
+    {"sta.alpha_a", D_OPEN, 0, INFINITY, "sta"}, {"sta.beta_a", D_OPEN, 0, INFINITY, "sta"},
+    {"sta.K_m", D_OPEN, 0, INFINITY, "sta"}, {"sta.K_max", D_OPEN, -1 /* K_m */, INFINITY, "sta"},
+    {"sta.K1_0", D_OPEN, 0, INFINITY, "sta"}, {"sta.kappa", D_OPEN, 0, INFINITY, "sta"},
+    {"sta.mu", D_OPEN, 0, INFINITY, "sta"}, {"sta.delta", D_NONNEG, 0, 0, "sta"},
+    {"sta.w_max", D_OPEN, 0, INFINITY, "sta"}, {"sta.K2_form", D_INT, 0, 1, "sta"},
+    {"obs.L", D_OPEN, 0, INFINITY, ""}, {"obs.k_acq", D_GE1, 0, 0, ""}, {"obs.t_acq", D_NONNEG, 0, 0, ""},
+    {"obs.x2_max", D_OPEN, 0, INFINITY, ""}, {"obs.x3_max", D_OPEN, 0, INFINITY, ""},
+    {"obs.e_from_x1_hat", D_INT, 0, 1, ""},
+    {"fast.enabled", D_INT, 0, 1, ""}, {"fast.laws", D_INT, 0, (1 << UFM_CTL_N_LAWS) - 1, ""},
+    {"fast.form", D_INT, 0, 1, "fast"}, {"fast.n_modes", D_INT, 1, 2, "fast"},
+    {"fast.Kd", D_POS2, 0, 0, "fast damping"}, {"fast.Kp", D_NONNEG2, 0, 0, "fast damping"},
+    {"fast.obs_pole", D_OPEN, 0, 1, "fast damping"}, {"fast.C3", D_POS2, 0, 0, "fast paper"},
+    {"fast.C4", D_POS2, 0, 0, "fast paper"}, {"fast.L", D_OPEN, 0, INFINITY, "fast"},
+    {"fast.zeta2_max", D_OPEN, 0, INFINITY, "fast"}, {"fast.zeta3_max", D_OPEN, 0, INFINITY, "fast"},
+    {"fast.tau_max", D_OPEN, 0, INFINITY, "fast"},
+};
+
+static int key_used(const char *user, const ufm_ctl_params_t *p)
+{
+    static const char *const section[UFM_CTL_N_LAWS] = {"anfsmc", "nftsmc", "iftsmc", "nfsmc", "ctpd"};
+    if (!*user)
+        return 1;
+    if (strcmp(user, "anfsmc") == 0)
+        return p->law == UFM_CTL_ANFSMC || p->law == UFM_CTL_NFSMC; /* NFSMC slides on ANFSMC's surface */
+    if (strcmp(user, "sta") == 0)
+        return p->law == UFM_CTL_ANFSMC || p->law == UFM_CTL_NFTSMC || p->law == UFM_CTL_IFTSMC;
+    if (strncmp(user, "fast", 4) == 0) {
+        if (!(p->fast.enabled == 1 && p->fast.laws != 0))
+            return 0;
+        if (strcmp(user, "fast damping") == 0)
+            return p->fast.form == UFM_FAST_DAMPING;
+        if (strcmp(user, "fast paper") == 0)
+            return p->fast.form == UFM_FAST_PAPER;
+        return 1;
+    }
+    return strcmp(user, section[p->law]) == 0;
+}
+
+static void set_key(ufm_ctl_params_t *p, const char *key, double a, double b, int n)
+{
+    const double v[2] = {a, b};
+    ck_assert_int_eq(ufm_ctl_params_set(p, key, v, n), UFM_CTL_OK);
+}
+
+static void expect_named(const ufm_ctl_params_t *p, const char *key, const char *what, double v)
+{
+    char msg[256] = "";
+    ck_assert_msg(ufm_ctl_params_validate(p, msg, sizeof msg) == UFM_CTL_E_PARAMS, "law %d: %s = %g (%s) taken",
+                  p->law, key, v, what);
+    char want[64];
+    snprintf(want, sizeof want, "controller parameter %s", key);
+    ck_assert_msg(strstr(msg, want) != NULL, "law %d: %s = %g (%s): '%s' does not name it", p->law, key, v, what, msg);
+    if (isnan(v) || v == -1.0)
+        ck_assert_msg(strstr(msg, "is not set") != NULL || strstr(msg, "must") != NULL, "%s", msg);
+}
+
+START_TEST(test_every_key_domain)
+{
+    ck_assert_uint_eq(sizeof domains / sizeof *domains, ufm_ctl_params_count());
+    for (size_t i = 0; i < sizeof domains / sizeof *domains; ++i)
+        ck_assert_str_eq(domains[i].key, ufm_ctl_params_key(i, NULL));
+    int refused = 0, free_keys = 0;
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law)
+        for (int form = -1; form <= UFM_FAST_PAPER; ++form) {
+            ufm_ctl_params_t p0;
+            fx_params(&p0, law);
+            if (form >= 0) {
+                p0.fast.enabled = 1;
+                p0.fast.form = form;
+                p0.fast.C3[0] = p0.fast.C3[1] = 1.0;
+                p0.fast.C4[0] = p0.fast.C4[1] = 0.5;
+            }
+            char msg[256];
+            ck_assert_msg(ufm_ctl_params_validate(&p0, msg, sizeof msg) == UFM_CTL_OK, "law %d form %d: %s", law, form, msg);
+            for (size_t i = 0; i < sizeof domains / sizeof *domains; ++i) {
+                const char *key = domains[i].key;
+                int n = 0;
+                ufm_ctl_params_key(i, &n);
+                ufm_ctl_params_t p = p0;
+                if (!key_used(domains[i].user, &p0)) {
+                    set_key(&p, key, domains[i].dom == D_INT ? -1 : NAN, NAN, n); /* unset */
+                    ck_assert_msg(ufm_ctl_params_validate(&p, msg, sizeof msg) == UFM_CTL_OK,
+                                  "law %d form %d: %s unset refused though unused: %s", law, form, key, msg);
+                    free_keys++;
+                    continue;
+                }
+                double lo = domains[i].lo;
+                if (strcmp(key, "nftsmc.Gamma4") == 0)
+                    lo = p0.nftsmc.Gamma5;
+                if (strcmp(key, "sta.K_max") == 0)
+                    lo = p0.sta.K_m;
+                const double hi = domains[i].hi;
+                double bad[6];
+                int nb = 0;
+                switch (domains[i].dom) {
+                case D_OPEN:
+                    bad[nb++] = lo;
+                    bad[nb++] = isinf(hi) ? -INFINITY : hi;
+                    bad[nb++] = INFINITY;
+                    bad[nb++] = NAN;
+                    if (!isinf(hi))
+                        bad[nb++] = hi + 1.0;
+                    break;
+                case D_FINITE: bad[nb++] = NAN; bad[nb++] = INFINITY; bad[nb++] = -INFINITY; break;
+                case D_NONNEG: bad[nb++] = -1e-9; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
+                case D_GT1: bad[nb++] = 1.0; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
+                case D_GE1: bad[nb++] = 0.999; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
+                case D_INT: bad[nb++] = lo - 1; bad[nb++] = hi + 1; bad[nb++] = 0.5 + lo; bad[nb++] = 1e7; break;
+                case D_ELBOW: bad[nb++] = 0.0; bad[nb++] = 0.5; bad[nb++] = NAN; break;
+                case D_POS2: bad[nb++] = 0.0; bad[nb++] = -1.0; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
+                case D_NONNEG2: bad[nb++] = -1e-9; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
+                }
+                for (int b = 0; b < nb; ++b) {
+                    if (n == 2) {
+                        for (int j = 0; j < 2; ++j) { /* each joint's gain on its own */
+                            p = p0;
+                            set_key(&p, key, j == 0 ? bad[b] : 1.0, j == 1 ? bad[b] : 1.0, 2);
+                            expect_named(&p, key, "one joint", bad[b]);
+                            refused++;
+                        }
+                    } else {
+                        p = p0;
+                        set_key(&p, key, bad[b], 0, 1);
+                        expect_named(&p, key, "out of its domain", bad[b]);
+                        refused++;
+                    }
+                }
+            }
+        }
+    printf("validation: %d values refused by name, %d unused keys left unset\n", refused, free_keys);
+}
+END_TEST
+
+/* The values of key in p, found by name: set two markers by name into zeroed structs, the first
+ * byte where they differ is the field (a double, or an int flag). */
+static int key_values(const ufm_ctl_params_t *p, const char *key, int nv, double v[2])
+{
+    ufm_ctl_params_t a, b;
+    memset(&a, 0, sizeof a);
+    memset(&b, 0, sizeof b);
+    const double m1[2] = {1.0, 1.0}, m2[2] = {2.0, 2.0};
+    ck_assert_int_eq(ufm_ctl_params_set(&a, key, m1, nv), UFM_CTL_OK);
+    ck_assert_int_eq(ufm_ctl_params_set(&b, key, m2, nv), UFM_CTL_OK);
+    const unsigned char *pa = (const unsigned char *)&a, *pb = (const unsigned char *)&b;
+    size_t off = 0;
+    while (off < sizeof a && pa[off] == pb[off])
+        ++off;
+    ck_assert_uint_lt(off, sizeof a);
+    off &= ~(size_t)3; /* start of the int or double that differs */
+    v[0] = v[1] = 0.0;
+    if (memcmp(pa + (off & ~(size_t)7), &m1[0], sizeof(double)) == 0) {
+        memcpy(v, (const char *)p + (off & ~(size_t)7), (size_t)nv * sizeof(double));
+        return 0;
+    }
+    int iv;
+    memcpy(&iv, (const char *)p + off, sizeof iv);
+    v[0] = iv;
+    return 1;
+}
+
+/* A cleared struct leaves every key unset: filled by name with all keys but one, validation
+ * names that one as not set (where the law reads it). Arity is checked for every kind. */
+START_TEST(test_clear_unsets_every_key)
+{
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law) {
+        ufm_ctl_params_t want;
+        fx_params(&want, law);
+        want.fast.enabled = 1;
+        const size_t n = ufm_ctl_params_count();
+        for (size_t skip = 0; skip < n; ++skip) {
+            ufm_ctl_params_t p;
+            ufm_ctl_params_clear(&p);
+            int nv_skip = 0;
+            const char *key_skip = ufm_ctl_params_key(skip, &nv_skip);
+            for (size_t i = 0; i < n; ++i) {
+                int nv = 0;
+                const char *key = ufm_ctl_params_key(i, &nv);
+                double v[2];
+                key_values(&want, key, nv, v);
+                if (i != skip)
+                    ck_assert_int_eq(ufm_ctl_params_set(&p, key, v, nv), UFM_CTL_OK);
+            }
+            char msg[256] = "";
+            const ufm_ctl_status_t st = ufm_ctl_params_validate(&p, msg, sizeof msg);
+            if (st == UFM_CTL_OK)
+                continue; /* a key this law does not read (test_every_key_domain says which) */
+            char name[64];
+            snprintf(name, sizeof name, "controller parameter %s", key_skip);
+            ck_assert_msg(strstr(msg, name) && strstr(msg, "not set"), "law %d, %s left out: '%s'", law, key_skip, msg);
+        }
+        /* arity: 1 for flags and scalars, 2 for per-joint gains, nothing else */
+        for (size_t i = 0; i < n; ++i) {
+            int nv = 0;
+            const char *key = ufm_ctl_params_key(i, &nv);
+            const double v[3] = {1.0, 1.0, 1.0};
+            ufm_ctl_params_t p = want;
+            for (int k = 0; k <= 3; ++k)
+                ck_assert_int_eq(ufm_ctl_params_set(&p, key, v, k), k == nv ? UFM_CTL_OK : UFM_CTL_E_ARITY);
+        }
+    }
+    /* a flag beyond an int's range becomes the invalid flag, named */
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    const double huge = 1e12;
+    ck_assert_int_eq(ufm_ctl_params_set(&p, "law", &huge, 1), UFM_CTL_OK);
+    ck_assert_int_eq(p.law, -1000000);
+    const double null_args[1] = {0};
+    ck_assert_int_eq(ufm_ctl_params_set(NULL, "law", null_args, 1), UFM_CTL_E_NULL);
+    ck_assert_int_eq(ufm_ctl_params_set(&p, NULL, null_args, 1), UFM_CTL_E_NULL);
+    ck_assert_int_eq(ufm_ctl_params_set(&p, "law", NULL, 1), UFM_CTL_E_NULL);
+    char msg[64];
+    ck_assert_int_eq(ufm_ctl_params_validate(NULL, msg, sizeof msg), UFM_CTL_E_NULL);
+    ck_assert_str_eq(msg, "controller parameters: NULL");
+}
+END_TEST
+
 START_TEST(test_params_by_name)
 {
     /* filling every key by name reproduces the directly filled struct */
@@ -236,6 +481,8 @@ static Suite *suite(void)
     tcase_add_test(tc, test_terms_match);
     tcase_add_test(tc, test_validation);
     tcase_add_test(tc, test_params_by_name);
+    tcase_add_test(tc, test_every_key_domain);
+    tcase_add_test(tc, test_clear_unsets_every_key);
     suite_add_tcase(s, tc);
     return s;
 }
