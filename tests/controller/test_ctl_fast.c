@@ -476,6 +476,125 @@ START_TEST(test_xi_bar_static)
 }
 END_TEST
 
+/* Every step's fast quantities satisfy their equations, for both forms, with every term of eq.
+ * (33) present (C_r, F_theta, C_f, F_q nonzero), gauges that move, and a fast torque limit that
+ * binds now and then:
+ *   eq. (33) xi_bar = -K~^-1 [N_qq^-1 N_qth (C_r - tau_slow - F_th) + C_f - F_q]
+ *   eq. (34) zeta1 = q / eps^2 - xi_bar (the paper's form with a held sample: its observer's)
+ *   paper, eq. (50)/(54): s_f = zeta2_hat + C3 zeta1, v = N_qq K~ zeta1 - C3 zeta2_hat - C4 sgn(s_f),
+ *     tau_f = N_qth^-1 v (two modes) or the minimum-norm torque with (N_qth tau_f)_1 = v_1 (one)
+ *   damping: v = -Kd eta'_mean - Kp (eta - l . xi_bar), tau_f the minimum-norm torque with
+ *     row . tau_f = v (l, row of ufm_fast_mode), eta'_mean = s_f[0], eta = zeta1_hat[0]
+ *   tau_f clamped to +-fast.tau_max, tau = tau_slow + tau_f clamped to +-tau_max. */
+static double clamp_sym(double v, double m) { return v > m ? m : v < -m ? -m : v; }
+
+static void check_fast_equations(int form, int n_modes, double tau_f_max)
+{
+    ufm_slow_terms_t st;
+    build_model(&st);
+    st.C_r[0] = 3.0; st.C_r[1] = -2.0;
+    st.F_theta[0] = 0.5; st.F_theta[1] = -0.7;
+    st.C_f[0] = 40.0; st.C_f[1] = -25.0;
+    st.F_q[0] = 6.0; st.F_q[1] = 9.0;
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    p.fast.enabled = 1;
+    p.fast.form = form;
+    p.fast.n_modes = n_modes;
+    p.fast.Kd[0] = 0.3; p.fast.Kd[1] = 0.2;
+    p.fast.Kp[0] = 0.05; p.fast.Kp[1] = 0.0;
+    p.fast.C3[0] = 0.8; p.fast.C3[1] = 0.6;
+    p.fast.C4[0] = 0.07; p.fast.C4[1] = 0.04;
+    p.fast.tau_max = tau_f_max; /* binds at about a third to a half of the steps */
+    char msg[256];
+    ck_assert_msg(ufm_ctl_params_validate(&p, msg, sizeof msg) == UFM_CTL_OK, "%s", msg);
+    ufm_ctl_state_t x;
+    ufm_ctl_init(&p, &x);
+    const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    const double eps2 = st.eps * st.eps, Kt[2] = {eps2 * st.K_q[0], eps2 * st.K_q[1]};
+    double Nqq_inv[2][2], Nqth_inv[2][2];
+    ck_assert_int_eq(ufm_inv2(st.N_qq, Nqq_inv, 1e-12), 0);
+    ck_assert_int_eq(ufm_inv2(st.N_qth, Nqth_inv, 1e-12), 0);
+    int clamped = 0, nonzero = 0, both = 0;
+    for (int k = 0; k < 400; ++k) {
+        ufm_ctl_input_t in = {.t = k * p.dt, .slow = &st, .ref = &ref};
+        in.theta[0] = 3.0 + 0.02 * sin(0.05 * k);
+        in.theta[1] = 0.3 - 0.01 * cos(0.04 * k);
+        in.q[0] = 4e-4 * sin(0.9 * k) + 1e-4;
+        in.q[1] = 2e-5 * cos(1.7 * k);
+        in.q_stale = k % 7 == 3; /* a held gauge sample now and then */
+        ufm_ctl_output_t out;
+        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+        const double r[2] = {st.C_r[0] - out.tau_slow[0] - st.F_theta[0], st.C_r[1] - out.tau_slow[1] - st.F_theta[1]};
+        double t1[2], t2[2];
+        ufm_mul2(st.N_qth, r, t1);
+        ufm_mul2(Nqq_inv, t1, t2);
+        for (int i = 0; i < 2; ++i) {
+            const double xb = -(t2[i] + st.C_f[i] - st.F_q[i]) / Kt[i];
+            ck_assert_msg(fabs(out.xi_bar[i] - xb) <= 1e-12 * (1 + fabs(xb)), "form %d step %d: xi_bar%d %.15g, eq. (33) %.15g",
+                          form, k, i + 1, out.xi_bar[i], xb);
+            /* the paper's form with a held sample: its observer's prediction (eq. 34's note) */
+            const double z1 = form == UFM_FAST_PAPER && in.q_stale && k > 0 ? out.zeta1_hat[i] : in.q[i] / eps2 - xb;
+            ck_assert_msg(fabs(out.zeta1[i] - z1) <= 1e-9 * (1 + fabs(z1)), "form %d step %d: zeta1%d", form, k, i + 1);
+        }
+        double tf[2];
+        if (form == UFM_FAST_PAPER) {
+            double NK[2][2], nkz[2], v[2];
+            for (int i = 0; i < 2; ++i)
+                for (int j = 0; j < 2; ++j)
+                    NK[i][j] = st.N_qq[i][j] * Kt[j];
+            ufm_mul2(NK, out.zeta1, nkz);
+            for (int i = 0; i < 2; ++i) {
+                const double sf = out.zeta2_hat[i] + p.fast.C3[i] * out.zeta1[i];
+                ck_assert_msg(fabs(out.s_f[i] - sf) <= 1e-9 * (1 + fabs(sf)), "step %d: s_f%d", k, i + 1);
+                v[i] = nkz[i] - p.fast.C3[i] * out.zeta2_hat[i] - p.fast.C4[i] * (sf > 0 ? 1.0 : sf < 0 ? -1.0 : 0.0);
+            }
+            if (n_modes == 2)
+                ufm_mul2(Nqth_inv, v, tf);
+            else {
+                const double *row = st.N_qth[0], nn = row[0] * row[0] + row[1] * row[1];
+                tf[0] = row[0] * v[0] / nn;
+                tf[1] = row[1] * v[0] / nn;
+            }
+        } else {
+            double NK[2][2];
+            for (int i = 0; i < 2; ++i)
+                for (int j = 0; j < 2; ++j)
+                    NK[i][j] = st.N_qq[i][j] * Kt[j];
+            ufm_fast_mode_t m;
+            ck_assert_int_eq(ufm_fast_mode(NK, st.N_qth, p.dt / st.eps, p.fast.obs_pole, &m), 0);
+            const double eta_bar = m.l[0] * out.xi_bar[0] + m.l[1] * out.xi_bar[1];
+            const double v = -p.fast.Kd[0] * out.s_f[0] - p.fast.Kp[0] * (out.zeta1_hat[0] - eta_bar);
+            const double nn = m.row[0] * m.row[0] + m.row[1] * m.row[1];
+            tf[0] = m.row[0] * v / nn;
+            tf[1] = m.row[1] * v / nn;
+        }
+        for (int i = 0; i < 2; ++i) {
+            const double want = clamp_sym(tf[i], p.fast.tau_max);
+            ck_assert_msg(fabs(out.tau_fast[i] - want) <= 1e-9 * (1 + fabs(want)), "form %d modes %d step %d: tau_f%d %.12g, want %.12g",
+                          form, n_modes, k, i + 1, out.tau_fast[i], want);
+            clamped += fabs(tf[i]) > p.fast.tau_max;
+            nonzero += out.tau_fast[i] != 0.0;
+            const double tau = clamp_sym(out.tau_slow[i] + out.tau_fast[i], p.tau_max[i]);
+            ck_assert_msg(fabs(out.tau[i] - tau) <= 1e-9 * (1 + fabs(tau)), "step %d: tau%d", k, i + 1);
+        }
+        both += out.tau_fast[0] != 0.0 && out.tau_fast[1] != 0.0;
+    }
+    printf("fast equations, form %d, %d mode(s): tau_f clamped %d times, nonzero %d, both joints %d\n", form, n_modes,
+           clamped, nonzero, both);
+    ck_assert_int_gt(clamped, 5);
+    ck_assert_int_lt(clamped, nonzero);
+    ck_assert_int_gt(both, 300);
+}
+
+START_TEST(test_fast_equations_paper_one) { check_fast_equations(UFM_FAST_PAPER, 1, 100.0); }
+END_TEST
+/* two modes through N_qth^-1, nearly singular on this arm: torques of 1e7 N m (run_L's note) */
+START_TEST(test_fast_equations_paper_two) { check_fast_equations(UFM_FAST_PAPER, 2, 1e7); }
+END_TEST
+START_TEST(test_fast_equations_damping) { check_fast_equations(UFM_FAST_DAMPING, 1, 30.0); }
+END_TEST
+
 static Suite *suite(void)
 {
     Suite *s = suite_create("ctl_fast");
@@ -487,6 +606,9 @@ static Suite *suite(void)
     tcase_add_test(tc, test_damping_form_waits_for_a_steady_delay);
     tcase_add_test(tc, test_fast_mode);
     tcase_add_test(tc, test_xi_bar_static);
+    tcase_add_test(tc, test_fast_equations_paper_one);
+    tcase_add_test(tc, test_fast_equations_paper_two);
+    tcase_add_test(tc, test_fast_equations_damping);
     suite_add_tcase(s, tc);
     return s;
 }
