@@ -171,6 +171,89 @@ START_TEST(test_nonfinite)
 }
 END_TEST
 
+/* A NaN anywhere in the state the guard covers (each observer's three estimates, both fast
+ * observers', K1, w and the IFTSMC integrals, each joint) never comes out of a step that says OK:
+ * either the step refuses (E_NONFINITE, zero torque, the state as it was) or the field was
+ * overwritten. In the damping form the second fast observer is not used, so only the guard can
+ * find it. And a reference with any part non-finite is an input error. */
+static int state_finite(const ufm_ctl_state_t *x)
+{
+    int ok = 1;
+    for (int i = 0; i < 2; ++i) {
+        const double v[] = {x->obs[i].z0, x->obs[i].z1, x->obs[i].z2, x->fobs[i].z0, x->fobs[i].z1, x->fobs[i].z2,
+                            x->sta[i].K1, x->sta[i].w, x->I6[i], x->I7[i]};
+        for (size_t k = 0; k < sizeof v / sizeof *v; ++k)
+            ok &= isfinite(v[k]) != 0;
+    }
+    return ok;
+}
+
+static double *state_field(ufm_ctl_state_t *x, int f, int i)
+{
+    switch (f) {
+    case 0: return &x->obs[i].z0;
+    case 1: return &x->obs[i].z1;
+    case 2: return &x->obs[i].z2;
+    case 3: return &x->fobs[i].z0;
+    case 4: return &x->fobs[i].z1;
+    case 5: return &x->fobs[i].z2;
+    case 6: return &x->sta[i].K1;
+    case 7: return &x->sta[i].w;
+    case 8: return &x->I6[i];
+    default: return &x->I7[i];
+    }
+}
+
+START_TEST(test_nan_in_state_never_passes)
+{
+    int refused = 0;
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law)
+        for (int f = 0; f < 10; ++f)
+            for (int i = 0; i < 2; ++i) {
+                ufm_ctl_params_t p;
+                fx_params(&p, law);
+                p.fast.enabled = 1;
+                ufm_ctl_state_t x;
+                ufm_ctl_init(&p, &x);
+                ufm_ctl_input_t in;
+                ufm_slow_terms_t st;
+                ufm_ctl_output_t out;
+                one_step_inputs(&in, &st);
+                for (int k = 0; k < 10; ++k)
+                    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+                *state_field(&x, f, i) = NAN;
+                const ufm_ctl_state_t before = x;
+                const ufm_ctl_status_t s = ufm_ctl_step(&p, &x, &in, &out);
+                if (s == UFM_CTL_OK) {
+                    ck_assert_msg(state_finite(&x), "law %d, field %d of joint %d: NaN passed a step", law, f, i);
+                    ck_assert(isfinite(out.tau[0]) && isfinite(out.tau[1]));
+                } else {
+                    ck_assert_int_eq(s, UFM_CTL_E_NONFINITE);
+                    ck_assert(out.tau[0] == 0.0 && out.tau[1] == 0.0);
+                    ck_assert(memcmp(&before, &x, sizeof x) == 0);
+                    refused++;
+                }
+            }
+    ck_assert_int_gt(refused, 50);
+    /* the reference */
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    ufm_ctl_state_t x;
+    ufm_ctl_init(&p, &x);
+    ufm_ctl_input_t in;
+    ufm_slow_terms_t st;
+    ufm_ctl_output_t out;
+    for (int part = 0; part < 6; ++part) {
+        one_step_inputs(&in, &st);
+        ufm_ref_t ref = {{PI, 0.2}, {0.1, -0.1}, {0.0, 0.0}};
+        double *v = part < 2 ? &ref.theta[part] : part < 4 ? &ref.dtheta[part - 2] : &ref.ddtheta[part - 4];
+        *v = part % 2 ? INFINITY : NAN;
+        in.ref = &ref;
+        ck_assert_msg(ufm_ctl_step(&p, &x, &in, &out) == UFM_CTL_E_INPUT, "reference part %d", part);
+    }
+}
+END_TEST
+
 START_TEST(test_saturation_flags)
 {
     ufm_ctl_params_t p;
@@ -226,6 +309,7 @@ static Suite *suite(void)
     tcase_add_test(tc, test_no_heap_in_step);
     tcase_add_test(tc, test_antiwindup_recovers);
     tcase_add_test(tc, test_nonfinite);
+    tcase_add_test(tc, test_nan_in_state_never_passes);
     tcase_add_test(tc, test_saturation_flags);
     tcase_add_test(tc, test_init_gates);
     suite_add_tcase(s, tc);

@@ -101,6 +101,12 @@ START_TEST(test_f_h_continuous)
             const double hh = 1e-7 * sg;
             const double fd = (ufm_fts_f(&c, xs[i] + hh) - ufm_fts_f(&c, xs[i] - hh)) / (2 * hh);
             ck_assert_double_eq_tol(ufm_fts_h(&c, xs[i]), fd, 1e-5 * (1 + fabs(fd)));
+            /* and f is eq. (38)'s own branch there: the inner polynomial-exponential below sigma,
+             * |e|^Gamma2 above (continuity and h = f' alone cannot tell the branches apart) */
+            const double ax = fabs(xs[i]), side = xs[i] > 0 ? 1.0 : xs[i] < 0 ? -1.0 : 0.0;
+            const double want = ax < sg ? side * (c.K_a * pow(ax, c.Gamma1) + c.K_b * pow(sg, ax) * ax)
+                                        : side * pow(ax, c.Gamma2);
+            ck_assert_double_eq_tol(ufm_fts_f(&c, xs[i]), want, 1e-12 * (1 + fabs(want)));
         }
     }
 }
