@@ -27,6 +27,7 @@ target_include_directories(test_ctl_fast PRIVATE ${PROJECT_SOURCE_DIR}/controlle
 # Lost encoder samples: the observer predicts through them.
 ufm_check_test(NAME test_ctl_loss SOURCES test_ctl_loss.c LIBS ufm_ctl_test_fixture
                LABELS controller faults TIMEOUT 120)
+target_include_directories(test_ctl_loss PRIVATE ${PROJECT_SOURCE_DIR}/controller/src) # ufm_hist_slot
 # Torque commands lost or late on their way to the plant: its echo corrects the observer.
 ufm_check_test(NAME test_ctl_echo SOURCES test_ctl_echo.c LIBS ufm_ctl_test_fixture
                LABELS controller faults TIMEOUT 120)

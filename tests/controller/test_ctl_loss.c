@@ -15,8 +15,12 @@
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "fixture.h"
+#include "step.h" /* ufm_hist_slot, ufm_u_of_age, ufm_obs_L */
+#include "ufm/ctl/hosm.h"
+#include "ufm/ctl/numeric.h"
 #include "ufm_check.h"
 
 static const double TWO_PI = 6.283185307179586;
@@ -148,6 +152,119 @@ START_TEST(test_every_other_sample)
 }
 END_TEST
 
+/* The gap between samples as told (ufm_ctl_delay_t.sample_gap) overrides the steps counted since
+ * the last fresh one, and is capped at UFM_CTL_MAX_SKIP periods (a step's time is bounded); in
+ * lockstep the next step's rates (x2_hat_next) are the observer run one period on from the
+ * law's estimate, corrected by this sample, under the torque applied (eq. 46 with the model's
+ * acceleration M^-1 (-C_r + tau + F_theta)). The slots of the command history: the command of
+ * an age beyond it is the oldest kept, or none while the history fills. */
+static void steps(const ufm_ctl_params_t *p, ufm_ctl_state_t *x, ufm_slow_terms_t *st, int k0, int n, int stale,
+                  int gap, ufm_ctl_output_t *out)
+{
+    const fx_arm_t arm = fx_arm_nominal();
+    for (int k = k0; k < k0 + n; ++k) {
+        const double th[2] = {0.4 + 0.001 * k, 0.3 - 0.002 * k}, zero[2] = {0.0, 0.0};
+        fx_slow_terms(&arm, th, zero, st);
+        ufm_ctl_input_t in = {.t = k * p->dt, .theta = {th[0], th[1]}, .slow = st, .theta_stale = stale,
+                              .delay.sample_gap = gap, .delay.applied_lag = -1};
+        ck_assert_int_eq(ufm_ctl_step(p, x, &in, out), UFM_CTL_OK);
+    }
+}
+
+START_TEST(test_sample_gap_told)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    ufm_ctl_state_t a, b, c, d;
+    ufm_slow_terms_t st;
+    ufm_ctl_output_t oa, ob, oc, od;
+    ck_assert_int_eq(ufm_ctl_init(&p, &a), UFM_CTL_OK);
+    steps(&p, &a, &st, 0, 2 * UFM_CTL_WARMUP, 0, 0, &oa);
+    b = c = d = a;
+    /* three stale steps, then a fresh sample told 1, 3 or not at all (the count: 4) */
+    steps(&p, &a, &st, 100, 3, 1, 0, &oa);
+    b = c = d = a;
+    steps(&p, &a, &st, 103, 1, 0, 1, &oa);
+    steps(&p, &b, &st, 103, 1, 0, 3, &ob);
+    steps(&p, &c, &st, 103, 1, 0, 0, &oc);
+    steps(&p, &d, &st, 103, 1, 0, 4, &od);
+    ck_assert(oa.x1_hat_s[0] != ob.x1_hat_s[0]);
+    ck_assert(ob.x1_hat_s[0] != oc.x1_hat_s[0]);
+    ck_assert(memcmp(&c.obs, &d.obs, sizeof c.obs) == 0); /* untold: the 4 steps since */
+    /* a gap beyond the cap runs as the cap */
+    ufm_ctl_state_t e = a, f = a;
+    ufm_ctl_output_t oe, of;
+    steps(&p, &e, &st, 104, 1, 0, 100000, &oe);
+    steps(&p, &f, &st, 104, 1, 0, UFM_CTL_MAX_SKIP, &of);
+    ck_assert(memcmp(&e.obs, &f.obs, sizeof e.obs) == 0);
+    ck_assert(memcmp(&oe.x2_hat_next, &of.x2_hat_next, sizeof oe.x2_hat_next) == 0);
+}
+END_TEST
+
+START_TEST(test_next_rates_one_period_on)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    ufm_ctl_state_t x;
+    ufm_slow_terms_t st;
+    ufm_ctl_output_t out;
+    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+    const fx_arm_t arm = fx_arm_nominal();
+    for (int k = 0; k < 300; ++k) {
+        const double th[2] = {0.4 + 0.1 * sin(0.01 * k), 0.3 - 0.05 * sin(0.02 * k)}, zero[2] = {0.0, 0.0};
+        fx_slow_terms(&arm, th, zero, &st);
+        st.F_theta[0] = 0.3; /* every term of the model's acceleration present */
+        st.F_theta[1] = -0.2;
+        ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .delay.sample_gap = 1,
+                              .delay.applied_lag = 0};
+        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+        ck_assert_int_eq(out.horizon, 0);
+        double Minv[2][2], rhs[2], u[2];
+        ck_assert_int_eq(ufm_inv2(st.M_thth, Minv, 1e-12), 0);
+        for (int i = 0; i < 2; ++i)
+            rhs[i] = -st.C_r[i] + out.tau[i] + st.F_theta[i];
+        ufm_mul2(Minv, rhs, u);
+        ufm_hosm_gains_t g;
+        ufm_hosm_gains(ufm_obs_L(&p.obs, in.t - x.t_primed), &g);
+        const ufm_hosm_limits_t lim = {p.obs.x2_max, p.obs.x3_max};
+        for (int i = 0; i < 2; ++i) {
+            ufm_hosm_t z = {out.x1_hat[i], out.x2_hat[i], out.x3_hat[i]};
+            ufm_hosm_step(&g, &lim, &z, p.dt, th[i], u[i]);
+            ck_assert_msg(fabs(out.x2_hat_next[i] - z.z1) <= 1e-12 * (1 + fabs(z.z1)), "step %d joint %d: %.15g vs %.15g", k,
+                          i + 1, out.x2_hat_next[i], z.z1);
+        }
+    }
+}
+END_TEST
+
+START_TEST(test_history_slots)
+{
+    ufm_ctl_state_t x;
+    memset(&x, 0, sizeof x);
+    x.n_hist = 3;
+    ck_assert_int_eq(ufm_hist_slot(&x, 0), 0);
+    ck_assert_int_eq(ufm_hist_slot(&x, 2), 2);
+    ck_assert_int_eq(ufm_hist_slot(&x, 3), -1); /* older than any step since init */
+    ck_assert_int_eq(ufm_hist_slot(&x, 1000), -1);
+    x.n_hist = UFM_CTL_HIST;
+    ck_assert_int_eq(ufm_hist_slot(&x, UFM_CTL_HIST - 1), UFM_CTL_HIST - 1);
+    ck_assert_int_eq(ufm_hist_slot(&x, UFM_CTL_HIST + 5), UFM_CTL_HIST - 1); /* the oldest kept */
+    const double none[2] = {7.0, 8.0};
+    x.n_hist = 1;
+    x.u_hist[0][0] = 1.0;
+    ck_assert(ufm_u_of_age(&x, 0, none) == x.u_hist[0]);
+    ck_assert(ufm_u_of_age(&x, 1, none) == none);
+    /* eq. (46)'s L through the acquisition */
+    const ufm_ctl_obs_params_t o = {.L = 10.0, .k_acq = 3.0, .t_acq = 0.5};
+    ck_assert_double_eq_tol(ufm_obs_L(&o, 0.0), 30.0, 1e-12);
+    ck_assert_double_eq_tol(ufm_obs_L(&o, -1.0), 30.0, 1e-12);
+    ck_assert_double_eq_tol(ufm_obs_L(&o, 0.25), 20.0, 1e-12);
+    ck_assert_double_eq(ufm_obs_L(&o, 0.5), 10.0);
+    const ufm_ctl_obs_params_t none_acq = {.L = 10.0, .k_acq = 3.0, .t_acq = 0.0};
+    ck_assert_double_eq(ufm_obs_L(&none_acq, 0.0), 10.0);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("ctl_loss");
@@ -159,6 +276,9 @@ int main(void)
     tcase_add_test(tc, test_bursts);
     tcase_add_test(tc, test_skipped_periods);
     tcase_add_test(tc, test_warmup);
+    tcase_add_test(tc, test_sample_gap_told);
+    tcase_add_test(tc, test_next_rates_one_period_on);
+    tcase_add_test(tc, test_history_slots);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }
