@@ -442,6 +442,37 @@ START_TEST(test_fast_mode)
     ck_assert_double_eq_tol(x[0], y[0], 1e-10);
     ck_assert_double_eq_tol(x[1], y[1], 1e-10);
     ck_assert_double_eq_tol(x[2], 0.3, 1e-15);
+    /* Other matrices: each candidate eigenvector the better conditioned one in turn, diagonal
+     * ones (where one candidate vanishes, and l[1] = 0 needs l[0] > 0), and ones that have no
+     * positive smaller eigenvalue or a complex spectrum: refused. */
+    static const struct { double a[2][2]; int ok; double l0, l1; } cases[] = {
+        {{{4.0, 1.0}, {3.0, 2.0}}, 1, 0, 0},   /* lambda 1: (c, lambda - p) = (3, -3), (lambda - s, b) = (-1, 1) */
+        {{{2.0, 3.0}, {1.0, 4.0}}, 1, 0, 0},   /* lambda 1: (1, -1), (-3, 3) */
+        {{{1.0, 0.0}, {0.0, 5.0}}, 1, 1.0, 0.0},
+        {{{5.0, 0.0}, {0.0, 1.0}}, 1, 0.0, 1.0},
+        {{{1.0, 2.0}, {-3.0, 1.0}}, 0, 0, 0},  /* complex */
+        {{{-1.0, 0.0}, {0.0, 2.0}}, 0, 0, 0},  /* lambda < 0 */
+        {{{0.0, 0.0}, {0.0, 0.0}}, 0, 0, 0},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof *cases; ++c) {
+        ufm_fast_mode_t mm;
+        const int rc = ufm_fast_mode(cases[c].a, st.N_qth, h, r, &mm);
+        ck_assert_msg((rc == 0) == cases[c].ok, "case %zu: %d", c, rc);
+        if (!cases[c].ok)
+            continue;
+        const double (*a)[2] = cases[c].a;
+        for (int j = 0; j < 2; ++j)
+            ck_assert_double_eq_tol(mm.l[0] * a[0][j] + mm.l[1] * a[1][j], mm.lambda * mm.l[j], 1e-12);
+        ck_assert_double_eq_tol(hypot(mm.l[0], mm.l[1]), 1.0, 1e-14);
+        ck_assert(mm.l[1] > 0.0 || (mm.l[1] == 0.0 && mm.l[0] > 0.0));
+        if (cases[c].l0 != 0.0 || cases[c].l1 != 0.0) {
+            ck_assert_double_eq(mm.l[0], cases[c].l0);
+            ck_assert_double_eq(mm.l[1], cases[c].l1);
+        }
+        /* row = l N_qth */
+        for (int j = 0; j < 2; ++j)
+            ck_assert_double_eq_tol(mm.row[j], mm.l[0] * st.N_qth[0][j] + mm.l[1] * st.N_qth[1][j], 1e-12);
+    }
 }
 END_TEST
 
@@ -524,7 +555,12 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
         in.q[1] = 2e-5 * cos(1.7 * k);
         in.q_stale = k % 7 == 3; /* a held gauge sample now and then */
         ufm_ctl_output_t out;
+        const ufm_ctl_state_t before = x;
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+        if (form == UFM_FAST_PAPER && k > 0)
+            for (int i = 0; i < 2; ++i) /* the estimates the law used: the observer's before the step */
+                ck_assert(out.zeta1_hat[i] == before.fobs[i].z0 && out.zeta2_hat[i] == before.fobs[i].z1 &&
+                          out.zeta3_hat[i] == before.fobs[i].z2);
         const double r[2] = {st.C_r[0] - out.tau_slow[0] - st.F_theta[0], st.C_r[1] - out.tau_slow[1] - st.F_theta[1]};
         double t1[2], t2[2];
         ufm_mul2(st.N_qth, r, t1);
@@ -595,6 +631,34 @@ END_TEST
 START_TEST(test_fast_equations_damping) { check_fast_equations(UFM_FAST_DAMPING, 1, 30.0); }
 END_TEST
 
+/* The fast law runs for the laws whose bit [fast] laws sets, and only for them. */
+START_TEST(test_fast_for_the_laws_it_names)
+{
+    ufm_slow_terms_t st;
+    build_model(&st);
+    const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law)
+        for (int mask = 0; mask < 2; ++mask) {
+            ufm_ctl_params_t p;
+            fx_params(&p, law);
+            p.fast.enabled = 1;
+            p.fast.laws = mask ? (1 << law) : ((1 << UFM_CTL_N_LAWS) - 1) & ~(1 << law);
+            ufm_ctl_state_t x;
+            ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+            ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
+            ufm_ctl_output_t out;
+            int nonzero = 0;
+            for (int k = 0; k < 20; ++k) {
+                in.t = k * p.dt;
+                ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+                nonzero += out.tau_fast[0] != 0.0 || out.tau_fast[1] != 0.0;
+            }
+            ck_assert_msg(mask ? nonzero > 0 : nonzero == 0, "law %d, its bit %s: %d steps with a fast torque", law,
+                          mask ? "set" : "clear", nonzero);
+        }
+}
+END_TEST
+
 static Suite *suite(void)
 {
     Suite *s = suite_create("ctl_fast");
@@ -609,6 +673,7 @@ static Suite *suite(void)
     tcase_add_test(tc, test_fast_equations_paper_one);
     tcase_add_test(tc, test_fast_equations_paper_two);
     tcase_add_test(tc, test_fast_equations_damping);
+    tcase_add_test(tc, test_fast_for_the_laws_it_names);
     suite_add_tcase(s, tc);
     return s;
 }

@@ -262,6 +262,25 @@ START_TEST(test_history_slots)
     ck_assert_double_eq(ufm_obs_L(&o, 0.5), 10.0);
     const ufm_ctl_obs_params_t none_acq = {.L = 10.0, .k_acq = 3.0, .t_acq = 0.0};
     ck_assert_double_eq(ufm_obs_L(&none_acq, 0.0), 10.0);
+    /* through a run: the history fills up to its size and stays there; the first step's echo
+     * (a sample that only seeds the observer) is not taken into the window of shifts */
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    ufm_ctl_state_t s;
+    ck_assert_int_eq(ufm_ctl_init(&p, &s), UFM_CTL_OK);
+    const fx_arm_t arm = fx_arm_nominal();
+    const double th[2] = {0.4, 0.3}, zero[2] = {0.0, 0.0};
+    ufm_slow_terms_t st;
+    fx_slow_terms(&arm, th, zero, &st);
+    ufm_ctl_output_t out;
+    for (int k = 0; k < UFM_CTL_HIST + 10; ++k) {
+        ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .delay.sample_gap = 1,
+                              .delay.applied_lag = 0, .delay.echo_shift = 7};
+        ck_assert_int_eq(ufm_ctl_step(&p, &s, &in, &out), UFM_CTL_OK);
+        if (k == 0)
+            ck_assert_int_eq(s.n_shifts, 0);
+        ck_assert_int_eq(s.n_hist, k + 1 < UFM_CTL_HIST ? k + 1 : UFM_CTL_HIST);
+    }
 }
 END_TEST
 
