@@ -157,6 +157,51 @@ START_TEST(test_one_step)
 }
 END_TEST
 
+/* IFTSMC's integrals of eq. (84) through ufm_ctl_step: both joints integrate while the arm is
+ * off the reference, within +-I_max; nothing integrates while the brakes hold the arm or a
+ * joint saturates; the other laws keep them at zero. */
+START_TEST(test_iftsmc_integrals)
+{
+    const fx_arm_t arm = fx_arm_nominal();
+    const double th[2] = {3.2, 0.35}, zero[2] = {0.0, 0.0};
+    ufm_slow_terms_t st;
+    fx_slow_terms(&arm, th, zero, &st);
+    const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law) {
+        ufm_ctl_params_t p;
+        fx_params(&p, law);
+        p.iftsmc.I_max = 0.002;
+        ufm_ctl_state_t x;
+        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+        ufm_ctl_output_t out;
+        double last[2] = {0.0, 0.0};
+        int moved[2] = {0, 0}, at_max = 0;
+        for (int k = 0; k < 3000; ++k) {
+            const int held = k >= 1000 && k < 1100;
+            ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .ref = &ref, .held = held,
+                                  .delay.sample_gap = 1, .delay.applied_lag = -1};
+            ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+            for (int i = 0; i < 2; ++i) {
+                ck_assert(fabs(x.I6[i]) <= p.iftsmc.I_max && fabs(x.I7[i]) <= p.iftsmc.I_max);
+                if (law != UFM_CTL_IFTSMC)
+                    ck_assert(x.I6[i] == 0.0 && x.I7[i] == 0.0);
+                if (held || out.sat[0] || out.sat[1])
+                    ck_assert_msg(x.I6[i] == last[i], "law %d step %d: integrated while %s", law, k,
+                                  held ? "held" : "saturated");
+                moved[i] += x.I6[i] != last[i];
+                at_max += fabs(x.I7[i]) == p.iftsmc.I_max;
+                last[i] = x.I6[i];
+            }
+        }
+        if (law == UFM_CTL_IFTSMC) {
+            ck_assert_int_gt(moved[0], 100);
+            ck_assert_int_gt(moved[1], 100);
+            ck_assert_int_gt(at_max, 0);
+        }
+    }
+}
+END_TEST
+
 static Suite *suite(void)
 {
     Suite *s = suite_create("ctl_sta");
@@ -166,6 +211,7 @@ static Suite *suite(void)
     tcase_add_test(tc, test_noise_bounded);
     tcase_add_test(tc, test_clamps_and_freeze);
     tcase_add_test(tc, test_one_step);
+    tcase_add_test(tc, test_iftsmc_integrals);
     suite_add_tcase(s, tc);
     return s;
 }
