@@ -6,10 +6,10 @@
 #include <stdio.h>
 #include <string.h>
 
-ufm_cfg_status_t ufm_scenario_load(const char *path, ufm_scenario_t *s, char *err, size_t err_len)
+void ufm_scenario_keys(ufm_scenario_t *s, ufm_cfg_key_t keys[UFM_SCENARIO_N_KEYS])
 {
     ufm_carrier_motion_t *c = &s->carrier;
-    const ufm_cfg_key_t keys[] = {
+    const ufm_cfg_key_t k[] = {
         {"scenario", "duration", UFM_CFG_DOUBLE, &s->duration, 1e-3, 1e6},
         {"scenario", "window_start", UFM_CFG_DOUBLE, &s->window_start, 0.0, 1e6},
         {"scenario", "task_y_joint1", UFM_CFG_DOUBLE, &s->task_y_joint1, -100.0, 100.0},
@@ -37,8 +37,16 @@ ufm_cfg_status_t ufm_scenario_load(const char *path, ufm_scenario_t *s, char *er
         {"disturbance", "impulse_angle", UFM_CFG_DOUBLE, &s->impulse.angle, -10.0, 10.0},
         {"disturbance", "impulse_width", UFM_CFG_DOUBLE, &s->impulse.width, 1e-6, 1.0},
     };
+    _Static_assert(sizeof k / sizeof *k == UFM_SCENARIO_N_KEYS, "UFM_SCENARIO_N_KEYS");
+    memcpy(keys, k, sizeof k);
+}
+
+ufm_cfg_status_t ufm_scenario_load(const char *path, ufm_scenario_t *s, char *err, size_t err_len)
+{
+    ufm_cfg_key_t keys[UFM_SCENARIO_N_KEYS];
     memset(s, 0, sizeof *s);
-    ufm_cfg_status_t st = ufm_cfg_load(path, keys, sizeof keys / sizeof *keys, err, err_len);
+    ufm_scenario_keys(s, keys);
+    ufm_cfg_status_t st = ufm_cfg_load(path, keys, UFM_SCENARIO_N_KEYS, err, err_len);
     if (st == UFM_CFG_OK && s->window_start >= s->duration) {
         if (err && err_len)
             snprintf(err, err_len, "%s: [scenario] window_start = %g must be below duration = %g",

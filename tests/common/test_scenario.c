@@ -76,6 +76,52 @@ START_TEST(test_window_after_end_refused)
 }
 END_TEST
 
+/* Every key lands in its own field: a file giving each its own value (key i: 0.01 (i + 1), the
+ * duration 0.5) comes back field by field; without a message buffer a refusal still refuses. */
+START_TEST(test_each_key_its_field)
+{
+    ufm_scenario_t probe;
+    ufm_cfg_key_t keys[UFM_SCENARIO_N_KEYS];
+    ufm_scenario_keys(&probe, keys);
+    char path[] = "/tmp/ufm_scn_XXXXXX";
+    int fd = mkstemp(path);
+    FILE *f = fdopen(fd, "w");
+    const char *section = "";
+    for (int i = 0; i < UFM_SCENARIO_N_KEYS; ++i) {
+        if (strcmp(section, keys[i].section) != 0)
+            fprintf(f, "[%s]\n", section = keys[i].section);
+        fprintf(f, "%s = %.2f\n", keys[i].key, i == 0 ? 0.5 : 0.01 * (i + 1));
+    }
+    fclose(f);
+    ufm_scenario_t s;
+    char err[256];
+    ck_assert_msg(ufm_scenario_load(path, &s, err, sizeof err) == UFM_CFG_OK, "%s", err);
+    const double got[UFM_SCENARIO_N_KEYS] = {
+        s.duration, s.window_start, s.task_y_joint1, s.circle_x, s.circle_y, s.circle_r, s.circle_rate,
+        s.circle_phase, s.theta0_offset[0], s.theta0_offset[1], s.carrier.pose0[0], s.carrier.pose0[1],
+        s.carrier.pose0[2], s.carrier.rate[0], s.carrier.rate[1], s.carrier.rate[2], s.carrier.dist_amp[0],
+        s.carrier.dist_freq[0], s.carrier.dist_amp[1], s.carrier.dist_freq[1], s.carrier.dist_amp[2],
+        s.carrier.dist_freq[2], s.impulse.t, s.impulse.J, s.impulse.angle, s.impulse.width};
+    for (int i = 0; i < UFM_SCENARIO_N_KEYS; ++i)
+        ck_assert_msg(fabs(got[i] - (i == 0 ? 0.5 : 0.01 * (i + 1))) < 1e-12, "[%s] %s read as %g", keys[i].section,
+                      keys[i].key, got[i]);
+    unlink(path);
+    /* window_start past the end, no message buffer */
+    fd = mkstemp(strcpy(path, "/tmp/ufm_scn_XXXXXX"));
+    f = fdopen(fd, "w");
+    section = "";
+    for (int i = 0; i < UFM_SCENARIO_N_KEYS; ++i) {
+        if (strcmp(section, keys[i].section) != 0)
+            fprintf(f, "[%s]\n", section = keys[i].section);
+        fprintf(f, "%s = %.2f\n", keys[i].key, i == 1 ? 0.9 : i == 0 ? 0.5 : 0.01 * (i + 1));
+    }
+    fclose(f);
+    ck_assert_int_eq(ufm_scenario_load(path, &s, NULL, 0), UFM_CFG_E_RANGE);
+    ck_assert_int_eq(ufm_scenario_load(path, &s, err, 0), UFM_CFG_E_RANGE);
+    unlink(path);
+}
+END_TEST
+
 int main(void)
 {
     Suite *su = suite_create("scenario");
@@ -83,6 +129,7 @@ int main(void)
     tcase_add_test(tc, test_paper_scenario);
     tcase_add_test(tc, test_derivatives_exact);
     tcase_add_test(tc, test_window_after_end_refused);
+    tcase_add_test(tc, test_each_key_its_field);
     suite_add_tcase(su, tc);
     return ufm_check_run(su, CK_ENV, CK_FORK_GETENV);
 }

@@ -30,3 +30,8 @@ ufm_command_test(NAME tools_fast_observer
 ufm_command_test(NAME tools_mutate_classes
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_mutate.py
   LABELS unit python)
+# docs/configuration.md's table of the shared sections is what the loaders accept.
+ufm_command_test(NAME tools_config_ref
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_config_ref.py $<TARGET_FILE:config_ref>
+          ${PROJECT_SOURCE_DIR}/config/ufm.ini ${PROJECT_SOURCE_DIR}/docs/configuration.md
+  LABELS unit python)

@@ -37,6 +37,13 @@ typedef struct {
     ufm_tip_impulse_t impulse;
 } ufm_scenario_t;
 
+/** Keys of [scenario], [carrier] and [disturbance]. */
+#define UFM_SCENARIO_N_KEYS 26
+
+/** The keys of those sections into @p keys, pointing into @p s: what ufm_scenario_load reads
+ *  (tools/config_ref prints them for docs/configuration.md). */
+void ufm_scenario_keys(ufm_scenario_t *s, ufm_cfg_key_t keys[UFM_SCENARIO_N_KEYS]);
+
 /** Load and validate the scenario sections from @p path (see ufm_cfg_load for errors). */
 ufm_cfg_status_t ufm_scenario_load(const char *path, ufm_scenario_t *s, char *err, size_t err_len);
 
