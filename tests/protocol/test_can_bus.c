@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include "ufm/can_bus.h"
+#include "ufm/can_fault.h"
 #include "ufm_check.h"
 
 static char spec[64];
@@ -306,6 +307,63 @@ START_TEST(test_interface_deleted)
 }
 END_TEST
 
+/* How a spec picks its transport, and what each refusal says: "loopback" alone and
+ * "loopback:<group>:<port>" (not "loopback:" or "loopbackx"), "fault:<faults>:<inner>", the
+ * unknown ones listed with the forms that exist; no handle or no spec; a message buffer of
+ * NULL or of length 0 is never written; every status has its own text. */
+START_TEST(test_open_dispatch)
+{
+    char err[256];
+    ufm_can_bus_t *b = NULL;
+    ck_assert_msg(ufm_can_bus_open("loopback", NULL, 0, &b, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ufm_can_bus_close(b);
+    char fspec[96];
+    snprintf(fspec, sizeof fspec, "fault::%s", spec);
+    ck_assert_msg(ufm_can_bus_open(fspec, NULL, 0, &b, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ck_assert(strncmp(ufm_can_bus_name(b), "fault:", 6) == 0);
+    ufm_can_bus_close(b);
+    static const struct { const char *spec; const char *says; } bad[] = {
+        {"loopbackx", "unknown transport 'loopbackx': use socketcan:<ifname>, loopback[:<group>:<port>] or fault:<faults>:<inner spec>"},
+        {"", "unknown transport ''"},
+        {"Loopback", "unknown transport 'Loopback'"},
+        {"fault", "unknown transport 'fault'"},
+        {"fault:", "fault: expected fault:<key=value,...>:<inner spec>"},
+        {"zzzzzzzzzzzzzz", "unknown transport 'zzzzzzzzzzzzzz'"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; ++i) {
+        b = (ufm_can_bus_t *)1;
+        ck_assert_int_eq(ufm_can_bus_open(bad[i].spec, NULL, 0, &b, err, sizeof err), UFM_BUS_E_SPEC);
+        ck_assert_ptr_null(b);
+        ck_assert_msg(strstr(err, bad[i].says) == err, "'%s': '%s'", bad[i].spec, err);
+    }
+    /* "socketcan:" is socketcan's to refuse (it says why), not an unknown transport */
+    ck_assert_int_eq(ufm_can_bus_open("socketcan:", NULL, 0, &b, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_msg(strstr(err, "unknown transport") == NULL, "%s", err);
+    /* the fault counters of a handle that is not a fault: one */
+    ck_assert_msg(ufm_can_bus_open(spec, NULL, 0, &b, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ufm_can_fault_stats_t fs;
+    ck_assert_int_eq(ufm_can_fault_stats(b, &fs), -1);
+    ufm_can_bus_close(b);
+    ck_assert_int_eq(ufm_can_bus_open("loopback", NULL, 0, NULL, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_str_eq(err, "no handle to open into");
+    ck_assert_int_eq(ufm_can_bus_open(NULL, NULL, 0, &b, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_str_eq(err, "no transport given (--can socketcan:vcan0 or --can loopback)");
+    ck_assert_int_eq(ufm_can_bus_open("nonsense", NULL, 0, &b, NULL, 64), UFM_BUS_E_SPEC);
+    strcpy(err, "untouched");
+    ck_assert_int_eq(ufm_can_bus_open("nonsense", NULL, 0, &b, err, 0), UFM_BUS_E_SPEC);
+    ck_assert_str_eq(err, "untouched");
+    for (int a = UFM_BUS_OK; a <= UFM_BUS_E_FRAME; ++a) {
+        const char *t = ufm_bus_strerror((ufm_bus_status_t)a);
+        ck_assert_msg(strlen(t) > 1 && strcmp(t, "unknown status") != 0, "status %d: '%s'", a, t);
+        for (int c = UFM_BUS_OK; c < a; ++c)
+            ck_assert_str_ne(t, ufm_bus_strerror((ufm_bus_status_t)c));
+    }
+    ck_assert_str_eq(ufm_bus_strerror(UFM_BUS_OK), "ok");
+    ck_assert_str_eq(ufm_bus_strerror((ufm_bus_status_t)99), "unknown status");
+    ufm_can_bus_close(NULL);
+}
+END_TEST
+
 START_TEST(test_candump_log_format)
 {
     ufm_can_frame_t f = {.id = 0x100, .dlc = 8, .data = {0x40, 0x42, 0x0F, 0x00, 0x80, 0x84, 0x1E, 0x00},
@@ -319,6 +377,10 @@ START_TEST(test_candump_log_format)
     ufm_can_log_format(&f, "vcan0", line, sizeof line);
     ck_assert_str_eq(line, "(0.000005) vcan0 007#");
     ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, 10), -1);
+    /* a frame that says more than 8 bytes: its 8 */
+    f = (ufm_can_frame_t){.id = 0x123, .dlc = 12, .data = {1, 2, 3, 4, 5, 6, 7, 8}, .t_ns = 0};
+    ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, sizeof line), 37);
+    ck_assert_str_eq(line, "(0.000000) vcan0 123#0102030405060708");
     /* exactly the room it needs (the line and its NUL), no more: and nothing past out_len */
     f = (ufm_can_frame_t){.id = 0x100, .dlc = 2, .data = {0xAB, 0xCD}, .t_ns = 1000000000};
     ck_assert_int_eq(ufm_can_log_format(&f, "vcan0", line, sizeof line), 25);
@@ -346,6 +408,7 @@ int main(void)
     tcase_add_test(tc, test_socketcan_open_explains);
     printf("can_bus: transport under test: %s\n", spec);
     tcase_add_test(tc, test_candump_log_format);
+    tcase_add_test(tc, test_open_dispatch);
     suite_add_tcase(su, tc);
     TCase *down = tcase_create("interface_down");
     tcase_set_timeout(down, 30);

@@ -566,6 +566,23 @@ START_TEST(test_open_errors)
                      UFM_BUS_E_SPEC);
     ck_assert_ptr_null(b);
 
+    /* a filter of one id passes that id and no other, id 0 included */
+    {
+        ufm_can_mem_t *w2 = wire(8);
+        ufm_vclock_t ca, cb;
+        ufm_vclock_init(&ca, 10);
+        ufm_vclock_init(&cb, 10);
+        const uint32_t ids[2] = {0x100, 0x000}; /* only the first is the filter */
+        ufm_can_bus_t *tx = node(w2, &ca, "tx", NULL, 0), *rx = node(w2, &cb, "rx", ids, 1);
+        send_ok(tx, 0x000, 1);
+        send_ok(tx, 0x101, 2);
+        send_ok(tx, 0x100, 3);
+        recv_is(rx, 0x100, 3, 10);
+        recv_nothing(rx);
+        ufm_can_bus_close(tx);
+        ufm_can_bus_close(rx);
+        ufm_can_mem_destroy(w2);
+    }
     /* 8 handles at once, not 9; a closed one makes room */
     ufm_can_bus_t *h[UFM_CAN_MEM_MAX_HANDLES];
     for (int i = 0; i < UFM_CAN_MEM_MAX_HANDLES; ++i)
