@@ -8,6 +8,8 @@ compiled on its own at -O2 without debug information, from the same flags as the
 mutant that does not compile is invalid (left out); one whose object code is byte for byte the
 original's is equivalent, listed with that reason; one whose object code equals an earlier
 mutant's is a duplicate of it (trivial compiler equivalence: the same program, tested once).
+A mutant listed in tools/mutate_equivalent.tsv (file, original line, mutant line, reason) was
+judged equivalent by reading: not tested, listed with that reason.
 The others are built into a copy of the tree, one per job (DIR/slots/K: its own build/), and
 run against the file's tests - the deterministic unit tests of its library, with their CTest
 timeouts tightened to a few times their own time: a mutant is killed when it does not build, a
@@ -33,6 +35,7 @@ import random
 import re
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -50,12 +53,38 @@ PLAN = {
     "controller/src": {"files": ["*.c"], "tests": r"^(test_ctl_.*|test_supervisor|test_gauges|closed_loop_amm)$"},
     "protocol/src": {"files": ["can_protocol.c", "can_mailbox.c", "can_watch.c", "can_fault.c", "can_mem.c",
                                "can_bus.c"],
-                     "tests": r"^test_can_(protocol|watch|mem|dbc_agreement|bus_load|bus)$",
+                     "tests": r"^test_can_(protocol|watch|mem|fault_model|dbc_agreement|bus_load|bus)$",
                      "extra": {"can_fault.c": r"|^test_can_fault$", "can_mailbox.c": r"|^test_can_fault$"}},
     "common/src": {"files": ["config.c", "arm_config.c", "scenario.c", "ring.c", "telemetry.c"],
-                   "tests": r"^(test_config|test_scenario|test_telemetry|test_ctl_config|test_truth|test_sensors)$"},
+                   "tests": r"^(test_config|test_scenario|test_telemetry|test_ctl_config|test_truth|test_sensors|tools_config_ref)$"},
 }
 EQUIVALENT_REASON = "compiles to the original's object code at -O2 (trivial compiler equivalence)"
+# Mutants judged equivalent by reading (a different program with the same behaviour, where the
+# compiler cannot see it): file, original line, mutant line, reason; tab-separated.
+JUDGED = ROOT / "tools" / "mutate_equivalent.tsv"
+
+
+def judged(path: pathlib.Path = JUDGED) -> dict:
+    """{(file, original line, mutant line): reason}, the lines stripped."""
+    out = {}
+    if not path.exists():
+        return out
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        cols = line.split("\t")
+        if len(cols) != 4 or not all(c.strip() for c in cols):
+            raise SystemExit(f"mutate: {path}:{n}: want 4 tab-separated columns (file, original, mutant, reason)")
+        out[(cols[0].strip(), cols[1].strip(), cols[2].strip())] = cols[3].strip()
+    return out
+
+
+def judged_reason(table: dict, rec: dict):
+    """The reason rec's one-line change was judged equivalent, or None."""
+    lines = rec["change"].splitlines()
+    if len(lines) != 2 or not lines[0].startswith("- ") or not lines[1].startswith("+ "):
+        return None
+    return table.get((rec["file"], lines[0][2:].strip(), lines[1][2:].strip()))
 
 
 def sh(cmd, **kw):
@@ -179,11 +208,23 @@ class Slot:
         t0 = time.monotonic()
         for name, cmd, env, cwd in tests:
             env = env | {"CK_DEFAULT_TIMEOUT": str(timeout)}
+            # its own process group: check forks each test case, and a case that loops forever
+            # must go with the runner (an orphan would hold the pipes open)
+            p = subprocess.Popen(cmd, env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                 start_new_session=True)
             try:
-                r = subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, timeout=timeout)
+                rc = p.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
+                rc = None
+            finally:
+                try:
+                    os.killpg(p.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                p.wait()
+            if rc is None:
                 return f"{name} (timeout)", time.monotonic() - t0
-            if r.returncode != 0:
+            if rc != 0:
                 return name, time.monotonic() - t0
         return None, time.monotonic() - t0
 
@@ -198,6 +239,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sample", type=int, help="test this many of each folder's distinct mutants, drawn at random")
     ap.add_argument("--seed", type=int, default=19)
     ap.add_argument("--report-only", action="store_true", help="summarise DIR's results without running")
+    ap.add_argument("--retest-survivors", action="store_true",
+                    help="test the survivors again (after the tests changed)")
     a = ap.parse_args(argv)
     dirs = [d for d in a.dirs.split(",") if d]
     bad = [d for d in dirs if d not in PLAN]
@@ -219,6 +262,8 @@ def main(argv=None) -> int:
     #    seeded order and classified until the sample is full)
     todo, ledger = [], {}
     rng = random.Random(a.seed)
+    table = judged()
+    retest = set()
     for d in dirs:
         plan = PLAN[d]
         files = sorted({p for pat in plan["files"] for p in (ROOT / d).glob(pat)})
@@ -234,8 +279,22 @@ def main(argv=None) -> int:
                 for line in res_file.read_text().splitlines():
                     r = json.loads(line)
                     done[r["id"]] = r
-            # a survivor of other tests is tested again (more tests can only kill more)
-            done = {k: r for k, r in done.items() if not (r["status"] == "survived" and r.get("tests") != tests)}
+            # a survivor of other tests is tested again (more tests can only kill more); a report
+            # keeps it, marked stale
+            if not a.report_only:
+                again = {k for k, r in done.items()
+                         if r["status"] == "survived" and (a.retest_survivors or r.get("tests") != tests)}
+                retest |= {f"{rel}#{k.split('#')[1]}" for k in again}
+                done = {k: r for k, r in done.items() if k not in again}
+            for r in done.values():
+                reason = judged_reason(table, r) if r["status"] in ("survived", "killed") else None
+                if reason and r["status"] == "killed":
+                    print(f"mutate: {r['id']} is in {JUDGED.name} as equivalent but a test killed it "
+                          f"({r.get('by')}): the judgement is wrong", file=sys.stderr)
+                if reason and r["status"] == "survived":
+                    r |= {"status": "equivalent", "reason": f"judged: {reason}"}
+                elif r["status"] == "survived" and r.get("tests") != tests:
+                    r["stale"] = True
             ledger[rel] = {"dir": d, "file": res_file, "done": done}
             if a.report_only:
                 continue
@@ -248,7 +307,10 @@ def main(argv=None) -> int:
         if a.report_only:
             continue
         if a.sample:
+            # survivors to test again come first: left in the pool, a sample that keeps the old
+            # kills but redraws the old survivors would overstate the score
             rng.shuffle(pending)
+            pending.sort(key=lambda m: f"{m[0]}#{m[1]}" not in retest)
             want = a.sample - sum(1 for rel in info for r in ledger[rel]["done"].values()
                                   if r["status"] in ("killed", "survived"))
         else:
@@ -269,6 +331,8 @@ def main(argv=None) -> int:
                         rec |= {"status": "equivalent", "reason": EQUIVALENT_REASON}
                     elif h in f["seen"]:
                         rec |= {"status": "duplicate", "reason": f"the same object code as {f['seen'][h]}"}
+                    elif judged_reason(table, rec):
+                        rec |= {"status": "equivalent", "reason": f"judged: {judged_reason(table, rec)}"}
                     elif want > 0:
                         f["seen"][h] = mid
                         todo.append(rec | {"text": text, "tests": f["tests"]})
@@ -372,7 +436,8 @@ def main(argv=None) -> int:
     for d, s in summary.items():
         md += ["", f"## {d}: survivors", ""]
         for r in sorted(s["survived"], key=lambda r: (r["file"], r["line"])):
-            md += [f"- `{r['file']}:{r['line']}` ({r['id']})", "", "```diff", r["change"], "```"]
+            stale = " (under an earlier test set)" if r.get("stale") else ""
+            md += [f"- `{r['file']}:{r['line']}` ({r['id']}){stale}", "", "```diff", r["change"], "```"]
         md += ["", f"## {d}: equivalent mutants", ""]
         md += [f"- `{r['file']}:{r['line']}` `{r['change'].splitlines()[-1][2:]}`: {r['reason']}"
                for r in sorted(s["equivalents"], key=lambda r: (r["file"], r["line"]))]

@@ -1,7 +1,9 @@
 """tools/mutate.py's classification of mutants by object code, on a small C file whose answers are
 known: a mutant that changes nothing the compiler keeps (a comment, a redundant parenthesis) is
 equivalent to the original, one that changes the program is not, one that does not compile is
-invalid; and a one-line change is located and shown as it is.
+invalid; a one-line change is located and shown as it is; a mutant listed as judged equivalent is
+found by its file and lines; and every entry of tools/mutate_equivalent.tsv still names a line of
+its file (an entry whose line changed would otherwise sit there unused).
     check_mutate.py"""
 import pathlib
 import sys
@@ -9,7 +11,7 @@ import tempfile
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
 from checks import report  # noqa: E402
-from mutate import change, object_hash  # noqa: E402
+from mutate import JUDGED, ROOT, change, judged, judged_reason, object_hash  # noqa: E402
 
 SRC = """#include <math.h>
 double f(double x, double k)
@@ -39,6 +41,25 @@ def main() -> int:
     line, diff = change(SRC, SRC.replace("k * fabs", "k / fabs"))
     checks.append((f"the change is located at line {line} and shown", line == 4 and diff.startswith("- return k * fabs")
                    and "+ return k / fabs" in diff))
+    with tempfile.TemporaryDirectory() as td:
+        t = pathlib.Path(td) / "eq.tsv"
+        t.write_text("# comment\nsrc/a.c\tx = y;\tx = (y);\tthe same\n")
+        tab = judged(t)
+        rec = {"file": "src/a.c", "change": "- x = y;\n+ x = (y);"}
+        checks.append(("a judged entry is found by file and lines", judged_reason(tab, rec) == "the same"))
+        checks.append(("and not in another file", judged_reason(tab, rec | {"file": "src/b.c"}) is None))
+        t.write_text("src/a.c\tx = y;\tx = (y);\n")
+        try:
+            judged(t)
+            checks.append(("a row without its reason is refused", False))
+        except SystemExit:
+            checks.append(("a row without its reason is refused", True))
+    rows = judged()
+    for (f, orig, mut), reason in rows.items():
+        lines = {ln.strip() for ln in (ROOT / f).read_text().splitlines()} if (ROOT / f).exists() else set()
+        checks.append((f"{JUDGED.name}: {f}: '{orig}' is a line of the file, its mutant differs",
+                       orig in lines and mut != orig))
+    checks.append((f"{JUDGED.name} has {len(rows)} entries", len(rows) > 0))
     return report(checks)
 
 
