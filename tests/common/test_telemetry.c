@@ -77,13 +77,31 @@ static void read_back(const char *path, seen_t *s)
     lcm_eventlog_destroy(log);
 }
 
+/* A log file of the test's own, and the URL that writes LCM's file provider into it. */
+typedef struct {
+    char dir[32], path[64], url[96];
+} logfile_t;
+
+static void logfile_open(logfile_t *l)
+{
+    snprintf(l->dir, sizeof l->dir, "/tmp/ufm_tel_XXXXXX");
+    ck_assert_ptr_nonnull(mkdtemp(l->dir));
+    snprintf(l->path, sizeof l->path, "%s/tel.lcmlog", l->dir);
+    snprintf(l->url, sizeof l->url, "file://%s?mode=w", l->path);
+}
+
+static void logfile_remove(const logfile_t *l)
+{
+    unlink(l->path);
+    rmdir(l->dir);
+}
+
 START_TEST(test_burst_arrives_without_gaps)
 {
     seen_t s = {0};
-    char dir[] = "/tmp/ufm_tel_XXXXXX", path[64], url[96];
-    ck_assert_ptr_nonnull(mkdtemp(dir));
-    snprintf(path, sizeof path, "%s/tel.lcmlog", dir);
-    snprintf(url, sizeof url, "file://%s?mode=w", path);
+    logfile_t lf;
+    logfile_open(&lf);
+    const char *path = lf.path, *url = lf.url;
     char err[256];
     ufm_tel_t *t = ufm_tel_start("controller", url, 8192, err, sizeof err);
     ck_assert_msg(t != NULL, "%s", err);
@@ -105,8 +123,7 @@ START_TEST(test_burst_arrives_without_gaps)
     }
     ufm_tel_stop(t); /* publishes what is still queued */
     read_back(path, &s);
-    unlink(path);
-    rmdir(dir);
+    logfile_remove(&lf);
     ck_assert_int_eq(s.bad, 0);
     ck_assert_int_eq(s.next_ctrl, N);
     ck_assert_int_eq(s.next_timing, N);
@@ -220,11 +237,11 @@ static void capture_stderr_end(const char *path, int saved, char *out, size_t le
 
 START_TEST(test_plant_channels_field_by_field)
 {
-    char dir[] = "/tmp/ufm_tel_XXXXXX", path[64], url[96], errpath[80];
-    ck_assert_ptr_nonnull(mkdtemp(dir));
-    snprintf(path, sizeof path, "%s/tel.lcmlog", dir);
-    snprintf(errpath, sizeof errpath, "%s/stderr.txt", dir);
-    snprintf(url, sizeof url, "file://%s?mode=w", path);
+    logfile_t lf;
+    logfile_open(&lf);
+    const char *path = lf.path, *url = lf.url;
+    char errpath[80];
+    snprintf(errpath, sizeof errpath, "%s/stderr.txt", lf.dir);
     char err[256], said[8192];
     int saved;
     capture_stderr_begin(errpath, &saved);
@@ -313,9 +330,8 @@ START_TEST(test_plant_channels_field_by_field)
     snprintf(summary, sizeof summary, "plant: telemetry: %d published, 0 refused by the full ring, 0 publish errors\n",
              500 + 1 + 1 + 12 + 2);
     ck_assert_msg(strstr(said, summary) != NULL, "%s", said);
-    unlink(path);
     unlink(errpath);
-    rmdir(dir);
+    logfile_remove(&lf);
 }
 END_TEST
 
@@ -324,10 +340,9 @@ END_TEST
  * is either published or counted dropped; whether the publisher thread keeps up is the host's. */
 START_TEST(test_full_ring_says_so)
 {
-    char dir[] = "/tmp/ufm_tel_XXXXXX", path[64], url[96];
-    ck_assert_ptr_nonnull(mkdtemp(dir));
-    snprintf(path, sizeof path, "%s/tel.lcmlog", dir);
-    snprintf(url, sizeof url, "file://%s?mode=w", path);
+    logfile_t lf;
+    logfile_open(&lf);
+    const char *path = lf.path, *url = lf.url;
     char err[256];
     ufm_tel_t *t = ufm_tel_start("plant", url, 2, err, sizeof err);
     ck_assert_msg(t != NULL, "%s", err);
@@ -358,26 +373,25 @@ START_TEST(test_full_ring_says_so)
         ck_assert_int_eq(s.drop_count_last, (int64_t)dropped);
     printf("full ring: %llu of %d taken, %llu dropped, %d drop events\n", (unsigned long long)taken, N,
            (unsigned long long)dropped, s.drop_events);
-    unlink(path);
-    rmdir(dir);
+    logfile_remove(&lf);
 }
 END_TEST
 
 /* A provider that cannot publish (a log opened for reading): every record is a publish error. */
 START_TEST(test_publish_errors_counted)
 {
-    char dir[] = "/tmp/ufm_tel_XXXXXX", path[64], url[96];
-    ck_assert_ptr_nonnull(mkdtemp(dir));
-    snprintf(path, sizeof path, "%s/tel.lcmlog", dir);
-    snprintf(url, sizeof url, "file://%s?mode=w", path);
+    logfile_t lf;
+    logfile_open(&lf);
+    const char *path = lf.path, *url = lf.url;
     char err[256];
     ufm_tel_t *t = ufm_tel_start("plant", url, 8, err, sizeof err);
     ck_assert_ptr_nonnull(t);
     ufm_loop_timing_t first = {0};
     ufm_tel_timing(t, &first);
     ufm_tel_stop(t); /* a log of one message, to read */
-    snprintf(url, sizeof url, "file://%s?mode=r", path);
-    t = ufm_tel_start("plant", url, 8, err, sizeof err);
+    char read_url[96];
+    snprintf(read_url, sizeof read_url, "file://%s?mode=r", path);
+    t = ufm_tel_start("plant", read_url, 8, err, sizeof err);
     ck_assert_msg(t != NULL, "%s", err);
     ufm_tel_wait_when_full(t, 1);
     for (int i = 0; i < 20; ++i) {
@@ -391,8 +405,7 @@ START_TEST(test_publish_errors_counted)
     ck_assert_uint_eq(ufm_tel_publish_errors(t), 20);
     ck_assert_uint_eq(ufm_tel_published(t), 0);
     ufm_tel_stop(t);
-    unlink(path);
-    rmdir(dir);
+    logfile_remove(&lf);
 }
 END_TEST
 

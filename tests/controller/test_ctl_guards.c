@@ -114,19 +114,26 @@ static void one_step_inputs(ufm_ctl_input_t *in, ufm_slow_terms_t *st)
     in->slow = st;
 }
 
+/* Law @p law with the fast law on, ten steps into the one-step inputs. */
+static void ten_steps(int law, ufm_ctl_params_t *p, ufm_ctl_state_t *x, ufm_ctl_input_t *in, ufm_slow_terms_t *st,
+                      ufm_ctl_output_t *out)
+{
+    fx_params(p, law);
+    p->fast.enabled = 1;
+    ufm_ctl_init(p, x);
+    one_step_inputs(in, st);
+    for (int k = 0; k < 10; ++k)
+        ck_assert_int_eq(ufm_ctl_step(p, x, in, out), UFM_CTL_OK);
+}
+
 START_TEST(test_nonfinite)
 {
     ufm_ctl_params_t p;
-    fx_params(&p, UFM_CTL_ANFSMC);
-    p.fast.enabled = 1;
     ufm_ctl_state_t x, before;
-    ufm_ctl_init(&p, &x);
     ufm_ctl_input_t in;
     ufm_slow_terms_t st;
     ufm_ctl_output_t out;
-    one_step_inputs(&in, &st);
-    for (int k = 0; k < 10; ++k)
-        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+    ten_steps(UFM_CTL_ANFSMC, &p, &x, &in, &st, &out);
     ck_assert(out.tau[0] != 0.0);
 
     struct {
@@ -211,16 +218,11 @@ START_TEST(test_nan_in_state_never_passes)
         for (int f = 0; f < 10; ++f)
             for (int i = 0; i < 2; ++i) {
                 ufm_ctl_params_t p;
-                fx_params(&p, law);
-                p.fast.enabled = 1;
                 ufm_ctl_state_t x;
-                ufm_ctl_init(&p, &x);
                 ufm_ctl_input_t in;
                 ufm_slow_terms_t st;
                 ufm_ctl_output_t out;
-                one_step_inputs(&in, &st);
-                for (int k = 0; k < 10; ++k)
-                    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+                ten_steps(law, &p, &x, &in, &st, &out);
                 *state_field(&x, f, i) = NAN;
                 const ufm_ctl_state_t before = x;
                 const ufm_ctl_status_t s = ufm_ctl_step(&p, &x, &in, &out);

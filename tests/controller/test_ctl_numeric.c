@@ -437,28 +437,9 @@ START_TEST(test_params_by_name)
         int nv = 0;
         const char *key = ufm_ctl_params_key(i, &nv);
         ck_assert_ptr_nonnull(key);
-        /* locate the key's field (set two markers, compare memory), copy want's value from
-         * there and set it by name: the round trip must rebuild `want` exactly */
-        double v[2] = {0, 0};
-        ufm_ctl_params_t a, b;
-        memset(&a, 0, sizeof a);
-        memset(&b, 0, sizeof b);
-        double m1[2] = {1.0, 1.0}, m2[2] = {2.0, 2.0};
-        ck_assert_int_eq(ufm_ctl_params_set(&a, key, m1, nv), UFM_CTL_OK);
-        ck_assert_int_eq(ufm_ctl_params_set(&b, key, m2, nv), UFM_CTL_OK);
-        const unsigned char *pa = (const unsigned char *)&a, *pb = (const unsigned char *)&b;
-        size_t off = 0;
-        while (off < sizeof a && pa[off] == pb[off])
-            ++off;
-        ck_assert_uint_lt(off, sizeof a);
-        off &= ~(size_t)3; /* start of the int or double that differs */
-        if (memcmp(pa + (off & ~(size_t)7), &m1[0], sizeof(double)) == 0) {
-            memcpy(v, (const char *)&want + (off & ~(size_t)7), nv * sizeof(double));
-        } else {
-            int iv;
-            memcpy(&iv, (const char *)&want + off, sizeof iv);
-            v[0] = iv;
-        }
+        /* want's value of the key, set by name: the round trip must rebuild `want` exactly */
+        double v[2];
+        key_values(&want, key, nv, v);
         ck_assert_int_eq(ufm_ctl_params_set(&p, key, v, nv), UFM_CTL_OK);
     }
     ck_assert_ptr_null(ufm_ctl_params_key(n, NULL));

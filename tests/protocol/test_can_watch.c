@@ -103,12 +103,14 @@ END_TEST
  * as failed), and every kind has its own description. */
 START_TEST(test_bus_counters_by_kind)
 {
-    static const struct { size_t offset; uint64_t by; ufm_can_watch_kind_t kind; } cases[] = {
-        {offsetof(ufm_can_bus_stats_t, rx_malformed), 3, UFM_WATCH_MALFORMED},
-        {offsetof(ufm_can_bus_stats_t, rx_error_frames), 4, UFM_WATCH_ERROR_FRAMES},
-        {offsetof(ufm_can_bus_stats_t, rx_dropped), 5, UFM_WATCH_RX_DROPPED},
-        {offsetof(ufm_can_bus_stats_t, tx_failed), 6, UFM_WATCH_TX_FAILED},
-        {offsetof(ufm_can_bus_stats_t, rx_down), 7, UFM_WATCH_DOWN},
+    static const struct { size_t offset, also; uint64_t by; ufm_can_watch_kind_t kind; } cases[] = {
+        {offsetof(ufm_can_bus_stats_t, rx_malformed), 0, 3, UFM_WATCH_MALFORMED},
+        {offsetof(ufm_can_bus_stats_t, rx_error_frames), 0, 4, UFM_WATCH_ERROR_FRAMES},
+        {offsetof(ufm_can_bus_stats_t, rx_dropped), 0, 5, UFM_WATCH_RX_DROPPED},
+        {offsetof(ufm_can_bus_stats_t, tx_failed), 0, 6, UFM_WATCH_TX_FAILED},
+        {offsetof(ufm_can_bus_stats_t, rx_down), 0, 7, UFM_WATCH_DOWN},
+        /* sends refused while down: down reports, no failures */
+        {offsetof(ufm_can_bus_stats_t, tx_failed), offsetof(ufm_can_bus_stats_t, tx_down), 2, UFM_WATCH_DOWN},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; ++i) {
         ufm_can_mailbox_t mb;
@@ -118,24 +120,14 @@ START_TEST(test_bus_counters_by_kind)
         ufm_can_bus_stats_t bus;
         memset(&bus, 0, sizeof bus);
         *(uint64_t *)((char *)&bus + cases[i].offset) = cases[i].by;
+        if (cases[i].also)
+            *(uint64_t *)((char *)&bus + cases[i].also) = cases[i].by;
         ufm_can_report_t out[UFM_WATCH_COUNT];
         ck_assert_int_eq(ufm_can_watch_poll(&w, &mb, &bus, 0, out), 1);
         ck_assert_int_eq(out[0].kind, cases[i].kind);
         ck_assert_uint_eq(out[0].total, cases[i].by);
         ck_assert_uint_eq(out[0].since, cases[i].by);
     }
-    /* two sends refused while down: two down reports, no failures */
-    ufm_can_mailbox_t mb;
-    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
-    ufm_can_watch_t w;
-    ufm_can_watch_init(&w, 1000);
-    ufm_can_bus_stats_t bus;
-    memset(&bus, 0, sizeof bus);
-    bus.tx_failed = bus.tx_down = 2;
-    ufm_can_report_t out[UFM_WATCH_COUNT];
-    ck_assert_int_eq(ufm_can_watch_poll(&w, &mb, &bus, 0, out), 1);
-    ck_assert_int_eq(out[0].kind, UFM_WATCH_DOWN);
-    ck_assert_uint_eq(out[0].total, 2);
     for (int a = 0; a < UFM_WATCH_COUNT; ++a) {
         const char *wa = ufm_can_watch_what((ufm_can_watch_kind_t)a);
         ck_assert_msg(strcmp(wa, "?") != 0, "kind %d has no description", a);
