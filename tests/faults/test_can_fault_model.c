@@ -556,6 +556,7 @@ START_TEST(test_params_edges)
                                 "flood=65", "flood=2.5", "flood=-1", "flood_id=0x800", "flood_id=",
                                 "flood_id=1x", "delay_ms=10000.5", "jitter_ms=-1", "hold_ms=-0.1",
                                 "hold_ms=10001", "seed=", "seed=1x", "seed=-1", "seed=0x1FFFFFFFFFFFFFFFF",
+                                "flood_id=99999999999999999999999",
                                 "zzz=1", "aaa=1", "seeds=1", "loss", "loss=", "loss=nan", "loss=1e999"};
     char err[256];
     ufm_can_mem_t *w = ufm_can_mem_create(4, err, sizeof err);
@@ -636,6 +637,26 @@ START_TEST(test_seed_forms)
 }
 END_TEST
 
+/* The inner transport's error comes through (here the wire's outage, reported once), and the
+ * wrapper goes on after it; its counters can be read without a destination. */
+START_TEST(test_inner_error_passes)
+{
+    rig_t r;
+    rig_open(&r, "delay_ms=1");
+    ck_assert_int_eq(ufm_can_mem_outage(r.w, T0 + 5 * MS, T0 + 6 * MS), 0);
+    ufm_can_frame_t f = tagged(1, 2), out[4];
+    send_all(&r, &f, 1);
+    r.cb.now_ns = T0 + 5 * MS + 10;
+    ufm_can_frame_t g;
+    ck_assert_int_eq(ufm_can_bus_recv(r.rx, &g, 0), UFM_BUS_E_DOWN);
+    ck_assert_int_eq(drain(&r, T0 + 7 * MS, out, 4), 1); /* the frame read before the outage */
+    f.t_ns = T0 + MS;
+    frame_eq(&out[0], &f, 0);
+    ck_assert_int_eq(ufm_can_fault_stats(r.rx, NULL), 0);
+    rig_close(&r);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_fault_model");
@@ -651,6 +672,7 @@ int main(void)
     tcase_add_test(tc, test_queue_back_pressure);
     tcase_add_test(tc, test_params_edges);
     tcase_add_test(tc, test_seed_forms);
+    tcase_add_test(tc, test_inner_error_passes);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }

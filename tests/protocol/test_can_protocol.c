@@ -89,6 +89,39 @@ END_TEST
 START_TEST(test_nonfinite_refused)
 {
     const double bad[] = {NAN, INFINITY, -INFINITY};
+    /* every value of every message on its own */
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 2; ++k) {
+            ufm_can_frame_t f;
+            ufm_msg_torque_t t = {{1.0, 1.0}, 1};
+            t.tau[k] = bad[i];
+            ck_assert_int_eq(ufm_can_encode_torque(&t, 0, &f), UFM_CAN_E_NONFINITE);
+            ufm_msg_joints_t j = {{0.1, 0.1}, 0};
+            j.theta[k] = bad[i];
+            ck_assert_int_eq(ufm_can_encode_joints(&j, 0, &f), UFM_CAN_E_NONFINITE);
+            ufm_msg_strain_t s = {{0.0, 0.0}, 3};
+            s.strain[k] = bad[i];
+            ck_assert_int_eq(ufm_can_encode_strain(&s, 0, &f), UFM_CAN_E_NONFINITE);
+        }
+    for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+            ufm_can_frame_t f;
+            ufm_msg_carrier_pose_t p = {0.0, 0.0, 0.0, 0};
+            *(k == 0 ? &p.x0 : k == 1 ? &p.y0 : &p.alpha) = bad[i];
+            ck_assert_int_eq(ufm_can_encode_carrier_pose(&p, 0, &f), UFM_CAN_E_NONFINITE);
+            ufm_msg_carrier_rate_t r = {0.0, 0.0, 0.0, 0};
+            *(k == 0 ? &r.vx : k == 1 ? &r.vy : &r.valpha) = bad[i];
+            ck_assert_int_eq(ufm_can_encode_carrier_rate(&r, 0, &f), UFM_CAN_E_NONFINITE);
+        }
+    /* every status its own text */
+    for (int a = UFM_CAN_OK; a <= UFM_CAN_E_ARG; ++a) {
+        const char *t = ufm_can_strerror((ufm_can_status_t)a);
+        ck_assert_msg(strlen(t) > 1 && strcmp(t, "unknown status") != 0, "status %d", a);
+        for (int b = UFM_CAN_OK; b < a; ++b)
+            ck_assert_str_ne(t, ufm_can_strerror((ufm_can_status_t)b));
+    }
+    ck_assert_str_eq(ufm_can_strerror(UFM_CAN_OK), "ok");
+    ck_assert_str_eq(ufm_can_strerror((ufm_can_status_t)77), "unknown status");
     for (int i = 0; i < 3; ++i) {
         ufm_can_frame_t f;
         memset(&f, 0x5A, sizeof f);
