@@ -56,7 +56,7 @@ PLAN = {
                      "tests": r"^test_can_(protocol|watch|mem|fault_model|dbc_agreement|bus_load|bus)$",
                      "extra": {"can_fault.c": r"|^test_can_fault$", "can_mailbox.c": r"|^test_can_fault$"}},
     "common/src": {"files": ["config.c", "arm_config.c", "scenario.c", "ring.c", "telemetry.c"],
-                   "tests": r"^(test_config|test_scenario|test_telemetry|test_ctl_config|test_truth|test_sensors|tools_config_ref)$"},
+                   "tests": r"^(test_config|test_scenario|test_telemetry|test_ctl_config|test_truth|test_sensors|tools_config_ref|test_ring)$"},
 }
 EQUIVALENT_REASON = "compiles to the original's object code at -O2 (trivial compiler equivalence)"
 # Mutants judged equivalent by reading (a different program with the same behaviour, where the

@@ -6,6 +6,8 @@ ufm_check_test(NAME test_scenario SOURCES test_scenario.c LIBS ufm_common LABELS
 target_compile_definitions(test_scenario PRIVATE UFM_CONFIG_FILE="${PROJECT_SOURCE_DIR}/config/ufm.ini")
 
 ufm_check_test(NAME test_rt SOURCES test_rt.c LIBS ufm_common LABELS unit timing)
+# The ring on one thread, exactly (test_rt runs it across two).
+ufm_check_test(NAME test_ring SOURCES test_ring.c LIBS ufm_common LABELS unit)
 
 # LCM traffic of tests stays in a private network namespace (tools/netns-run).
 ufm_check_test(NAME test_telemetry SOURCES test_telemetry.c LIBS ufm_telemetry LABELS unit NETNS)
