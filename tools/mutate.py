@@ -365,8 +365,10 @@ def main(argv=None) -> int:
                 if bad:
                     print(f"mutate: the unmutated tree fails {bad}", file=sys.stderr)
                     return 2
-            # per slot: the same tests with the slot's own paths, the fastest first
-            base[pat] = ({id(s): sorted(s.tests(pat), key=lambda t: cost[t[0]]) for s in slots}, tg,
+            # per slot: the same tests with the slot's own paths, the fastest first; per test what
+            # it runs, built just before it (a mutant the first test kills builds nothing more)
+            per_test = {t[0]: slots[0].targets(f"^{re.escape(t[0])}$") for t in slots[0].tests(pat)}
+            base[pat] = ({id(s): sorted(s.tests(pat), key=lambda t: cost[t[0]]) for s in slots}, per_test,
                          max(10.0, 5 * sum(cost.values())))
         free = queue.Queue()
         for s in slots:
@@ -377,15 +379,17 @@ def main(argv=None) -> int:
             try:
                 path = s.root / rec["file"]
                 orig = path.read_text()
-                tests, tg, timeout = base[rec["tests"]]
+                tests, per_test, timeout = base[rec["tests"]]
                 try:
                     path.write_text(rec["text"])
                     t0 = time.monotonic()
-                    if s.build_targets(tg).returncode != 0:
-                        return rec | {"status": "killed", "by": "build"}
-                    bad, _ = s.run_tests(tests[id(s)], timeout)
-                    out = rec | {"seconds": round(time.monotonic() - t0, 2)}
-                    return out | ({"status": "killed", "by": bad} if bad else {"status": "survived"})
+                    for t in tests[id(s)]:
+                        if s.build_targets(per_test[t[0]]).returncode != 0:
+                            return rec | {"status": "killed", "by": "build", "seconds": round(time.monotonic() - t0, 2)}
+                        bad, _ = s.run_tests([t], timeout)
+                        if bad:
+                            return rec | {"status": "killed", "by": bad, "seconds": round(time.monotonic() - t0, 2)}
+                    return rec | {"status": "survived", "seconds": round(time.monotonic() - t0, 2)}
                 finally:
                     path.write_text(orig)
             finally:
