@@ -11,9 +11,9 @@ mutant's is a duplicate of it (trivial compiler equivalence: the same program, t
 A mutant listed in tools/mutate_equivalent.tsv (file, original line, mutant line, reason) was
 judged equivalent by reading: not tested, listed with that reason.
 The others are built into a copy of the tree, one per job (DIR/slots/K: its own build/), and
-run against the file's tests - the deterministic unit tests of its library, with their CTest
-timeouts tightened to a few times their own time: a mutant is killed when it does not build, a
-test fails or a test times out; it survives when every test passes.
+run against the file's tests - the deterministic unit tests of its library, each built just
+before it runs and timed out at 3x its own time and 2 s: a mutant is killed when it does not
+build, a test fails or a test times out; it survives when every test passes.
 
 DIR/results/FILE.jsonl holds each tested mutant (a rerun skips those: resumable); DIR/report.md
 the survivors by file and line with their change, and the equivalent mutants with their reason.
@@ -264,6 +264,13 @@ def main(argv=None) -> int:
     rng = random.Random(a.seed)
     table = judged()
     retest = set()
+    # the object code of every mutant compiled so far (a rerun classifies from it)
+    objects_file = work / "objects.jsonl"
+    objects = {}
+    if objects_file.exists():
+        for line in objects_file.read_text().splitlines():
+            r = json.loads(line)
+            objects[r["key"]] = r["object"]
     for d in dirs:
         plan = PLAN[d]
         files = sorted({p for pat in plan["files"] for p in (ROOT / d).glob(pat)})
@@ -319,7 +326,14 @@ def main(argv=None) -> int:
         with concurrent.futures.ThreadPoolExecutor(a.jobs) as ex:
             while pending and want > 0:
                 batch, pending = pending[:chunk], pending[chunk:]
-                hashes = ex.map(lambda m: object_hash(info[m[0]]["cc"], info[m[0]]["dir"], m[2]), batch)
+                keys = [hashlib.sha256(("\0".join(info[m[0]]["cc"]) + "\0" + m[2]).encode()).hexdigest() for m in batch]
+                hashes = list(ex.map(lambda mk: objects[mk[1]] if mk[1] in objects else
+                                     object_hash(info[mk[0][0]]["cc"], info[mk[0][0]]["dir"], mk[0][2]), zip(batch, keys)))
+                with objects_file.open("a") as fh:
+                    for k, h in zip(keys, hashes):
+                        if k not in objects:
+                            objects[k] = h
+                            fh.write(json.dumps({"key": k, "object": h}) + "\n")
                 for (rel, i, text), h in zip(batch, hashes):
                     f, mid = info[rel], f"{rel}#{i}"
                     line, diff = change(f["orig"], text)
@@ -368,8 +382,10 @@ def main(argv=None) -> int:
             # per slot: the same tests with the slot's own paths, the fastest first; per test what
             # it runs, built just before it (a mutant the first test kills builds nothing more)
             per_test = {t[0]: slots[0].targets(f"^{re.escape(t[0])}$") for t in slots[0].tests(pat)}
+            # a test is timed out at 3x its own time and 2 s more: a mutant that makes a real-time
+            # test wait forever costs that, not the whole set's time
             base[pat] = ({id(s): sorted(s.tests(pat), key=lambda t: cost[t[0]]) for s in slots}, per_test,
-                         max(10.0, 5 * sum(cost.values())))
+                         {name: 2.0 + 3.0 * c for name, c in cost.items()})
         free = queue.Queue()
         for s in slots:
             free.put(s)
@@ -386,7 +402,7 @@ def main(argv=None) -> int:
                     for t in tests[id(s)]:
                         if s.build_targets(per_test[t[0]]).returncode != 0:
                             return rec | {"status": "killed", "by": "build", "seconds": round(time.monotonic() - t0, 2)}
-                        bad, _ = s.run_tests([t], timeout)
+                        bad, _ = s.run_tests([t], timeout[t[0]])
                         if bad:
                             return rec | {"status": "killed", "by": bad, "seconds": round(time.monotonic() - t0, 2)}
                     return rec | {"status": "survived", "seconds": round(time.monotonic() - t0, 2)}

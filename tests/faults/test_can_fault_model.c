@@ -657,6 +657,32 @@ START_TEST(test_inner_error_passes)
 }
 END_TEST
 
+/* The most one inner frame can add to the queue - an unknown frame, itself and its copy, the
+ * held frame it releases and that one's copy, a flood of 64 - still fits when the wrapper stops
+ * reading for back-pressure: with every fault at its worst and the queue filling up, every
+ * frame comes out, none dropped for room. */
+START_TEST(test_worst_frame_fits)
+{
+    enum { N = 200, PER = 1 + 1 + 1 + 64 };
+    rig_t r;
+    rig_open(&r, "delay_ms=100,flood=64,unknown=1,dup=1,reorder=1,hold_ms=10000");
+    for (int i = 0; i < N; ++i) {
+        r.ca.now_ns = T0 + (int64_t)i * 1000000;
+        ufm_can_frame_t f = tagged(i, 2);
+        ck_assert_int_eq(ufm_can_bus_send(r.tx, &f), UFM_BUS_OK);
+    }
+    static ufm_can_frame_t out[N * PER + 16];
+    int got = 0;
+    for (int64_t t = T0; t <= T0 + 30000LL * MS && got < N * PER; t += MS)
+        got += drain(&r, t, out + got, N * PER + 16 - got);
+    ufm_can_fault_stats_t fs = rig_close(&r);
+    ck_assert_int_eq(got, N * PER);
+    ck_assert_uint_gt(fs.queue_full, 0);
+    ck_assert_uint_eq(fs.in, N);
+    ck_assert_uint_eq(fs.reordered, N / 2);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_fault_model");
@@ -673,6 +699,7 @@ int main(void)
     tcase_add_test(tc, test_params_edges);
     tcase_add_test(tc, test_seed_forms);
     tcase_add_test(tc, test_inner_error_passes);
+    tcase_add_test(tc, test_worst_frame_fits);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }
