@@ -20,6 +20,8 @@ target_sources(ufm_protocol PRIVATE src/can_fault.c)
 target_sources(ufm_protocol PRIVATE src/can_watch.c)
 # The in-memory wire for virtual-time tests of two nodes in one process (ufm/can_mem.h).
 target_sources(ufm_protocol PRIVATE src/can_mem.c)
+# A classic CAN bus's wire time: a frame's bits with stuffing (ufm/can_wire.h).
+target_sources(ufm_protocol PRIVATE src/can_wire.c)
 ufm_target_defaults(ufm_protocol)
 target_include_directories(ufm_protocol PUBLIC include PRIVATE ${gen})
 target_link_libraries(ufm_protocol PUBLIC ufm_clock m)

@@ -51,9 +51,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 # that measure rather than assert) are not mutated.
 PLAN = {
     "controller/src": {"files": ["*.c"], "tests": r"^(test_ctl_.*|test_supervisor|test_gauges|closed_loop_amm)$"},
-    "protocol/src": {"files": ["can_protocol.c", "can_mailbox.c", "can_watch.c", "can_fault.c", "can_mem.c",
+    "protocol/src": {"files": ["can_protocol.c", "can_mailbox.c", "can_watch.c", "can_fault.c", "can_mem.c", "can_wire.c",
                                "can_bus.c"],
-                     "tests": r"^test_can_(protocol|watch|mem|fault_model|dbc_agreement|bus_load|bus)$",
+                     "tests": r"^test_can_(protocol|watch|mem|wire|fault_model|dbc_agreement|bus_load|bus)$",
                      "extra": {"can_fault.c": r"|^test_can_fault$", "can_mailbox.c": r"|^test_can_fault$"}},
     "common/src": {"files": ["config.c", "arm_config.c", "scenario.c", "ring.c", "telemetry.c"],
                    "tests": r"^(test_config|test_scenario|test_telemetry|test_ctl_config|test_truth|test_sensors|tools_config_ref|test_ring)$"},

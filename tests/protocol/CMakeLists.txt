@@ -1,6 +1,8 @@
 ufm_check_test(NAME test_can_protocol SOURCES test_can_protocol.c LIBS ufm_protocol LABELS unit faults)
 ufm_check_test(NAME test_can_watch SOURCES test_can_watch.c LIBS ufm_protocol LABELS unit faults)
 ufm_check_test(NAME test_can_mem SOURCES test_can_mem.c LIBS ufm_protocol LABELS unit faults)
+# A frame's bits on a classic CAN wire against a reference written another way.
+ufm_check_test(NAME test_can_wire SOURCES test_can_wire.c LIBS ufm_protocol LABELS unit)
 
 # The C codec and cantools' reading of the same DBC must produce the same bytes.
 add_executable(can_encode_vectors can_encode_vectors.c)

@@ -1,0 +1,155 @@
+/* A frame's bits on a classic CAN wire (ufm/can_wire.h) against a reference written here another
+ * way: the frame as a string of '0' and '1', its CRC-15 by long division of the message followed
+ * by 15 zeros by the generator 1100010110011001, the stuff bits by scanning the string for five
+ * equal characters. Random frames of every length, the edges (all-zero and all-one data, ids 0
+ * and 0x7FF), 8-byte frames within 111..135 bits, and the time at 1 Mbit/s and 500 kbit/s. */
+#include <check.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "ufm/can_wire.h"
+#include "ufm_check.h"
+
+static void put_bits(char *s, int *n, uint32_t v, int width)
+{
+    for (int b = width - 1; b >= 0; --b)
+        s[(*n)++] = (char)('0' + ((v >> b) & 1u));
+}
+
+/* The reference: bits from SOF to the CRC's end, stuffed, plus the 13 fixed ones. */
+static int reference_bits(const ufm_can_frame_t *f, int *stuff_out)
+{
+    char s[256];
+    int n = 0;
+    put_bits(s, &n, 0, 1);
+    put_bits(s, &n, f->id, 11);
+    put_bits(s, &n, 0, 3); /* RTR, IDE, r0 */
+    put_bits(s, &n, f->dlc, 4);
+    for (int i = 0; i < f->dlc; ++i)
+        put_bits(s, &n, f->data[i], 8);
+    /* CRC: remainder of s * x^15 by the generator, by long division on the string */
+    char r[256];
+    memcpy(r, s, (size_t)n);
+    memset(r + n, '0', 15);
+    const char *g = "1100010110011001";
+    for (int i = 0; i < n; ++i)
+        if (r[i] == '1')
+            for (int k = 0; k < 16; ++k)
+                r[i + k] = r[i + k] == g[k] ? '0' : '1';
+    memcpy(s + n, r + n, 15);
+    n += 15;
+    int stuff = 0, run = 0;
+    char prev = 'x';
+    for (int i = 0; i < n; ++i) {
+        run = s[i] == prev ? run + 1 : 1;
+        prev = s[i];
+        if (run == 5) { /* the stuff bit: the complement, the first of the next run */
+            stuff++;
+            prev = prev == '0' ? '1' : '0';
+            run = 1;
+        }
+    }
+    *stuff_out = stuff;
+    return n + stuff + 13;
+}
+
+static uint64_t rng = 0x243F6A8885A308D3ull;
+static uint32_t next32(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return (uint32_t)(rng >> 16);
+}
+
+START_TEST(test_against_the_reference)
+{
+    int lo = 1000, hi = 0;
+    for (int k = 0; k < 20000; ++k) {
+        ufm_can_frame_t f;
+        memset(&f, 0, sizeof f);
+        f.id = next32() & 0x7FF;
+        f.dlc = (uint8_t)(k % 9);
+        const int pattern = k % 4; /* random, all 0, all 1, alternating runs */
+        for (int i = 0; i < f.dlc; ++i)
+            f.data[i] = pattern == 0 ? (uint8_t)next32() : pattern == 1 ? 0x00 : pattern == 2 ? 0xFF : 0xF0;
+        int stuff = 0;
+        const int want = reference_bits(&f, &stuff);
+        ck_assert_msg(ufm_can_frame_bits(&f) == want, "id %03x dlc %u: %d bits, reference %d", f.id, f.dlc,
+                      ufm_can_frame_bits(&f), want);
+        ck_assert_int_eq(ufm_can_frame_stuff_bits(&f), stuff);
+        if (f.dlc == 8) {
+            lo = want < lo ? want : lo;
+            hi = want > hi ? want : hi;
+            ck_assert_int_ge(want, 111);
+            ck_assert_int_le(want, 135);
+        }
+    }
+    printf("8-byte frames: %d to %d bits\n", lo, hi);
+    /* the edges */
+    static const struct { uint32_t id; uint8_t dlc; uint8_t byte; } edge[] = {
+        {0x000, 8, 0x00}, {0x7FF, 8, 0xFF}, {0x000, 0, 0}, {0x7FF, 0, 0}, {0x555, 8, 0x55}, {0x080, 8, 0x00}};
+    for (size_t i = 0; i < sizeof edge / sizeof *edge; ++i) {
+        ufm_can_frame_t f;
+        memset(&f, 0, sizeof f);
+        f.id = edge[i].id;
+        f.dlc = edge[i].dlc;
+        memset(f.data, edge[i].byte, f.dlc);
+        int stuff;
+        ck_assert_int_eq(ufm_can_frame_bits(&f), reference_bits(&f, &stuff));
+    }
+}
+END_TEST
+
+/* The CRC against the catalogue's check value, and its algebra: the CRC of a message followed by
+ * its own CRC is zero. */
+START_TEST(test_crc15_residue)
+{
+    /* the catalogue's check value of CRC-15/CAN (RevEng): "123456789", most significant bit first */
+    uint8_t msg[72];
+    for (int i = 0; i < 9; ++i)
+        for (int b = 7; b >= 0; --b)
+            msg[8 * i + 7 - b] = (uint8_t)((("123456789"[i]) >> b) & 1);
+    ck_assert_uint_eq(ufm_can_crc15(msg, 72), 0x059E);
+    for (int k = 0; k < 2000; ++k) {
+        uint8_t bits[128];
+        const int n = 19 + (int)(next32() % 64);
+        for (int i = 0; i < n; ++i)
+            bits[i] = (uint8_t)(next32() & 1u);
+        const uint16_t crc = ufm_can_crc15(bits, n);
+        ck_assert_uint_le(crc, 0x7FFF);
+        for (int b = 14; b >= 0; --b)
+            bits[n + 14 - b] = (uint8_t)((crc >> b) & 1u);
+        ck_assert_uint_eq(ufm_can_crc15(bits, n + 15), 0);
+    }
+}
+END_TEST
+
+START_TEST(test_time_at_a_bit_rate)
+{
+    ufm_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = 0x110;
+    f.dlc = 8;
+    const int bits = ufm_can_frame_bits(&f);
+    ck_assert_int_eq(ufm_can_frame_ns(&f, 1000000), bits * 1000LL);
+    ck_assert_int_eq(ufm_can_frame_ns(&f, 500000), bits * 2000LL);
+    ck_assert_int_eq(ufm_can_frame_ns(&f, 3), (bits * 1000000000LL + 2) / 3); /* rounded up */
+    ck_assert_int_eq(ufm_can_frame_ns(&f, 0), -1);
+    ck_assert_int_eq(ufm_can_frame_ns(&f, -5), -1);
+    f.dlc = 12; /* a frame claiming more than 8 bytes carries 8 */
+    ck_assert_int_eq(ufm_can_frame_bits(&f), bits);
+}
+END_TEST
+
+int main(void)
+{
+    Suite *s = suite_create("can_wire");
+    TCase *tc = tcase_create("wire");
+    tcase_add_test(tc, test_against_the_reference);
+    tcase_add_test(tc, test_crc15_residue);
+    tcase_add_test(tc, test_time_at_a_bit_rate);
+    suite_add_tcase(s, tc);
+    return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
+}
