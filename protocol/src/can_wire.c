@@ -1,6 +1,8 @@
 /* Wire time of a classic CAN data frame (ufm/can_wire.h). */
 #include "ufm/can_wire.h"
 
+#include <string.h>
+
 /* The frame from SOF to the end of the CRC, unstuffed: one bit per byte; its length. */
 static int unstuffed(const ufm_can_frame_t *f, uint8_t bits[34 + 64])
 {
@@ -70,4 +72,117 @@ int64_t ufm_can_frame_ns(const ufm_can_frame_t *f, long bitrate)
         return -1;
     const int64_t bits = ufm_can_frame_bits(f);
     return (bits * 1000000000LL + bitrate - 1) / bitrate;
+}
+
+/* ---- the bus ------------------------------------------------------------------------------- */
+
+int ufm_can_wire_init(ufm_can_wire_t *w, long bitrate, int64_t t0_ns)
+{
+    if (bitrate <= 0)
+        return -1;
+    memset(w, 0, sizeof *w);
+    w->bitrate = bitrate;
+    w->idle_at = t0_ns;
+    w->on_wire = -1;
+    return 0;
+}
+
+int ufm_can_wire_queue(ufm_can_wire_t *w, int node, const ufm_can_frame_t *f, int64_t t_ns)
+{
+    if (node < 0 || node >= UFM_CAN_WIRE_NODES)
+        return -3;
+    ufm_can_wire_node_t *n = &w->node[node];
+    if (n->len > 0 && t_ns < n->ready[(n->head + n->len - 1) % UFM_CAN_WIRE_QUEUE])
+        return -3;
+    if (n->bus_off)
+        return -2;
+    if (n->len == UFM_CAN_WIRE_QUEUE) {
+        n->dropped++;
+        return -1;
+    }
+    const int k = (n->head + n->len) % UFM_CAN_WIRE_QUEUE;
+    n->f[k] = *f;
+    n->ready[k] = t_ns;
+    n->len++;
+    return 0;
+}
+
+/* The winner of the arbitration at the first instant from @p from on at which a first frame is
+ * ready: its node (-1: none queued) and that instant. */
+static int arbitrate(const ufm_can_wire_t *w, int64_t from, int64_t *at)
+{
+    int64_t t = INT64_MAX;
+    for (int i = 0; i < UFM_CAN_WIRE_NODES; ++i) {
+        const ufm_can_wire_node_t *n = &w->node[i];
+        if (n->len > 0) {
+            const int64_t r = n->ready[n->head] > from ? n->ready[n->head] : from;
+            t = r < t ? r : t;
+        }
+    }
+    int best = -1;
+    for (int i = 0; i < UFM_CAN_WIRE_NODES; ++i) {
+        const ufm_can_wire_node_t *n = &w->node[i];
+        if (n->len > 0 && n->ready[n->head] <= t &&
+            (best < 0 || (n->f[n->head].id & 0x7FFu) < (w->node[best].f[w->node[best].head].id & 0x7FFu)))
+            best = i;
+    }
+    *at = t;
+    return best;
+}
+
+/* Put the next frame on the wire if the bus is idle and one is queued. */
+static void start_next(ufm_can_wire_t *w)
+{
+    if (w->on_wire >= 0)
+        return;
+    int64_t at;
+    const int k = arbitrate(w, w->idle_at, &at);
+    if (k < 0)
+        return;
+    const ufm_can_wire_node_t *n = &w->node[k];
+    w->on_wire = k;
+    w->start_ns = at;
+    w->idle_at = at + ufm_can_frame_ns(&n->f[n->head], w->bitrate);
+}
+
+int ufm_can_wire_next(ufm_can_wire_t *w, int64_t t_ns, ufm_can_wire_tx_t *out)
+{
+    start_next(w);
+    if (w->on_wire < 0 || w->idle_at > t_ns)
+        return 0;
+    ufm_can_wire_node_t *n = &w->node[w->on_wire];
+    out->node = w->on_wire;
+    out->f = n->f[n->head];
+    out->queued_ns = n->ready[n->head];
+    out->start_ns = w->start_ns;
+    out->end_ns = w->idle_at;
+    w->busy_ns += (uint64_t)(w->idle_at - w->start_ns);
+    n->head = (n->head + 1) % UFM_CAN_WIRE_QUEUE;
+    n->len--;
+    n->sent++;
+    if (n->tec > 0)
+        n->tec--;
+    w->on_wire = -1;
+    return 1;
+}
+
+int ufm_can_wire_error(ufm_can_wire_t *w, int64_t t_ns)
+{
+    start_next(w);
+    if (w->on_wire < 0 || t_ns < w->start_ns || t_ns >= w->idle_at)
+        return 0;
+    ufm_can_wire_node_t *n = &w->node[w->on_wire];
+    const int64_t bit = (1000000000LL + w->bitrate - 1) / w->bitrate;
+    w->busy_ns += (uint64_t)(t_ns - w->start_ns);
+    w->idle_at = t_ns + UFM_CAN_WIRE_ERROR_BITS * bit; /* the error frame, then arbitration again */
+    w->busy_ns += (uint64_t)(UFM_CAN_WIRE_ERROR_BITS * bit);
+    w->on_wire = -1;
+    n->errors++;
+    n->tec += 8;
+    if (n->tec > 255) {
+        n->bus_off = 1;
+        n->dropped += (uint64_t)n->len;
+        n->len = 0;
+    }
+    return 1;
 }

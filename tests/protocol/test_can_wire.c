@@ -143,6 +143,133 @@ START_TEST(test_time_at_a_bit_rate)
 }
 END_TEST
 
+/* ---- the bus ------------------------------------------------------------------------------- */
+
+static ufm_can_frame_t fr(uint32_t id, uint8_t fill)
+{
+    ufm_can_frame_t f;
+    memset(&f, 0, sizeof f);
+    f.id = id;
+    f.dlc = 8;
+    memset(f.data, fill, 8);
+    return f;
+}
+
+/* One period's frames by hand at 1 Mbit/s (a bit is 1 us): the plant queues its status, then
+ * JointAngles and Strain at 0; the controller its TorqueCmd at 50 us. The plant's queue is in
+ * order, so its status goes first although 0x110 outranks it; at its end the TorqueCmd, ready by
+ * then, outranks JointAngles; then JointAngles and Strain. Each ends its own bits after it starts. */
+START_TEST(test_one_period_by_hand)
+{
+    ufm_can_wire_t w;
+    ck_assert_int_eq(ufm_can_wire_init(&w, 1000000, 0), 0);
+    const ufm_can_frame_t st = fr(0x702, 0x11), ja = fr(0x110, 0x22), sg = fr(0x120, 0x33), tq = fr(0x080, 0x44);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 1, &st, 0), 0);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 1, &ja, 0), 0);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 1, &sg, 0), 0);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 0, &tq, 50000), 0);
+    const int b_st = ufm_can_frame_bits(&st), b_tq = ufm_can_frame_bits(&tq), b_ja = ufm_can_frame_bits(&ja),
+              b_sg = ufm_can_frame_bits(&sg);
+    printf("one period: status %d, torque %d, joints %d, strain %d bits\n", b_st, b_tq, b_ja, b_sg);
+    ck_assert_int_gt(b_st, 50); /* the torque frame is ready before the status ends */
+    const struct { uint32_t id; int node; int64_t queued, start, end; } want[] = {
+        {0x702, 1, 0, 0, 1000LL * b_st},
+        {0x080, 0, 50000, 1000LL * b_st, 1000LL * (b_st + b_tq)},
+        {0x110, 1, 0, 1000LL * (b_st + b_tq), 1000LL * (b_st + b_tq + b_ja)},
+        {0x120, 1, 0, 1000LL * (b_st + b_tq + b_ja), 1000LL * (b_st + b_tq + b_ja + b_sg)},
+    };
+    ufm_can_wire_tx_t tx;
+    ck_assert_int_eq(ufm_can_wire_next(&w, 1000LL * b_st - 1, &tx), 0); /* not yet complete */
+    for (size_t k = 0; k < sizeof want / sizeof *want; ++k) {
+        ck_assert_int_eq(ufm_can_wire_next(&w, 1000000000, &tx), 1);
+        ck_assert_uint_eq(tx.f.id, want[k].id);
+        ck_assert_int_eq(tx.node, want[k].node);
+        ck_assert_int_eq(tx.queued_ns, want[k].queued);
+        ck_assert_int_eq(tx.start_ns, want[k].start);
+        ck_assert_int_eq(tx.end_ns, want[k].end);
+    }
+    ck_assert_int_eq(ufm_can_wire_next(&w, 1000000000, &tx), 0);
+    ck_assert_uint_eq(w.busy_ns, (uint64_t)want[3].end);
+    /* an idle bus: a frame queued later starts when it is queued */
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 0, &tq, 2000000), 0);
+    ck_assert_int_eq(ufm_can_wire_next(&w, 3000000, &tx), 1);
+    ck_assert_int_eq(tx.start_ns, 2000000);
+    ck_assert_int_eq(tx.end_ns, 2000000 + 1000LL * b_tq);
+}
+END_TEST
+
+/* A babbling node with identifier 0 holds the bus as long as it has frames: the TorqueCmd queued
+ * with them waits for every one, as arbitration says it must, and goes right after. */
+START_TEST(test_flood_starves_torque)
+{
+    ufm_can_wire_t w;
+    ufm_can_wire_init(&w, 1000000, 0);
+    const ufm_can_frame_t flood = fr(0x000, 0x00), tq = fr(0x080, 0x44);
+    for (int i = 0; i < UFM_CAN_WIRE_QUEUE; ++i)
+        ck_assert_int_eq(ufm_can_wire_queue(&w, 2, &flood, 0), 0);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 2, &flood, 0), -1); /* full: dropped, counted */
+    ck_assert_uint_eq(w.node[2].dropped, 1);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 0, &tq, 0), 0);
+    ufm_can_wire_tx_t tx;
+    int64_t t_end = 0;
+    for (int i = 0; i < UFM_CAN_WIRE_QUEUE; ++i) {
+        ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+        ck_assert_uint_eq(tx.f.id, 0x000);
+        t_end = tx.end_ns;
+    }
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    ck_assert_uint_eq(tx.f.id, 0x080);
+    ck_assert_int_eq(tx.start_ns, t_end);
+    ck_assert_int_eq(tx.end_ns - tx.queued_ns, UFM_CAN_WIRE_QUEUE * 1000LL * ufm_can_frame_bits(&flood) + 1000LL * ufm_can_frame_bits(&tq));
+    printf("flood: the torque frame waited %.1f us behind %d frames of id 0\n", (tx.start_ns - tx.queued_ns) / 1e3,
+           UFM_CAN_WIRE_QUEUE);
+}
+END_TEST
+
+/* An error destroys the frame on the wire: an error frame, the frame again (its counter +8, -1
+ * when it goes through); 32 errors in a row put its node off the bus, its queue dropped. */
+START_TEST(test_errors_and_bus_off)
+{
+    ufm_can_wire_t w;
+    ufm_can_wire_init(&w, 500000, 0); /* a bit is 2 us */
+    const ufm_can_frame_t a = fr(0x110, 0x5A), b = fr(0x120, 0x5A);
+    ufm_can_wire_queue(&w, 1, &a, 0);
+    ufm_can_wire_queue(&w, 3, &b, 0);
+    ck_assert_int_eq(ufm_can_wire_error(&w, 10000), 1); /* 0x110 is on the wire */
+    ck_assert_int_eq(w.node[1].tec, 8);
+    ufm_can_wire_tx_t tx;
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    ck_assert_uint_eq(tx.f.id, 0x110); /* again, and it wins again */
+    ck_assert_int_eq(tx.start_ns, 10000 + UFM_CAN_WIRE_ERROR_BITS * 2000);
+    ck_assert_int_eq(tx.end_ns, tx.start_ns + 2000LL * ufm_can_frame_bits(&a));
+    ck_assert_int_eq(w.node[1].tec, 7);
+    ck_assert_int_eq(ufm_can_wire_error(&w, tx.end_ns + 5 * 2000), 1); /* now 0x120 is on the wire */
+    ck_assert_int_eq(w.node[3].tec, 8);
+    ck_assert_int_eq(ufm_can_wire_error(&w, 1), 0); /* before its start: nothing on the wire */
+    /* 31 more errors on node 3's frame: bus-off */
+    int64_t t = tx.end_ns + 5 * 2000;
+    for (int i = 0; i < 31; ++i) {
+        t += (UFM_CAN_WIRE_ERROR_BITS + 10) * 2000;
+        ck_assert_int_eq(ufm_can_wire_error(&w, t), 1);
+    }
+    ck_assert_int_eq(w.node[3].bus_off, 1);
+    ck_assert_uint_eq(w.node[3].errors, 32);
+    ck_assert_uint_eq(w.node[3].dropped, 1);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 3, &b, t), -2);
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 0);
+    /* the rest of the bus goes on */
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 1, &a, t), 0);
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    ck_assert_int_eq(tx.node, 1);
+    /* refusals */
+    ck_assert_int_eq(ufm_can_wire_queue(&w, UFM_CAN_WIRE_NODES, &a, t), -3);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, -1, &a, t), -3);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 1, &a, t + 10), 0);
+    ck_assert_int_eq(ufm_can_wire_queue(&w, 1, &a, t), -3); /* earlier than its last */
+    ck_assert_int_eq(ufm_can_wire_init(&w, 0, 0), -1);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_wire");
@@ -150,6 +277,9 @@ int main(void)
     tcase_add_test(tc, test_against_the_reference);
     tcase_add_test(tc, test_crc15_residue);
     tcase_add_test(tc, test_time_at_a_bit_rate);
+    tcase_add_test(tc, test_one_period_by_hand);
+    tcase_add_test(tc, test_flood_starves_torque);
+    tcase_add_test(tc, test_errors_and_bus_off);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }
