@@ -425,6 +425,47 @@ START_TEST(test_clear_unsets_every_key)
 }
 END_TEST
 
+/* The reference geometry's refusals, each with its reason; the laws' names; init's refusals. */
+START_TEST(test_reference_reasons_and_names)
+{
+    static const struct { double cx, radius; const char *reason; } cases[] = {
+        {0.0, 0.21, "part of the circle lies beyond l1 + l2 from joint 1"},
+        {0.0, 0.2 - 1e-6, "the circle nearly touches the workspace boundary"},
+        {-0.05, 0.04, "the circle enters the inner dead zone |l1 - l2|"},
+        {-0.3, 0.5, "the circle encloses joint 1"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; ++i) {
+        ufm_ctl_params_t p;
+        fx_params(&p, UFM_CTL_ANFSMC);
+        if (cases[i].cx != 0.0)
+            p.ref.cx = cases[i].cx;
+        p.ref.radius = cases[i].radius;
+        char msg[256] = "", want[160];
+        ck_assert_int_eq(ufm_ctl_params_validate(&p, msg, sizeof msg), UFM_CTL_E_PARAMS);
+        snprintf(want, sizeof want, "controller parameters ref.*: %s", cases[i].reason);
+        ck_assert_msg(strcmp(msg, want) == 0, "case %zu: '%s'", i, msg);
+        ufm_ctl_state_t x;
+        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_E_PARAMS);
+    }
+    static const char *const names[UFM_CTL_N_LAWS] = {"ANFSMC", "NFTSMC", "IFTSMC", "NFSMC", "CTPD"};
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law)
+        ck_assert_str_eq(ufm_ctl_law_name(law), names[law]);
+    ck_assert_str_eq(ufm_ctl_law_name(UFM_CTL_N_LAWS), "?");
+    ck_assert_str_eq(ufm_ctl_law_name(-1), "?");
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    ufm_ctl_state_t x;
+    ck_assert_int_eq(ufm_ctl_init(NULL, &x), UFM_CTL_E_NULL);
+    ck_assert_int_eq(ufm_ctl_init(&p, NULL), UFM_CTL_E_NULL);
+    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+    ck_assert(x.initialised);
+    ck_assert_double_eq(x.sta[0].K1, p.sta.K1_0);
+    fx_params(&p, UFM_CTL_CTPD);
+    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+    ck_assert_double_eq(x.sta[1].K1, 0.0); /* no adaptive gain: none shown */
+}
+END_TEST
+
 START_TEST(test_params_by_name)
 {
     /* filling every key by name reproduces the directly filled struct */
@@ -470,6 +511,7 @@ static Suite *suite(void)
     tcase_add_test(tc, test_params_by_name);
     tcase_add_test(tc, test_every_key_domain);
     tcase_add_test(tc, test_clear_unsets_every_key);
+    tcase_add_test(tc, test_reference_reasons_and_names);
     suite_add_tcase(s, tc);
     return s;
 }
