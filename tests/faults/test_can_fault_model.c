@@ -6,6 +6,7 @@
  * sequence (seed 1234567), through the flood payloads, which are raw draws. No real clock, no
  * sockets: every result is deterministic, so the checks are equalities. */
 #include <check.h>
+#include <errno.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <string.h>
@@ -253,24 +254,34 @@ DECODER(carrier_rate, ufm_msg_carrier_rate_t)
 DECODER(ctrl_status, ufm_msg_ctrl_status_t)
 DECODER(plant_status, ufm_msg_plant_status_t)
 
+static const ufm_msg_torque_t tq = {{1.5, -2.0}, UFM_TORQUE_MODE_RUN};
+static const ufm_msg_joints_t jo = {{0.3, -0.2}, 3};
+static const ufm_msg_strain_t sg = {{1e-5, -2e-5}, 3};
+static const ufm_msg_carrier_pose_t cp = {1.0, -0.5, 0.1, 0};
+static const ufm_msg_carrier_rate_t cr = {0.2, 0.1, 0.01, 0};
+static const ufm_msg_ctrl_status_t cs = {1, 2, 0, 5, 1234};
+static const ufm_msg_plant_status_t ps = {1, 0, 0, 12.5};
+
+/* The k-th protocol message above with counter c. */
+static void encode_k(int k, uint8_t c, ufm_can_frame_t *f)
+{
+    switch (k) {
+    case 0: ufm_can_encode_torque(&tq, c, f); break;
+    case 1: ufm_can_encode_joints(&jo, c, f); break;
+    case 2: ufm_can_encode_strain(&sg, c, f); break;
+    case 3: ufm_can_encode_carrier_pose(&cp, c, f); break;
+    case 4: ufm_can_encode_carrier_rate(&cr, c, f); break;
+    case 5: ufm_can_encode_ctrl_status(&cs, c, f); break;
+    default: ufm_can_encode_plant_status(&ps, c, f); break;
+    }
+}
+
 START_TEST(test_counter_draws)
 {
     enum { K = 7, REPS = 20 };
     ufm_can_frame_t proto[K];
-    const ufm_msg_torque_t tq = {{1.5, -2.0}, UFM_TORQUE_MODE_RUN};
-    const ufm_msg_joints_t jo = {{0.3, -0.2}, 3};
-    const ufm_msg_strain_t sg = {{1e-5, -2e-5}, 3};
-    const ufm_msg_carrier_pose_t cp = {1.0, -0.5, 0.1, 0};
-    const ufm_msg_carrier_rate_t cr = {0.2, 0.1, 0.01, 0};
-    const ufm_msg_ctrl_status_t cs = {1, 2, 0, 5, 1234};
-    const ufm_msg_plant_status_t ps = {1, 0, 0, 12.5};
-    ck_assert_int_eq(ufm_can_encode_torque(&tq, 0, &proto[0]), UFM_CAN_OK);
-    ck_assert_int_eq(ufm_can_encode_joints(&jo, 0, &proto[1]), UFM_CAN_OK);
-    ck_assert_int_eq(ufm_can_encode_strain(&sg, 0, &proto[2]), UFM_CAN_OK);
-    ck_assert_int_eq(ufm_can_encode_carrier_pose(&cp, 0, &proto[3]), UFM_CAN_OK);
-    ck_assert_int_eq(ufm_can_encode_carrier_rate(&cr, 0, &proto[4]), UFM_CAN_OK);
-    ck_assert_int_eq(ufm_can_encode_ctrl_status(&cs, 0, &proto[5]), UFM_CAN_OK);
-    ck_assert_int_eq(ufm_can_encode_plant_status(&ps, 0, &proto[6]), UFM_CAN_OK);
+    for (int k = 0; k < K; ++k)
+        encode_k(k, 0, &proto[k]);
     static const decode_counter_fn dec[K] = {counter_of_torque, counter_of_joints, counter_of_strain,
                                              counter_of_carrier_pose, counter_of_carrier_rate,
                                              counter_of_ctrl_status, counter_of_plant_status};
@@ -283,15 +294,7 @@ START_TEST(test_counter_draws)
         for (int k = 0; k < K; ++k) {
             const uint8_t c = (uint8_t)(rep % 16);
             ufm_can_frame_t f;
-            switch (k) {
-            case 0: ufm_can_encode_torque(&tq, c, &f); break;
-            case 1: ufm_can_encode_joints(&jo, c, &f); break;
-            case 2: ufm_can_encode_strain(&sg, c, &f); break;
-            case 3: ufm_can_encode_carrier_pose(&cp, c, &f); break;
-            case 4: ufm_can_encode_carrier_rate(&cr, c, &f); break;
-            case 5: ufm_can_encode_ctrl_status(&cs, c, &f); break;
-            default: ufm_can_encode_plant_status(&ps, c, &f); break;
-            }
+            encode_k(k, c, &f);
             in[rep * NPER + k] = f;
             sent_counter[rep * NPER + k] = c;
         }
@@ -315,6 +318,11 @@ START_TEST(test_counter_draws)
             ck_assert_msg(dec[k](&out[i], &c) == UFM_CAN_OK, "frame %d (id %03x) no longer decodes", i, out[i].id);
             ck_assert_msg(c == ((sent_counter[i] + add) & 15u), "frame %d (id %03x): counter %u, want %u", i,
                           out[i].id, c, (sent_counter[i] + add) & 15u);
+            /* and nothing else changed: the frame is the message encoded with that counter */
+            ufm_can_frame_t w;
+            encode_k(k, (uint8_t)c, &w);
+            ck_assert_msg(memcmp(w.data, out[i].data, 8) == 0, "frame %d (id %03x): bytes beyond the counter changed", i,
+                          out[i].id);
             rewritten += hit;
         } else {
             ufm_can_frame_t w = in[i];
@@ -421,6 +429,28 @@ START_TEST(test_unknown_draws)
     ck_assert_uint_gt(inserted, 100);
     ufm_can_fault_stats_t fs = rig_close(&r);
     ck_assert_uint_eq(fs.unknown, inserted);
+    /* over 20000 inserts every id is drawn: none of them is one the protocol uses */
+    rig_open(&r, "unknown=1,seed=9");
+    int seen[2048] = {0};
+    for (int chunk = 0; chunk < 20; ++chunk) {
+        for (int i = 0; i < 1000; ++i) {
+            r.ca.now_ns = T0 + (int64_t)(chunk * 1000 + i) * 1000;
+            ufm_can_frame_t f = tagged(i, 1);
+            ck_assert_int_eq(ufm_can_bus_send(r.tx, &f), UFM_BUS_OK);
+        }
+        ufm_can_frame_t o[2000];
+        const int k = drain(&r, r.ca.now_ns, o, 2000);
+        ck_assert_int_eq(k, 2000);
+        for (int i = 0; i < k; i += 2) {
+            ck_assert_msg(!is_protocol(o[i].id), "inserted id %03x is the protocol's", o[i].id);
+            seen[o[i].id] = 1;
+        }
+    }
+    int distinct = 0;
+    for (int id = 0; id < 2048; ++id)
+        distinct += seen[id];
+    ck_assert_int_eq(distinct, 2048 - 7); /* every other id */
+    rig_close(&r);
 }
 END_TEST
 
@@ -556,7 +586,8 @@ START_TEST(test_params_edges)
                                 "flood=65", "flood=2.5", "flood=-1", "flood_id=0x800", "flood_id=",
                                 "flood_id=1x", "delay_ms=10000.5", "jitter_ms=-1", "hold_ms=-0.1",
                                 "hold_ms=10001", "seed=", "seed=1x", "seed=-1", "seed=0x1FFFFFFFFFFFFFFFF",
-                                "flood_id=99999999999999999999999",
+                                "flood_id=99999999999999999999999", "loss=1e-999", "loss=0.1\xff",
+                                "loss=0.1, dup=0.1",
                                 "zzz=1", "aaa=1", "seeds=1", "loss", "loss=", "loss=nan", "loss=1e999"};
     char err[256];
     ufm_can_mem_t *w = ufm_can_mem_create(4, err, sizeof err);
@@ -579,6 +610,14 @@ START_TEST(test_params_edges)
                       bad[i]);
         ck_assert_ptr_eq(b, inner); /* left as it was */
         ck_assert_msg(strstr(err, "fault:") == err, "'%s': '%s'", bad[i], err);
+        ufm_can_bus_close(b);
+    }
+    /* an errno left over from before does not refuse a good value */
+    {
+        ufm_can_bus_t *b = NULL;
+        ck_assert_int_eq(ufm_can_bus_open_mem(w, &vc.base, "m", NULL, 0, &b, err, sizeof err), UFM_BUS_OK);
+        errno = ERANGE;
+        ck_assert_msg(ufm_can_bus_wrap_fault("loss=0.1,delay_ms=2", &vc.base, &b, err, sizeof err) == UFM_BUS_OK, "%s", err);
         ufm_can_bus_close(b);
     }
     /* the messages name the value and the ranges, or the unknown key */

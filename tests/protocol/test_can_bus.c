@@ -352,7 +352,7 @@ START_TEST(test_open_dispatch)
     strcpy(err, "untouched");
     ck_assert_int_eq(ufm_can_bus_open("nonsense", NULL, 0, &b, err, 0), UFM_BUS_E_SPEC);
     ck_assert_str_eq(err, "untouched");
-    for (int a = UFM_BUS_OK; a <= UFM_BUS_E_FRAME; ++a) {
+    for (int a = UFM_BUS_OK; a <= UFM_BUS_E_DOWN; ++a) { /* the last status */
         const char *t = ufm_bus_strerror((ufm_bus_status_t)a);
         ck_assert_msg(strlen(t) > 1 && strcmp(t, "unknown status") != 0, "status %d: '%s'", a, t);
         for (int c = UFM_BUS_OK; c < a; ++c)
