@@ -156,6 +156,13 @@ START_TEST(test_failed_step_zero_torque)
     ck_assert_int_eq(c.out.status, st);
     ck_assert(tau[0] == 0.0 && tau[1] == 0.0);
     ck_assert_int_eq(c.n_steps, 20);
+    /* the law's own refusal (a non-finite gauge reading; the model was fine): its status */
+    measure(&c, 20, theta, strain);
+    strain[0] = NAN;
+    tau[0] = tau[1] = 7.0;
+    ck_assert_int_eq(ufm_ctl_core_step(&c, 20 * ccfg.ctl.dt, theta, strain, 0, &d, tau), UFM_CTL_E_INPUT);
+    ck_assert(tau[0] == 0.0 && tau[1] == 0.0);
+    ck_assert_int_eq(c.n_steps, 20);
     measure(&c, 21, theta, strain);
     tau[0] = tau[1] = 0.0;
     ck_assert_int_eq(ufm_ctl_core_step(&c, 21 * ccfg.ctl.dt, theta, strain, 0, &d, tau), UFM_CTL_OK);

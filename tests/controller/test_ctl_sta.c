@@ -159,7 +159,8 @@ END_TEST
 
 /* IFTSMC's integrals of eq. (84) through ufm_ctl_step: both joints integrate while the arm is
  * off the reference, within +-I_max; nothing integrates while the brakes hold the arm or a
- * joint saturates; the other laws keep them at zero. */
+ * joint saturates; the other laws keep them at zero. And for every law: K1 and w stand still
+ * while the brakes hold, and |w| does not grow while a joint saturates, but by crossing zero (the anti-windup). */
 START_TEST(test_iftsmc_integrals)
 {
     const fx_arm_t arm = fx_arm_nominal();
@@ -175,13 +176,21 @@ START_TEST(test_iftsmc_integrals)
         ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
         ufm_ctl_output_t out;
         double last[2] = {0.0, 0.0};
-        int moved[2] = {0, 0}, at_max = 0;
+        int moved[2] = {0, 0}, at_max = 0, saturated = 0;
         for (int k = 0; k < 3000; ++k) {
             const int held = k >= 1000 && k < 1100;
             ufm_ctl_input_t in = {.t = k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .ref = &ref, .held = held,
                                   .delay.sample_gap = 1, .delay.applied_lag = -1};
+            p.tau_max[0] = p.tau_max[1] = k >= 1500 && k < 2000 ? 5.0 : 1500.0; /* a while saturated */
+            const ufm_ctl_state_t before = x;
             ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
             for (int i = 0; i < 2; ++i) {
+                if (held) /* nothing integrates against a braked arm: K1 and w neither */
+                    ck_assert(x.sta[i].K1 == before.sta[i].K1 && x.sta[i].w == before.sta[i].w);
+                /* while a joint saturates |w| may only shrink (or cross zero within one step) */
+                if ((out.sat[0] || out.sat[1]) && fabs(x.sta[i].w) > fabs(before.sta[i].w))
+                    ck_assert_msg(x.sta[i].w * before.sta[i].w < 0.0, "law %d step %d: |w%d| grew while saturated", law,
+                                  k, i + 1);
                 ck_assert(fabs(x.I6[i]) <= p.iftsmc.I_max && fabs(x.I7[i]) <= p.iftsmc.I_max);
                 if (law != UFM_CTL_IFTSMC)
                     ck_assert(x.I6[i] == 0.0 && x.I7[i] == 0.0);
@@ -189,10 +198,12 @@ START_TEST(test_iftsmc_integrals)
                     ck_assert_msg(x.I6[i] == last[i], "law %d step %d: integrated while %s", law, k,
                                   held ? "held" : "saturated");
                 moved[i] += x.I6[i] != last[i];
+                saturated += out.sat[i];
                 at_max += fabs(x.I7[i]) == p.iftsmc.I_max;
                 last[i] = x.I6[i];
             }
         }
+        ck_assert_int_gt(saturated, 10);
         if (law == UFM_CTL_IFTSMC) {
             ck_assert_int_gt(moved[0], 100);
             ck_assert_int_gt(moved[1], 100);
