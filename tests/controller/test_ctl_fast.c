@@ -22,6 +22,7 @@
 
 #include "fixture.h"
 #include "step.h" /* the private fast_mode.c, whose algebra test_fast_mode checks */
+#include "ufm/ctl/hosm.h"
 #include "ufm/ctl/numeric.h"
 #include "ufm_check.h"
 
@@ -557,10 +558,32 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
         ufm_ctl_output_t out;
         const ufm_ctl_state_t before = x;
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
-        if (form == UFM_FAST_PAPER && k > 0)
+        if (form == UFM_FAST_PAPER && k > 0) {
             for (int i = 0; i < 2; ++i) /* the estimates the law used: the observer's before the step */
                 ck_assert(out.zeta1_hat[i] == before.fobs[i].z0 && out.zeta2_hat[i] == before.fobs[i].z1 &&
                           out.zeta3_hat[i] == before.fobs[i].z2);
+            /* eq. (52) for both modes: one step of the HOSM observer from there, in fast time,
+             * under -N_qq K~ zeta1 + N_qth tau_f (tau_f as applied); a held sample: predicted */
+            double NK[2][2], nkz[2], nt[2];
+            for (int i = 0; i < 2; ++i)
+                for (int j = 0; j < 2; ++j)
+                    NK[i][j] = st.N_qq[i][j] * Kt[j];
+            const double tf_app[2] = {out.tau[0] - out.tau_slow[0], out.tau[1] - out.tau_slow[1]};
+            ufm_mul2(NK, out.zeta1, nkz);
+            ufm_mul2(st.N_qth, tf_app, nt);
+            ufm_hosm_gains_t gf;
+            ufm_hosm_gains(p.fast.L, &gf);
+            const ufm_hosm_limits_t limf = {p.fast.zeta2_max, p.fast.zeta3_max};
+            for (int i = 0; i < 2; ++i) {
+                ufm_hosm_t z = before.fobs[i];
+                if (in.q_stale)
+                    ufm_hosm_predict(&limf, &z, p.dt / st.eps, -nkz[i] + nt[i]);
+                else
+                    ufm_hosm_step(&gf, &limf, &z, p.dt / st.eps, out.zeta1[i], -nkz[i] + nt[i]);
+                ck_assert_msg(z.z0 == x.fobs[i].z0 && z.z1 == x.fobs[i].z1 && z.z2 == x.fobs[i].z2,
+                              "step %d: mode %d's observer is not eq. (52)'s step", k, i + 1);
+            }
+        }
         const double r[2] = {st.C_r[0] - out.tau_slow[0] - st.F_theta[0], st.C_r[1] - out.tau_slow[1] - st.F_theta[1]};
         double t1[2], t2[2];
         ufm_mul2(st.N_qth, r, t1);
