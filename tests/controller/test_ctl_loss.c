@@ -281,6 +281,24 @@ START_TEST(test_history_slots)
             ck_assert_int_eq(s.n_shifts, 0);
         ck_assert_int_eq(s.n_hist, k + 1 < UFM_CTL_HIST ? k + 1 : UFM_CTL_HIST);
     }
+    /* an echo the window does not take: none (-1), or one UFM_CTL_LAG_MAX or more steps old */
+    const int n0 = s.n_shifts, next0 = s.shift_next;
+    const int lags[] = {-1, UFM_CTL_LAG_MAX, UFM_CTL_LAG_MAX + 4};
+    for (size_t i = 0; i < sizeof lags / sizeof *lags; ++i) {
+        ufm_ctl_input_t in = {.t = 1.0 + (double)i * p.dt, .theta = {th[0], th[1]}, .slow = &st,
+                              .delay.sample_gap = 1, .delay.applied_lag = lags[i], .delay.echo_shift = 7};
+        ck_assert_int_eq(ufm_ctl_step(&p, &s, &in, &out), UFM_CTL_OK);
+        ck_assert_int_eq(s.n_shifts, n0);
+        ck_assert_int_eq(s.shift_next, next0);
+    }
+    /* an echo shifted below the usual one by more than its lag: the usual age is not negative */
+    for (int k = 0; k < 3; ++k) {
+        ufm_ctl_input_t in = {.t = 2.0 + k * p.dt, .theta = {th[0], th[1]}, .slow = &st, .delay.sample_gap = 1,
+                              .delay.applied_lag = 0, .delay.echo_shift = 3};
+        ck_assert_int_eq(ufm_ctl_step(&p, &s, &in, &out), UFM_CTL_OK);
+        ck_assert_int_ge(s.base, 0);
+        ck_assert_int_eq(s.lag, 0); /* the echo says: the last step's own command */
+    }
 }
 END_TEST
 

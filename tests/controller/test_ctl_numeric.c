@@ -263,6 +263,8 @@ static void expect_named(const ufm_ctl_params_t *p, const char *key, const char 
     ck_assert_msg(strstr(msg, want) != NULL, "law %d: %s = %g (%s): '%s' does not name it", p->law, key, v, what, msg);
     if (isnan(v) || v == -1.0)
         ck_assert_msg(strstr(msg, "is not set") != NULL || strstr(msg, "must") != NULL, "%s", msg);
+    /* and without a message buffer the refusal stands, nothing written */
+    ck_assert_int_eq(ufm_ctl_params_validate(p, NULL, 64), UFM_CTL_E_PARAMS);
 }
 
 START_TEST(test_every_key_domain)
@@ -305,6 +307,14 @@ START_TEST(test_every_key_domain)
                 int nb = 0;
                 switch (domains[i].dom) {
                 case D_OPEN:
+                    if (!isinf(lo) && lo >= 0.0) { /* the open bound itself: said as the interval */
+                        p = p0;
+                        set_key(&p, key, lo, lo, n);
+                        ck_assert_int_eq(ufm_ctl_params_validate(&p, msg, sizeof msg), UFM_CTL_E_PARAMS);
+                        char iv[96];
+                        snprintf(iv, sizeof iv, "controller parameter %s = %g must lie in (%g, ", key, lo, lo);
+                        ck_assert_msg(strstr(msg, iv) == msg, "law %d: '%s', want '%s...'", law, msg, iv);
+                    }
                     bad[nb++] = lo;
                     bad[nb++] = isinf(hi) ? -INFINITY : hi;
                     bad[nb++] = INFINITY;
