@@ -207,7 +207,9 @@ class Slot:
         """(the first test that failed or timed out, or None; seconds)."""
         t0 = time.monotonic()
         for name, cmd, env, cwd in tests:
-            env = env | {"CK_DEFAULT_TIMEOUT": str(timeout)}
+            # check kills a case that runs past its own timeout first (it puts each forked case
+            # in a process group of its own, out of reach of ours)
+            env = env | {"CK_DEFAULT_TIMEOUT": f"{0.8 * timeout:.1f}"}
             # its own process group: check forks each test case, and a case that loops forever
             # must go with the runner (an orphan would hold the pipes open)
             p = subprocess.Popen(cmd, env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -222,6 +224,8 @@ class Slot:
                 except ProcessLookupError:
                     pass
                 p.wait()
+                # and whatever of this slot's programs outlived it (a case in its own group)
+                subprocess.run(["pkill", "-9", "-f", f"^{re.escape(str(self.build))}/"], capture_output=True)
             if rc is None:
                 return f"{name} (timeout)", time.monotonic() - t0
             if rc != 0:
