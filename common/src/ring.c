@@ -53,3 +53,10 @@ uint64_t ufm_ring_dropped(const ufm_ring_t *r)
 {
     return atomic_load_explicit(&((ufm_ring_t *)r)->dropped, memory_order_relaxed);
 }
+
+size_t ufm_ring_count(const ufm_ring_t *r)
+{
+    ufm_ring_t *m = (ufm_ring_t *)r;
+    const size_t tail = atomic_load_explicit(&m->tail, memory_order_acquire);
+    return atomic_load_explicit(&m->head, memory_order_acquire) - tail;
+}

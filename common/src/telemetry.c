@@ -300,6 +300,8 @@ uint64_t ufm_tel_dropped(const ufm_tel_t *t) { return ufm_ring_dropped(&t->ring)
 
 uint64_t ufm_tel_published(const ufm_tel_t *t) { return atomic_load(&((ufm_tel_t *)t)->published); }
 
+uint64_t ufm_tel_pending(const ufm_tel_t *t) { return ufm_ring_count(&t->ring); }
+
 uint64_t ufm_tel_publish_errors(const ufm_tel_t *t)
 {
     return atomic_load(&((ufm_tel_t *)t)->publish_errors);

@@ -67,6 +67,7 @@ START_TEST(test_fifo_full_dropped)
             }
         }
         ck_assert_int_eq(ufm_ring_full(&r), next_in - next_out == SLOTS);
+        ck_assert_uint_eq(ufm_ring_count(&r), next_in - next_out);
     }
     ck_assert_uint_gt(next_in, 3 * SLOTS); /* wrapped around many times */
     ck_assert_uint_gt(dropped, 50);

@@ -154,8 +154,9 @@ typedef struct {
     int64_t count[64];
     double value[64], t_sim[64];
     char text[64][160];
-    int64_t drop_count_last;
-    int64_t truth_seq_next, seq_gaps;
+    int64_t drop_count_last, drop_t_last;
+    double drop_sim_last;
+    int64_t truth_seq_next, seq_gaps, event_seq_next, event_gaps;
 } plant_seen_t;
 
 static void read_plant(const char *path, plant_seen_t *s)
@@ -188,6 +189,9 @@ static void read_plant(const char *path, plant_seen_t *s)
             ufm_event_t m;
             ck_assert_int_ge(ufm_event_t_decode(ev->data, 0, (int)ev->datalen, &m), 0);
             ck_assert_str_eq(m.node, "plant");
+            ck_assert_int_ge(m.header.seq, s->event_seq_next); /* a refused event leaves a gap too */
+            s->event_gaps += m.header.seq - s->event_seq_next;
+            s->event_seq_next = m.header.seq + 1;
             if (m.code == UFM_EVENT_T_EV_TELEMETRY_DROP) {
                 s->drop_events++;
                 s->drop_count_last = m.count;
@@ -196,8 +200,8 @@ static void read_plant(const char *path, plant_seen_t *s)
                 ck_assert_str_eq(m.text, want);
                 ck_assert_double_eq(m.value, (double)m.count);
                 ck_assert_int_eq(m.severity, UFM_EVENT_T_SEV_WARN);
-                ck_assert_int_eq(m.header.t_mono_ns, 777); /* the time of the record that found room */
-                ck_assert_double_eq(m.header.t_sim, 7.5);
+                s->drop_t_last = m.header.t_mono_ns;
+                s->drop_sim_last = m.header.t_sim;
             } else if (s->events < 64) {
                 const int k = s->events++;
                 s->codes[k] = m.code;
@@ -351,14 +355,15 @@ START_TEST(test_full_ring_says_so)
     ufm_plant_truth_t m = {0};
     for (int i = 0; i < N; ++i)
         taken += (uint64_t)ufm_tel_plant_truth(t, &m);
-    const uint64_t dropped = ufm_tel_dropped(t);
-    ck_assert_uint_eq(taken + dropped, N);
-    /* once the publisher has emptied the ring, the next record is taken and the loss is said */
-    for (int k = 0; k < 20000 && ufm_tel_published(t) < taken; ++k) { /* at most 20 s */
+    ck_assert_uint_eq(taken + ufm_tel_dropped(t), N);
+    /* once the publisher has emptied the ring (it may have said "full" already, as often as the
+     * host let it run during the burst), the next record is taken and brings the last word */
+    for (int k = 0; k < 20000 && ufm_tel_pending(t) > 0; ++k) { /* at most 20 s */
         struct timespec ts = {0, 1000000};
         nanosleep(&ts, NULL);
     }
-    ck_assert_uint_eq(ufm_tel_published(t), taken);
+    ck_assert_uint_eq(ufm_tel_pending(t), 0);
+    const uint64_t dropped = ufm_tel_dropped(t);
     m.header.t_mono_ns = 777;
     m.header.t_sim = 7.5;
     ck_assert_int_eq(ufm_tel_plant_truth(t, &m), 1);
@@ -367,10 +372,14 @@ START_TEST(test_full_ring_says_so)
     memset(&s, 0, sizeof s);
     read_plant(path, &s);
     ck_assert_uint_eq((uint64_t)s.truth, taken + 1);
-    ck_assert_int_eq(s.drop_events, dropped > 0);
-    ck_assert_int_eq(s.seq_gaps, (int64_t)dropped); /* the refused records' numbers are the gaps */
-    if (dropped > 0)
-        ck_assert_int_eq(s.drop_count_last, (int64_t)dropped);
+    /* every refused record left a gap in its channel's numbers (a "full" event too may be refused) */
+    ck_assert_int_eq(s.seq_gaps + s.event_gaps, (int64_t)dropped);
+    if (dropped > 0) {
+        ck_assert_int_ge(s.drop_events, 1);
+        ck_assert_int_eq(s.drop_count_last, (int64_t)dropped); /* the last says the whole count */
+        ck_assert_int_eq(s.drop_t_last, 777);                 /* stamped with the record that found room */
+        ck_assert_double_eq(s.drop_sim_last, 7.5);
+    }
     printf("full ring: %llu of %d taken, %llu dropped, %d drop events\n", (unsigned long long)taken, N,
            (unsigned long long)dropped, s.drop_events);
     logfile_remove(&lf);

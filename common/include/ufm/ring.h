@@ -40,6 +40,9 @@ int ufm_ring_pop(ufm_ring_t *r, void *out);
 /** Pushes refused so far. */
 uint64_t ufm_ring_dropped(const ufm_ring_t *r);
 
+/** Records in the ring now (from either side: a snapshot). */
+size_t ufm_ring_count(const ufm_ring_t *r);
+
 #ifdef __cplusplus
 }
 #endif

@@ -76,6 +76,9 @@ uint64_t ufm_tel_dropped(const ufm_tel_t *t);
 
 /** Records published so far, and publish calls LCM failed. */
 uint64_t ufm_tel_published(const ufm_tel_t *t);
+
+/** Records queued and not yet taken by the publisher (a snapshot). */
+uint64_t ufm_tel_pending(const ufm_tel_t *t);
 uint64_t ufm_tel_publish_errors(const ufm_tel_t *t);
 
 #ifdef __cplusplus
