@@ -355,7 +355,7 @@ START_TEST(test_full_ring_says_so)
     ufm_plant_truth_t m = {0};
     for (int i = 0; i < N; ++i)
         taken += (uint64_t)ufm_tel_plant_truth(t, &m);
-    ck_assert_uint_eq(taken + ufm_tel_dropped(t), N);
+    ck_assert_uint_ge(taken + ufm_tel_dropped(t), N); /* more if a "full" event was refused too */
     /* once the publisher has emptied the ring (it may have said "full" already, as often as the
      * host let it run during the burst), the next record is taken and brings the last word */
     for (int k = 0; k < 20000 && ufm_tel_pending(t) > 0; ++k) { /* at most 20 s */
@@ -373,6 +373,7 @@ START_TEST(test_full_ring_says_so)
     read_plant(path, &s);
     ck_assert_uint_eq((uint64_t)s.truth, taken + 1);
     /* every refused record left a gap in its channel's numbers (a "full" event too may be refused) */
+    ck_assert_int_eq(s.seq_gaps, (int64_t)(N - taken));
     ck_assert_int_eq(s.seq_gaps + s.event_gaps, (int64_t)dropped);
     if (dropped > 0) {
         ck_assert_int_ge(s.drop_events, 1);
