@@ -378,8 +378,10 @@ START_TEST(test_full_ring_says_so)
     if (dropped > 0) {
         ck_assert_int_ge(s.drop_events, 1);
         ck_assert_int_eq(s.drop_count_last, (int64_t)dropped); /* the last says the whole count */
-        ck_assert_int_eq(s.drop_t_last, 777);                 /* stamped with the record that found room */
-        ck_assert_double_eq(s.drop_sim_last, 7.5);
+        /* stamped with the record that found room: one of the burst's (0) or the last one, when
+         * drops were left to say after the burst's own reports */
+        ck_assert(s.drop_t_last == 0 || s.drop_t_last == 777);
+        ck_assert_double_eq(s.drop_sim_last, s.drop_t_last == 777 ? 7.5 : 0.0);
     }
     printf("full ring: %llu of %d taken, %llu dropped, %d drop events\n", (unsigned long long)taken, N,
            (unsigned long long)dropped, s.drop_events);
