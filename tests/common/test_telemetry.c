@@ -190,14 +190,21 @@ static void read_plant(const char *path, plant_seen_t *s)
             ck_assert_int_ge(ufm_event_t_decode(ev->data, 0, (int)ev->datalen, &m), 0);
             ck_assert_str_eq(m.node, "plant");
             ck_assert_int_ge(m.header.seq, s->event_seq_next); /* a refused event leaves a gap too */
+            const int after_a_lost_one = m.header.seq != s->event_seq_next;
             s->event_gaps += m.header.seq - s->event_seq_next;
             s->event_seq_next = m.header.seq + 1;
             if (m.code == UFM_EVENT_T_EV_TELEMETRY_DROP) {
                 s->drop_events++;
-                s->drop_count_last = m.count;
+                /* the text says those since the last such event (unless that one was lost),
+                 * count and value the total */
                 char want[96];
-                snprintf(want, sizeof want, "telemetry ring was full: %lld records not published", (long long)m.count);
-                ck_assert_str_eq(m.text, want);
+                snprintf(want, sizeof want, "telemetry ring was full: %lld records not published",
+                         (long long)(m.count - s->drop_count_last));
+                if (after_a_lost_one)
+                    ck_assert_ptr_nonnull(strstr(m.text, "telemetry ring was full: "));
+                else
+                    ck_assert_str_eq(m.text, want);
+                s->drop_count_last = m.count;
                 ck_assert_double_eq(m.value, (double)m.count);
                 ck_assert_int_eq(m.severity, UFM_EVENT_T_SEV_WARN);
                 s->drop_t_last = m.header.t_mono_ns;
