@@ -44,3 +44,8 @@ ufm_add_bench_command(${UFM_PYTHON} ${PROJECT_SOURCE_DIR}/tools/busload.py --dbc
 add_library(ufm_lcm_queue SHARED src/lcm_queue_preload.c)
 target_link_libraries(ufm_lcm_queue PRIVATE ufm_warnings) # never instrumented: see UfmWarnings
 target_link_libraries(ufm_lcm_queue PRIVATE PkgConfig::LCM ${CMAKE_DL_LIBS})
+
+# A recorded bus log through the controller node, cycle by cycle (tools/replay, docs/replay.md).
+add_executable(ctl_replay src/replay.c)
+ufm_target_defaults(ctl_replay)
+target_link_libraries(ctl_replay PRIVATE ufm_ctl_node)

@@ -52,6 +52,7 @@ struct ufm_ctl_node {
     unsigned stale;              /* UFM_CTL_CORE_*_STALE of the last computed cycle */
     int have_last_torque;
     ufm_echo_t echo;             /* commands sent, samples received: the loop's delays */
+    int64_t work_until;          /* replay hook: the next cycle's work ends then (0: off) */
 };
 
 typedef struct ufm_ctl_node proc_t;
@@ -407,6 +408,9 @@ ufm_node_status_t ufm_ctl_node_cycle(ufm_ctl_node_t *p, volatile sig_atomic_t *s
     watch_plant(p);
     report_faults(p);
     const int32_t injected_ns = stall_hook(p, cycle);
+    if (p->work_until > ufm_clock_now(p->clock))
+        ufm_clock_busy(p->clock, p->work_until - ufm_clock_now(p->clock));
+    p->work_until = 0;
     double tau[2];
     uint8_t mode;
     control(p, tau, &mode);
@@ -442,3 +446,17 @@ void ufm_ctl_node_finish(ufm_ctl_node_t *p, int by_signal)
 }
 
 void ufm_ctl_node_destroy(ufm_ctl_node_t *p) { free(p); }
+
+void ufm_ctl_node_work_until(ufm_ctl_node_t *p, int64_t t_ns) { p->work_until = t_ns; }
+
+void ufm_ctl_node_copy(ufm_ctl_node_t *dst, const ufm_ctl_node_t *src)
+{
+    ufm_can_bus_t *bus = dst->bus;
+    ufm_tel_t *tel = dst->tel;
+    ufm_clock_t *clock = dst->clock;
+    *dst = *src;
+    dst->bus = bus;
+    dst->tel = tel;
+    dst->clock = clock;
+    dst->per.clock = clock;
+}

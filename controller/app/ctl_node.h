@@ -63,6 +63,16 @@ void ufm_ctl_node_finish(ufm_ctl_node_t *n, int by_signal);
 
 void ufm_ctl_node_destroy(ufm_ctl_node_t *n);
 
+/** Replay hook: the next cycle's work lasts until @p t_ns on the node's clock (the send time a
+ *  recorded log shows), so that its deadline policy sees the overrun the recorded cycle had.
+ *  Real time only; the torque it computes does not depend on it. */
+void ufm_ctl_node_work_until(ufm_ctl_node_t *n, int64_t t_ns);
+
+/** @p src's whole state (its law, observers, mailbox, supervisor, schedule) into @p dst, which
+ *  keeps its own bus, telemetry and clock: a replay tries a cycle on a copy before it commits to
+ *  it (tools/src/replay.c). Both must come from ufm_ctl_node_create with the same configuration. */
+void ufm_ctl_node_copy(ufm_ctl_node_t *dst, const ufm_ctl_node_t *src);
+
 #ifdef __cplusplus
 }
 #endif
