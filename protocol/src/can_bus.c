@@ -147,3 +147,54 @@ int ufm_can_log_format(const ufm_can_frame_t *f, const char *ifname, char *out, 
     }
     return k;
 }
+
+static int hex_digit(int c)
+{
+    return c >= '0' && c <= '9' ? c - '0' : c >= 'A' && c <= 'F' ? c - 'A' + 10 : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
+}
+
+/* Hex digits [s, s + n), n <= 8, as a number, or -1 if one is not a hex digit. */
+static long hex_run(const char *s, size_t n)
+{
+    long v = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const int d = hex_digit((unsigned char)s[i]);
+        if (d < 0)
+            return -1;
+        v = v << 4 | d;
+    }
+    return v;
+}
+
+ufm_can_log_kind_t ufm_can_log_parse(const char *line, ufm_can_frame_t *f)
+{
+    long long sec = 0;
+    char frac[16], iface[64], tok[160];
+    if (!line || !f || sscanf(line, " (%lld.%15[0-9]) %63s %159s", &sec, frac, iface, tok) != 4 || sec < 0 ||
+        sec > 9000000000LL || strlen(frac) > 9)
+        return UFM_CAN_LOG_NONE;
+    const char *hash = strchr(tok, '#');
+    if (!hash)
+        return UFM_CAN_LOG_NONE;
+    const size_t id_len = (size_t)(hash - tok);
+    if (id_len == 8 && hex_run(tok, 8) >= 0)
+        return UFM_CAN_LOG_OTHER; /* extended id, or an error frame (CAN_ERR_FLAG) */
+    if (id_len != 3 || hex_run(tok, 3) < 0 || hex_run(tok, 3) > 0x7FF)
+        return UFM_CAN_LOG_NONE;
+    if (hash[1] == '#' || hash[1] == 'R' || hash[1] == 'r')
+        return UFM_CAN_LOG_OTHER; /* CAN FD, remote request */
+    const char *d = hash + 1;
+    const size_t n = strlen(d);
+    if (n % 2 || n > 16 || hex_run(d, n / 2) < 0 || hex_run(d + n / 2, n - n / 2) < 0)
+        return UFM_CAN_LOG_NONE;
+    memset(f, 0, sizeof *f);
+    f->id = (uint32_t)hex_run(tok, 3);
+    f->dlc = (uint8_t)(n / 2);
+    for (size_t i = 0; i < n; i += 2)
+        f->data[i / 2] = (uint8_t)hex_run(d + i, 2);
+    long long ns = 0;
+    for (size_t i = 0; i < 9; ++i)
+        ns = ns * 10 + (i < strlen(frac) ? frac[i] - '0' : 0);
+    f->t_ns = sec * 1000000000LL + ns;
+    return UFM_CAN_LOG_FRAME;
+}

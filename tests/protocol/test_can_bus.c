@@ -395,6 +395,69 @@ START_TEST(test_candump_log_format)
 }
 END_TEST
 
+/* Independent of the parser: the frame a line must give, written out by hand. */
+static void expect_frame(const char *line, uint32_t id, const char *hex, int64_t t_ns)
+{
+    ufm_can_frame_t f;
+    memset(&f, 0xA5, sizeof f);
+    ck_assert_msg(ufm_can_log_parse(line, &f) == UFM_CAN_LOG_FRAME, "'%s' is a frame", line);
+    ck_assert_uint_eq(f.id, id);
+    ck_assert_uint_eq(f.dlc, strlen(hex) / 2);
+    for (size_t i = 0; i < strlen(hex) / 2; ++i) {
+        unsigned b = 0;
+        sscanf(hex + 2 * i, "%2x", &b);
+        ck_assert_uint_eq(f.data[i], b);
+    }
+    for (size_t i = strlen(hex) / 2; i < 8; ++i)
+        ck_assert_uint_eq(f.data[i], 0);
+    ck_assert_int_eq(f.t_ns, t_ns);
+}
+
+START_TEST(test_candump_log_parse)
+{
+    expect_frame("(1609779922.655421) vcan0 100#40420F0080841E00", 0x100, "40420F0080841E00", 1609779922655421000LL);
+    expect_frame("(0.000005) vcan0 007#\n", 0x007, "", 5000);
+    expect_frame("  (12.5) can0 7FF#abCD  \r\n", 0x7FF, "ABCD", 12500000000LL);
+    expect_frame("(3.123456789) mem0 080#01", 0x080, "01", 3123456789LL);
+    expect_frame("(3.000000001) x 000#0000000000000000", 0x000, "0000000000000000", 3000000001LL);
+    /* frames of other kinds: extended ids, error frames, remote requests, CAN FD */
+    const char *other[] = {"(1.0) vcan0 12345678#00", "(1.0) vcan0 20000080#0000000000000000", "(1.0) vcan0 123#R",
+                           "(1.0) vcan0 123#r", "(1.0) vcan0 123##1112233"};
+    for (size_t i = 0; i < sizeof other / sizeof *other; ++i) {
+        ufm_can_frame_t f;
+        ck_assert_msg(ufm_can_log_parse(other[i], &f) == UFM_CAN_LOG_OTHER, "'%s' is another kind", other[i]);
+    }
+    /* no frame: each line one way off */
+    const char *none[] = {"", "\n", "# a comment", "(1.0) vcan0", "(1.0) vcan0 100", "(1.0) vcan0 100#0",
+                          "(1.0) vcan0 100#000000000000000000", "(1.0) vcan0 10G#00", "(1.0) vcan0 100#0G",
+                          "(1.0) vcan0 800#00", "(1.0) vcan0 1000#00", "(1.0) vcan0 10#00", "(1.0) vcan0 1234567G#00",
+                          "1.0 vcan0 100#00", "(1) vcan0 100#00", "(1.0000000001) vcan0 100#00", "(-1.0) vcan0 100#00",
+                          "(9000000001.0) vcan0 100#00", "(x.0) vcan0 100#00", "(1.0 vcan0 100#00"};
+    for (size_t i = 0; i < sizeof none / sizeof *none; ++i) {
+        ufm_can_frame_t f;
+        ck_assert_msg(ufm_can_log_parse(none[i], &f) == UFM_CAN_LOG_NONE, "'%s' is no frame", none[i]);
+    }
+    ufm_can_frame_t f;
+    ck_assert_int_eq(ufm_can_log_parse(NULL, &f), UFM_CAN_LOG_NONE);
+    ck_assert_int_eq(ufm_can_log_parse("(1.0) vcan0 100#00", NULL), UFM_CAN_LOG_NONE);
+    /* what the writer writes, the parser reads back: 20000 frames of every id, length and time */
+    uint64_t x = 88172645463325252ULL;
+    for (int n = 0; n < 20000; ++n) {
+        ufm_can_frame_t a = {0}, b;
+        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+        a.id = (uint32_t)(x & 0x7FF);
+        a.dlc = (uint8_t)((x >> 11) % 9);
+        for (int i = 0; i < a.dlc; ++i)
+            a.data[i] = (uint8_t)(x >> (16 + 5 * i));
+        a.t_ns = (int64_t)((x >> 3) % 4000000000000000000ULL) / 1000 * 1000; /* the log keeps microseconds */
+        char line[64];
+        ck_assert_int_gt(ufm_can_log_format(&a, "vcan0", line, sizeof line), 0);
+        ck_assert_msg(ufm_can_log_parse(line, &b) == UFM_CAN_LOG_FRAME, "%s", line);
+        ck_assert(b.id == a.id && b.dlc == a.dlc && memcmp(b.data, a.data, 8) == 0 && b.t_ns == a.t_ns);
+    }
+}
+END_TEST
+
 int main(void)
 {
     setup();
@@ -408,6 +471,7 @@ int main(void)
     tcase_add_test(tc, test_socketcan_open_explains);
     printf("can_bus: transport under test: %s\n", spec);
     tcase_add_test(tc, test_candump_log_format);
+    tcase_add_test(tc, test_candump_log_parse);
     tcase_add_test(tc, test_open_dispatch);
     suite_add_tcase(su, tc);
     TCase *down = tcase_create("interface_down");

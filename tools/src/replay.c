@@ -24,7 +24,6 @@
  * stdout: one JSON line; --out: one CSV row per logged command.
  */
 #define _GNU_SOURCE
-#include <ctype.h>
 #include <errno.h>
 #include <getopt.h>
 #include <inttypes.h>
@@ -36,6 +35,7 @@
 
 #include "ctl_config.h"
 #include "ctl_node.h"
+#include "ufm/can_bus.h"
 #include "ufm/can_mem.h"
 #include "ufm/can_protocol.h"
 #include "ufm/clock.h"
@@ -93,46 +93,6 @@ static void usage(FILE *to)
 
 /* ---- the log ------------------------------------------------------------------------------ */
 
-static int hexval(int c) { return isdigit(c) ? c - '0' : isxdigit(c) ? (tolower(c) - 'a' + 10) : -1; }
-
-/* "(S.U) IFACE ID#DATA" -> f. 1: a classic data frame; 0: a frame of another kind; -1: no frame. */
-static int parse_line(const char *line, ufm_can_frame_t *f)
-{
-    long long sec = 0;
-    char usec[16], iface[64], tok[128];
-    if (sscanf(line, " (%lld.%15[0-9]) %63s %127s", &sec, usec, iface, tok) != 4)
-        return -1;
-    long long us = 0;
-    for (size_t i = 0; i < 6; ++i)
-        us = us * 10 + (i < strlen(usec) ? usec[i] - '0' : 0);
-    char *hash = strchr(tok, '#');
-    if (!hash)
-        return -1;
-    const size_t id_len = (size_t)(hash - tok);
-    if (id_len != 3 || hash[1] == '#' || hash[1] == 'R')
-        return id_len == 3 || id_len == 8 ? 0 : -1; /* extended, error, FD or remote */
-    memset(f, 0, sizeof *f);
-    for (size_t i = 0; i < 3; ++i) {
-        const int v = hexval((unsigned char)tok[i]);
-        if (v < 0)
-            return -1;
-        f->id = f->id << 4 | (uint32_t)v;
-    }
-    const char *d = hash + 1;
-    const size_t n = strlen(d);
-    if (n % 2 || n > 16 || f->id > 0x7FF)
-        return -1;
-    for (size_t i = 0; i < n; i += 2) {
-        const int a = hexval((unsigned char)d[i]), b = hexval((unsigned char)d[i + 1]);
-        if (a < 0 || b < 0)
-            return -1;
-        f->data[i / 2] = (uint8_t)(a << 4 | b);
-    }
-    f->dlc = (uint8_t)(n / 2);
-    f->t_ns = sec * 1000000000LL + us * 1000LL;
-    return 1;
-}
-
 static int read_log(const char *path, busl_t *L)
 {
     FILE *in = fopen(path, "r");
@@ -143,12 +103,12 @@ static int read_log(const char *path, busl_t *L)
     char line[512];
     ufm_can_frame_t f;
     while (fgets(line, sizeof line, in)) {
-        const int r = parse_line(line, &f);
-        if (r < 0) {
+        const ufm_can_log_kind_t r = ufm_can_log_parse(line, &f);
+        if (r == UFM_CAN_LOG_NONE) {
             L->unreadable += strspn(line, " \t\r\n") != strlen(line);
             continue;
         }
-        if (r == 0) {
+        if (r == UFM_CAN_LOG_OTHER) {
             L->not_classic++;
             continue;
         }

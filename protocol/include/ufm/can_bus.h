@@ -100,6 +100,20 @@ ufm_can_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus);
  */
 int ufm_can_log_format(const ufm_can_frame_t *f, const char *ifname, char *out, size_t out_len);
 
+/** What ufm_can_log_parse found on a line. */
+typedef enum {
+    UFM_CAN_LOG_FRAME = 1,  /**< a classic data frame with an 11-bit id: *f holds it */
+    UFM_CAN_LOG_OTHER = 0,  /**< a frame of another kind: extended id, error, remote or CAN FD */
+    UFM_CAN_LOG_NONE = -1   /**< not a candump log line (or a malformed one) */
+} ufm_can_log_kind_t;
+
+/**
+ * One line of candump's log format (as ufm_can_log_format writes it, or candump -l) into @p f,
+ * its time in f->t_ns. Accepts "(S.U) IFACE III#DD.." with 0-8 data bytes in hex, a trailing
+ * newline or spaces; U has up to 9 digits.
+ */
+ufm_can_log_kind_t ufm_can_log_parse(const char *line, ufm_can_frame_t *f);
+
 #ifdef __cplusplus
 }
 #endif
