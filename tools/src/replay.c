@@ -43,6 +43,11 @@
 
 #define MAX_TRIALS 64
 #define MAX_SENT 16 /* frames one cycle may send: the command, a re-sent one, a status */
+#define MAX_BACKTRACK 100000
+/* The nodes: FINAL replays what the search found (its telemetry is the replay's), SEARCH and
+ * TRIAL search, N_SNAP more keep the states the search may come back to. Each of the first
+ * three has its own wire. */
+enum { FINAL = 0, SEARCH = 1, TRIAL = 2, N_WIRES = 3, N_SNAP = 8, SNAP0 = 3, N_NODES = SNAP0 + N_SNAP };
 
 typedef struct {
     ufm_can_frame_t f;
@@ -61,6 +66,7 @@ typedef struct {
     long long cycle;    /* the controller's cycle */
     size_t lo, hi;      /* the frames logged since the command before: [lo, hi) */
     size_t split;       /* the first `split` controller-bound ones were drained in its cycle */
+    int end;            /* the END command of the controller's finish */
     int determined, identical, sent;
     ufm_can_frame_t ours;
 } cmd_t;
@@ -75,10 +81,10 @@ typedef struct {
     ufm_ctl_config_t cfg;
     ufm_ctl_node_opts_t nopt;
     ufm_vclock_t vc;
-    ufm_can_mem_t *wire[2];
-    ufm_can_bus_t *peer[2], *bus[2];
-    ufm_tel_t *tel[2];
-    ufm_ctl_node_t *node[2]; /* 0: the replay; 1: trials */
+    ufm_can_mem_t *wire[N_WIRES];
+    ufm_can_bus_t *peer[N_WIRES], *bus[N_WIRES];
+    ufm_tel_t *tel[2];         /* FINAL's, and /dev/null for the others */
+    ufm_ctl_node_t *node[N_NODES];
     int64_t period;
 } rp_t;
 
@@ -144,19 +150,24 @@ static int same_frame(const ufm_can_frame_t *a, const ufm_can_frame_t *b)
 
 static int rp_open(rp_t *rp, const opts_t *o, char *err, size_t len)
 {
-    for (int i = 0; i < 2; ++i) {
+    for (int i = 0; i < N_WIRES; ++i) {
         rp->wire[i] = ufm_can_mem_create(4096, err, len);
         if (!rp->wire[i] ||
             ufm_can_bus_open_mem(rp->wire[i], &rp->vc.base, "replay", NULL, 0, &rp->peer[i], err, len) != UFM_BUS_OK ||
             ufm_can_bus_open_mem(rp->wire[i], &rp->vc.base, "replay", NULL, 0, &rp->bus[i], err, len) != UFM_BUS_OK)
             return -1;
+    }
+    for (int i = 0; i < 2; ++i) {
         char url[4200];
         snprintf(url, sizeof url, "file://%s?mode=w", i == 0 && o->lcmlog ? o->lcmlog : "/dev/null");
         rp->tel[i] = ufm_tel_start("controller", url, (size_t)rp->cfg.proc.telemetry_slots, err, len);
         if (!rp->tel[i])
             return -1;
-        ufm_tel_wait_when_full(rp->tel[i], 1);
-        rp->node[i] = ufm_ctl_node_create(&rp->cfg, &rp->nopt, rp->bus[i], rp->tel[i], &rp->vc.base, err, len);
+        ufm_tel_wait_when_full(rp->tel[i], i == 0);
+    }
+    for (int i = 0; i < N_NODES; ++i) {
+        rp->node[i] = ufm_ctl_node_create(&rp->cfg, &rp->nopt, rp->bus[i < N_WIRES ? i : TRIAL], rp->tel[i != FINAL],
+                                          &rp->vc.base, err, len);
         if (!rp->node[i])
             return -1;
     }
@@ -165,9 +176,11 @@ static int rp_open(rp_t *rp, const opts_t *o, char *err, size_t len)
 
 static void rp_close(rp_t *rp)
 {
-    for (int i = 0; i < 2; ++i) {
+    for (int i = 0; i < N_NODES; ++i)
         ufm_ctl_node_destroy(rp->node[i]);
+    for (int i = 0; i < 2; ++i)
         ufm_tel_stop(rp->tel[i]);
+    for (int i = 0; i < N_WIRES; ++i) {
         ufm_can_bus_close(rp->bus[i]);
         ufm_can_bus_close(rp->peer[i]);
         ufm_can_mem_destroy(rp->wire[i]);
@@ -247,12 +260,12 @@ static long long status_cycle(const busl_t *L, const cmd_t *c, size_t n, size_t 
     return -1;
 }
 
-/* Of the controller-bound frames logged since the command before, those logged before the
- * release of @p cycle less the guard: surely drained in it. */
-static size_t surely_drained(const busl_t *L, const cmd_t *c, int64_t release, int64_t guard)
+/* Of the controller-bound frames [lo, hi), the leading ones logged before @p release less
+ * @p guard: surely drained in that release's cycle. */
+static size_t surely_drained(const busl_t *L, size_t lo, size_t hi, int64_t release, int64_t guard)
 {
     size_t n = 0;
-    for (size_t j = c->lo; j < c->hi; ++j) {
+    for (size_t j = lo; j < hi; ++j) {
         if (L->r[j].ctl)
             continue;
         if (L->r[j].f.t_ns >= release - guard)
@@ -273,74 +286,136 @@ static void to_release(rp_t *rp, long long prev_cycle, long long cycle, int64_t 
         rp->vc.now_ns = release - rp->period;
 }
 
+/* Where a real-time replay is: what the next cycle starts from besides its node. */
+typedef struct {
+    size_t k;                      /* the next command */
+    size_t carried_lo, carried_hi; /* the frames the cycle before left for this one */
+    long long last_cycle;          /* the cycle run last (-1: none yet) */
+    size_t unlogged;               /* cycles run whose command is not on the log */
+    size_t used;                   /* the frames before this in command k's window went to such
+                                      cycles (0: none did) */
+    ufm_vclock_t vc;
+} rt_pos_t;
+
+/* The frames of command k's window not used by cycles before it: [*lo, c->hi). */
+static size_t window_lo(const cmd_t *c, const rt_pos_t *pos) { return pos->used > c->lo ? pos->used : c->lo; }
+
 typedef struct {
     const busl_t *L;
     cmd_t *c;
-    size_t k;
     size_t n;
     int64_t phi, guard, period;
-    const ufm_vclock_t *vc;
-    size_t carried_lo, carried_hi; /* the frames the cycle before left for this one */
-} rt_step_t;
+} rt_plan_t;
 
-/* Cycle k of node i with the split and cycle given: its command into *ours; 1 if it sent one. */
-static int run_rt_cycle(rp_t *rp, int i, const rt_step_t *s, size_t split, long long cycle, ufm_can_frame_t *ours)
+/* A cycle whose command more than one input gives: where the search can come back to. */
+typedef struct {
+    rt_pos_t pos;
+    int snap; /* the node's state then: rp->node[SNAP0 + snap] */
+    int n_alt, next_alt;
+    size_t split[MAX_TRIALS];
+    long long cyc[MAX_TRIALS];
+} branch_t;
+
+/* Node i with the split and cycle given for command pos->k: its command into *ours (1 if it
+ * sent one); pos moves past it. */
+static int rt_cycle(rp_t *rp, int i, const rt_plan_t *pl, rt_pos_t *pos, size_t split, long long cycle, ufm_can_frame_t *ours)
 {
-    const long long prev = s->k ? s->c[s->k - 1].cycle : -1;
-    to_release(rp, prev, cycle, s->phi);
-    inject(rp, i, s->L, s->carried_lo, s->carried_hi, SIZE_MAX);
-    inject(rp, i, s->L, s->c[s->k].lo, s->c[s->k].hi, split);
-    ufm_ctl_node_work_until(rp->node[i], s->L->r[s->c[s->k].at].f.t_ns);
+    const cmd_t *c = &pl->c[pos->k];
+    const size_t lo = window_lo(c, pos);
+    rp->vc = pos->vc;
+    to_release(rp, pos->last_cycle, cycle, pl->phi);
+    inject(rp, i, pl->L, pos->carried_lo, pos->carried_hi, SIZE_MAX);
+    inject(rp, i, pl->L, lo, c->hi, split);
+    ufm_ctl_node_work_until(rp->node[i], pl->L->r[c->at].f.t_ns);
     ufm_ctl_node_cycle(rp->node[i], &no_stop);
     ufm_can_frame_t sent[MAX_SENT];
     const ufm_can_frame_t *cmd = first_cmd(sent, collect(rp, i, sent));
     if (cmd)
         *ours = *cmd;
+    pos->vc = rp->vc;
+    pos->last_cycle = cycle;
+    pos->carried_lo = lo;
+    pos->carried_hi = c->hi;
+    pos->used = 0;
+    for (size_t left = split; pos->carried_lo < pos->carried_hi && (left > 0 || pl->L->r[pos->carried_lo].ctl); ++pos->carried_lo)
+        if (!pl->L->r[pos->carried_lo].ctl)
+            --left;
+    pos->k++;
     return cmd != NULL;
 }
 
-/* Cycle k on the replay's node with the split and cycle taken; the frames after the split are
- * the next cycle's. */
-static void commit_rt_cycle(rp_t *rp, rt_step_t *s)
+/* Commands not on the log before command pos->k: the rolling counter's skip. A gap with the bus
+ * silent throughout (down: every frame refused) may hide 16 more per wrap of the counter: the
+ * count nearest the gap. A gap with the plant's frames in it is the controller not sending (an
+ * overrun): only the counter's skip. */
+static int unlogged_before(const rt_plan_t *pl, const rt_pos_t *pos)
 {
-    cmd_t *c = &s->c[s->k];
-    c->sent = run_rt_cycle(rp, 0, s, c->split, c->cycle, &c->ours);
-    c->identical = c->sent && same_frame(&c->ours, &s->L->r[c->at].f);
-    s->carried_lo = c->lo;
-    s->carried_hi = c->hi;
-    for (size_t left = c->split; s->carried_lo < s->carried_hi && (left > 0 || s->L->r[s->carried_lo].ctl); ++s->carried_lo)
-        if (!s->L->r[s->carried_lo].ctl)
-            --left;
+    ufm_msg_torque_t m;
+    uint8_t was, now;
+    if (pos->k == 0 || !cmd_of(&pl->L->r[pl->c[pos->k - 1].at].f, &m, &was) || !cmd_of(&pl->L->r[pl->c[pos->k].at].f, &m, &now))
+        return 0;
+    const int skip = (now - was - 1) & 15;
+    const int64_t t0 = pl->L->r[pl->c[pos->k - 1].at].f.t_ns, t1 = pl->L->r[pl->c[pos->k].at].f.t_ns;
+    for (size_t j = pl->c[pos->k].lo; j < pl->c[pos->k].hi; ++j)
+        if (pl->L->r[j].f.t_ns > t0 + pl->period && pl->L->r[j].f.t_ns < t1 - pl->period)
+            return skip;
+    const double gap = (double)(t1 - t0) / (double)pl->period;
+    return skip + 16 * (int)fmax(0.0, nearbyint((gap - 1.0 - skip) / 16.0));
+}
+
+/* Cycles that ran but whose command is not on the log (the bus refused it while down, or the
+ * recorder missed it), at the releases after the last cycle, each with the frames logged before
+ * its release. Not compared. */
+static void unlogged_cycles(rp_t *rp, int i, const rt_plan_t *pl, rt_pos_t *pos)
+{
+    const cmd_t *c = &pl->c[pos->k];
+    size_t from = c->lo;
+    for (int u = unlogged_before(pl, pos); u > 0; --u) {
+        const long long cycle = pos->last_cycle + 1;
+        const int64_t release = pl->phi + cycle * pl->period;
+        rp->vc = pos->vc;
+        to_release(rp, pos->last_cycle, cycle, pl->phi);
+        inject(rp, i, pl->L, pos->carried_lo, pos->carried_hi, SIZE_MAX);
+        size_t j = from;
+        for (; j < c->hi && pl->L->r[j].f.t_ns < release; ++j)
+            inject(rp, i, pl->L, j, j + 1, 1);
+        pos->carried_lo = pos->carried_hi = pos->used = from = j;
+        ufm_ctl_node_cycle(rp->node[i], &no_stop);
+        ufm_can_frame_t sent[MAX_SENT];
+        collect(rp, i, sent);
+        pos->vc = rp->vc;
+        pos->last_cycle = cycle;
+        pos->unlogged++;
+    }
 }
 
 /* The cycles and splits command k may have come from, most likely first. Its cycle: the one
  * after the last, unless it was sent more than a period after that one's release - then it may
  * have woken at any release up to its send (the skip policy resumes at the latest past one), or
- * run late, or overrun - no skip first; a CtrlStatus frame after it says which. Its split: at
- * least those logged before the release less the guard; the one its wake-up gives first. */
-static int alternatives(const rt_step_t *s, size_t split_out[MAX_TRIALS], long long cyc_out[MAX_TRIALS])
+ * run late, or overrun - no skip first; a CtrlStatus frame after it says which. Its split (of
+ * the frames logged since the last cycle's window was used up): at least those logged before
+ * the release less the guard; the one its wake-up gives first. */
+static int alternatives(const rt_plan_t *pl, const rt_pos_t *pos, size_t split_out[MAX_TRIALS], long long cyc_out[MAX_TRIALS])
 {
-    const cmd_t *c = &s->c[s->k];
-    const int64_t t = s->L->r[c->at].f.t_ns;
-    const long long next = s->k ? s->c[s->k - 1].cycle + 1 : 0;
-    long long latest = (long long)((t - s->phi) / s->period), first = next;
-    /* a cycle that ended past the next release and a period more resumes at the latest past one */
-    const int64_t now = s->vc->now_ns;
-    if (now - (s->phi + next * s->period) > s->period)
-        first = (long long)((now - s->phi) / s->period);
+    const cmd_t *c = &pl->c[pos->k];
+    const int64_t t = pl->L->r[c->at].f.t_ns;
+    const long long next = pos->last_cycle + 1;
+    long long latest = (long long)((t - pl->phi) / pl->period), first = next;
+    if (pos->vc.now_ns - (pl->phi + next * pl->period) > pl->period)
+        first = (long long)((pos->vc.now_ns - pl->phi) / pl->period);
     if (latest < first)
         latest = first;
-    const long long named = status_cycle(s->L, s->c, s->n, s->k);
+    const long long named = status_cycle(pl->L, pl->c, pl->n, pos->k);
     const long long lo = named >= 0 ? named : first, hi = named >= 0 ? named : latest;
-    const size_t all = count_ctl_bound(s->L, c->lo, c->hi);
+    const size_t w = window_lo(c, pos), all = count_ctl_bound(pl->L, w, c->hi);
+    const int64_t prev_end = pos->k ? pl->L->r[pl->c[pos->k - 1].at].f.t_ns : INT64_MIN;
     int n = 0;
-    const int64_t prev_end = s->k ? s->L->r[s->c[s->k - 1].at].f.t_ns : INT64_MIN;
     for (long long cyc = lo; cyc <= hi; ++cyc) {
-        const int64_t release = s->phi + cyc * s->period;
-        const size_t least = surely_drained(s->L, c, release, s->guard);
+        const int64_t release = pl->phi + cyc * pl->period;
+        const size_t least = surely_drained(pl->L, w, c->hi, release, pl->guard);
         /* most likely: drained are those logged before the wake-up - the release, or the end of
-         * the cycle before if that came later; then the splits nearer it first */
-        const size_t likely = surely_drained(s->L, c, release > prev_end ? release : prev_end, 0);
+         * the cycle before if that came later; then the splits nearer it */
+        const size_t likely = surely_drained(pl->L, w, c->hi, release > prev_end ? release : prev_end, 0);
         for (size_t d = 0; d <= all && n < MAX_TRIALS; ++d) {
             if (likely + d <= all && likely + d >= least) {
                 split_out[n] = likely + d;
@@ -355,32 +430,105 @@ static int alternatives(const rt_step_t *s, size_t split_out[MAX_TRIALS], long l
     return n;
 }
 
-/* Cycle k, trying its alternatives on node 1 when the log leaves it open. */
-static void replay_rt_cycle(rp_t *rp, rt_step_t *s)
+/* A place where more than one alternative gave the logged command: kept, the oldest dropped
+ * when the stack is full. */
+static void push_branch(rp_t *rp, branch_t *stack, int *depth, const branch_t *b, const int *match, int n_match)
 {
-    cmd_t *c = &s->c[s->k];
-    const ufm_can_frame_t *logged = &s->L->r[c->at].f;
-    size_t split[MAX_TRIALS];
-    long long cyc[MAX_TRIALS];
-    const int n = alternatives(s, split, cyc);
-    c->determined = n == 1;
-    int pick = 0;
-    if (n > 1) {
-        const ufm_vclock_t vc0 = rp->vc;
-        for (int a = 0; a < n; ++a) {
-            ufm_ctl_node_copy(rp->node[1], rp->node[0]);
-            ufm_can_frame_t f;
-            const int got = run_rt_cycle(rp, 1, s, split[a], cyc[a], &f);
-            rp->vc = vc0;
-            if (got && same_frame(&f, logged)) {
-                pick = a;
-                break;
-            }
-        }
+    if (*depth == N_SNAP) {
+        memmove(stack, stack + 1, (N_SNAP - 1) * sizeof *stack);
+        (*depth)--;
     }
-    c->split = split[pick];
-    c->cycle = cyc[pick];
-    commit_rt_cycle(rp, s);
+    const int snap = *depth ? (stack[*depth - 1].snap + 1) % N_SNAP : 0;
+    ufm_ctl_node_copy(rp->node[SNAP0 + snap], rp->node[SEARCH]);
+    branch_t *top = &stack[(*depth)++];
+    *top = (branch_t){.pos = b->pos, .snap = snap, .n_alt = n_match - 1, .next_alt = 0};
+    for (int m = 1; m < n_match; ++m) {
+        top->split[m - 1] = b->split[match[m]];
+        top->cyc[m - 1] = b->cyc[match[m]];
+    }
+}
+
+/* Back to the last kept place, with its next alternative run. */
+static void pop_branch(rp_t *rp, const rt_plan_t *pl, branch_t *stack, int *depth, rt_pos_t *pos)
+{
+    branch_t *top = &stack[*depth - 1];
+    const int a = top->next_alt++;
+    ufm_ctl_node_copy(rp->node[SEARCH], rp->node[SNAP0 + top->snap]);
+    *pos = top->pos;
+    if (top->next_alt >= top->n_alt)
+        (*depth)--;
+    cmd_t *c = &pl->c[pos->k];
+    c->split = top->split[a];
+    c->cycle = top->cyc[a];
+    ufm_can_frame_t f;
+    rt_cycle(rp, SEARCH, pl, pos, c->split, c->cycle, &f);
+}
+
+/* The search: each command's cycle and split, such that the node gives the logged commands. An
+ * open command's alternatives are each tried on node TRIAL from node SEARCH's state; the first
+ * that gives the logged command is taken, and if another does too the place is kept, so that a
+ * later command that no alternative gives sends the search back to the last such place and its
+ * next alternative (at most MAX_BACKTRACK times in all). */
+static void search_rt(rp_t *rp, const rt_plan_t *pl, rt_pos_t pos)
+{
+    static branch_t stack[N_SNAP];
+    int depth = 0, backtracks = 0;
+    while (pos.k < pl->n) {
+        cmd_t *c = &pl->c[pos.k];
+        if (c->end) {
+            pos.k++;
+            continue;
+        }
+        unlogged_cycles(rp, SEARCH, pl, &pos);
+        branch_t b = {.pos = pos};
+        b.n_alt = alternatives(pl, &pos, b.split, b.cyc);
+        c->determined = b.n_alt == 1;
+        int match[MAX_TRIALS], n_match = 0;
+        for (int a = 0; a < b.n_alt; ++a) {
+            ufm_ctl_node_copy(rp->node[TRIAL], rp->node[SEARCH]);
+            rt_pos_t p2 = pos;
+            ufm_can_frame_t f;
+            if (rt_cycle(rp, TRIAL, pl, &p2, b.split[a], b.cyc[a], &f) && same_frame(&f, &pl->L->r[c->at].f))
+                match[n_match++] = a;
+        }
+        if (n_match == 0 && depth > 0 && backtracks < MAX_BACKTRACK) {
+            backtracks++;
+            pop_branch(rp, pl, stack, &depth, &pos);
+            continue;
+        }
+        if (n_match > 1)
+            push_branch(rp, stack, &depth, &b, match, n_match);
+        const int pick = n_match ? match[0] : 0;
+        c->split = b.split[pick];
+        c->cycle = b.cyc[pick];
+        ufm_can_frame_t f;
+        rt_cycle(rp, SEARCH, pl, &pos, c->split, c->cycle, &f);
+    }
+}
+
+/* The replay the search found, on node FINAL (whose telemetry is kept): every command compared. */
+static size_t final_rt(rp_t *rp, const rt_plan_t *pl, rt_pos_t pos)
+{
+    while (pos.k < pl->n) {
+        cmd_t *c = &pl->c[pos.k];
+        if (c->end) {
+            ufm_ctl_node_finish(rp->node[FINAL], 0);
+            ufm_can_frame_t sent[MAX_SENT];
+            const ufm_can_frame_t *f = first_cmd(sent, collect(rp, FINAL, sent));
+            c->sent = f != NULL;
+            if (f)
+                c->ours = *f;
+            c->identical = f && same_frame(f, &pl->L->r[c->at].f);
+            c->determined = 1;
+            c->cycle = pos.last_cycle;
+            pos.k++;
+            continue;
+        }
+        unlogged_cycles(rp, FINAL, pl, &pos);
+        c->sent = rt_cycle(rp, FINAL, pl, &pos, c->split, c->cycle, &c->ours);
+        c->identical = c->sent && same_frame(&c->ours, &pl->L->r[c->at].f);
+    }
+    return pos.unlogged;
 }
 
 /* ---- the two replays ---------------------------------------------------------------------- */
@@ -415,37 +563,24 @@ static int read_schedule(const char *path, cmd_t *c, size_t n)
     return 0;
 }
 
-static void replay_realtime(rp_t *rp, const opts_t *o, const busl_t *L, cmd_t *c, size_t n, int from_schedule)
+static size_t replay_realtime(rp_t *rp, const opts_t *o, const busl_t *L, cmd_t *c, size_t n, int from_schedule)
 {
     const int64_t phi = grid_phase(L, c, n, rp->period);
     for (size_t k = 0; k < n; ++k) {
         c[k].lo = k ? c[k - 1].at + 1 : 0;
         c[k].hi = c[k].at;
-    }
-    ufm_vclock_init(&rp->vc, phi - rp->period);
-    for (int i = 0; i < 2; ++i)
-        ufm_ctl_node_start(rp->node[i], phi);
-    rt_step_t s = {L, c, 0, n, phi, (int64_t)llround(o->guard_us * 1e3), rp->period, &rp->vc, 0, 0};
-    for (s.k = 0; s.k < n; ++s.k) {
         ufm_msg_torque_t m;
         uint8_t ctr;
-        if (cmd_of(&L->r[c[s.k].at].f, &m, &ctr) && m.mode == UFM_TORQUE_MODE_END) {
-            ufm_ctl_node_finish(rp->node[0], 0);
-            ufm_can_frame_t sent[MAX_SENT];
-            const ufm_can_frame_t *f = first_cmd(sent, collect(rp, 0, sent));
-            c[s.k].sent = f != NULL;
-            if (f)
-                c[s.k].ours = *f;
-            c[s.k].identical = f && same_frame(f, &L->r[c[s.k].at].f);
-            c[s.k].determined = 1;
-            c[s.k].cycle = s.k ? c[s.k - 1].cycle : 0;
-            continue;
-        }
-        if (from_schedule)
-            commit_rt_cycle(rp, &s);
-        else
-            replay_rt_cycle(rp, &s);
+        c[k].end = cmd_of(&L->r[c[k].at].f, &m, &ctr) && m.mode == UFM_TORQUE_MODE_END;
     }
+    for (int i = 0; i < N_NODES; ++i)
+        ufm_ctl_node_start(rp->node[i], phi);
+    const rt_plan_t pl = {L, c, n, phi, (int64_t)llround(o->guard_us * 1e3), rp->period};
+    rt_pos_t start = {.last_cycle = -1};
+    ufm_vclock_init(&start.vc, phi - rp->period);
+    if (!from_schedule)
+        search_rt(rp, &pl, start);
+    return final_rt(rp, &pl, start);
 }
 
 /* A lockstep cycle's input is complete when it holds joints and strain with one counter. */
@@ -553,7 +688,8 @@ static int write_schedule(const char *path, const cmd_t *c, size_t n)
     return fclose(f);
 }
 
-static void print_summary(const opts_t *o, const rp_t *rp, const busl_t *L, const cmd_t *c, size_t n, size_t done)
+static void print_summary(const opts_t *o, const rp_t *rp, const busl_t *L, const cmd_t *c, size_t n, size_t done,
+                          size_t unlogged)
 {
     size_t same = 0, open = 0, open_same = 0, differ = 0;
     for (size_t k = 0; k < n; ++k) {
@@ -568,7 +704,7 @@ static void print_summary(const opts_t *o, const rp_t *rp, const busl_t *L, cons
            o->log, o->lockstep ? "lockstep" : "realtime", ufm_ctl_law_name(rp->cfg.ctl.law), n, same, open, open_same,
            differ, done, L->n, L->unreadable, L->not_classic);
     if (!o->lockstep)
-        printf(", \"guard_us\": %g", o->guard_us);
+        printf(", \"unlogged\": %zu, \"guard_us\": %g", unlogged, o->guard_us);
     printf("}\n");
 }
 
@@ -696,11 +832,11 @@ int main(int argc, char **argv)
     } else if (o.sched_in && read_schedule(o.sched_in, c, n) != 0) {
         rc = 2;
     } else {
-        size_t done = n;
+        size_t done = n, unlogged = 0;
         if (o.lockstep)
             done = replay_lockstep(&rp, &L, c, n);
         else
-            replay_realtime(&rp, &o, &L, c, n, o.sched_in != NULL);
+            unlogged = replay_realtime(&rp, &o, &L, c, n, o.sched_in != NULL);
         FILE *f = o.out ? fopen(o.out, "w") : NULL;
         if (o.out && !f) {
             fprintf(stderr, "ctl_replay: cannot write %s: %s\n", o.out, strerror(errno));
@@ -711,7 +847,7 @@ int main(int argc, char **argv)
         }
         if (o.sched_out && write_schedule(o.sched_out, c, n) != 0)
             rc = 2;
-        print_summary(&o, &rp, &L, c, n, done);
+        print_summary(&o, &rp, &L, c, n, done, unlogged);
     }
     rp_close(&rp);
     free(L.r);

@@ -18,7 +18,9 @@
  * --plant-start seconds after it (0.2 s, as tools/run_stack.py starts the processes), and the
  * controller's releases lie --phase-us after the plant's. Each node's telemetry
  * goes to DIR/<node>.lcmlog (a restarted node's to DIR/<node>.<n>.lcmlog) through LCM's file
- * provider, every record kept; the last line on stdout is a JSON summary.
+ * provider, every record kept; every frame on the wire to DIR/bus.log in candump's log format,
+ * in the order of its time on the senders' clocks (what tools/replay reads), and the
+ * configuration to DIR/config.ini; the last line on stdout is a JSON summary.
  *
  * Scheduling: each node's cycle runs whole, at its wake-up; the node that wakes first runs next
  * (the plant first on a tie). A frame carries its sender's time and reaches the other node only
@@ -273,6 +275,9 @@ typedef struct {
     ufm_can_mem_t *wire;
     slot_t slot[N_NODES];
     int64_t period_ns;
+    ufm_vclock_t rec_vc;   /* the recorder's clock: behind every node's next wake-up */
+    ufm_can_bus_t *rec;    /* a handle on the wire that only listens */
+    FILE *bus_log;
 } vstack_t;
 
 /* Start node i (again) at its clock's present time: bus handle, telemetry file, node. */
@@ -369,6 +374,20 @@ static int64_t next_kill(const vstack_t *s, int i, int *restart, int *k_out)
     return best;
 }
 
+/* The frames sent before @p upto [ns] into the bus log. A node's cycle runs whole at its
+ * wake-up, so a frame stamped before the earliest next wake-up is final: nothing sent later can
+ * come before it. */
+static void record_until(vstack_t *s, int64_t upto)
+{
+    if (upto > s->rec_vc.now_ns)
+        s->rec_vc.now_ns = upto - 1;
+    ufm_can_frame_t f;
+    char line[96];
+    while (ufm_can_bus_recv(s->rec, &f, 0) == UFM_BUS_OK)
+        if (ufm_can_log_format(&f, "mem0", line, sizeof line) > 0)
+            fprintf(s->bus_log, "%s\n", line);
+}
+
 static int run(vstack_t *s, char *err, size_t len)
 {
     const opts_t *o = s->o;
@@ -421,6 +440,7 @@ static int run(vstack_t *s, char *err, size_t len)
             continue;
         if (who < 0 && (s->slot[CTL].incarnation == 0 || s->slot[PLANT].incarnation == 0))
             continue;
+        record_until(s, when);
         if (who < 0 || when >= t_end)
             break;
         slot_t *sl = &s->slot[who];
@@ -440,7 +460,40 @@ static int run(vstack_t *s, char *err, size_t len)
     }
     for (int i = 0; i < N_NODES; ++i)
         stop_node(s, i, 0, 0);
+    record_until(s, INT64_MAX);
     return 0;
+}
+
+/* DIR/config.ini (a copy of --config) and DIR/bus.log, opened: a run folder as tools/run leaves. */
+static int open_records(vstack_t *s, char *err, size_t len)
+{
+    char path[4200];
+    snprintf(path, sizeof path, "%s/config.ini", s->o->out);
+    FILE *in = fopen(s->o->config, "r"), *out = in ? fopen(path, "w") : NULL;
+    int ok = in && out;
+    char buf[8192];
+    for (size_t n; ok && (n = fread(buf, 1, sizeof buf, in)) > 0;)
+        ok = fwrite(buf, 1, n, out) == n;
+    if (in)
+        fclose(in);
+    if (out && fclose(out) != 0)
+        ok = 0;
+    if (ok) {
+        snprintf(path, sizeof path, "%s/bus.log", s->o->out);
+        s->bus_log = fopen(path, "w");
+    }
+    if (!ok || !s->bus_log) {
+        snprintf(err, len, "cannot write %.400s: %s", path, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+static int close_records(vstack_t *s)
+{
+    const int r = s->bus_log ? fclose(s->bus_log) : 0;
+    s->bus_log = NULL;
+    return r;
 }
 
 int main(int argc, char **argv)
@@ -482,15 +535,29 @@ int main(int argc, char **argv)
         return 2;
     }
     o.out = out_abs; /* LCM's file provider takes an absolute path */
+    if (open_records(&s, err, sizeof err) != 0) {
+        fprintf(stderr, "vstack: %s\n", err);
+        close_records(&s);
+        return 2;
+    }
     s.wire = ufm_can_mem_create(4096, err, sizeof err);
-    if (!s.wire || run(&s, err, sizeof err) != 0) {
+    ufm_vclock_init(&s.rec_vc, T0_NS);
+    if (!s.wire || ufm_can_bus_open_mem(s.wire, &s.rec_vc.base, "mem0", NULL, 0, &s.rec, err, sizeof err) != UFM_BUS_OK ||
+        run(&s, err, sizeof err) != 0) {
         fprintf(stderr, "vstack: %s\n", err);
         for (int i = 0; i < N_NODES; ++i)
             stop_node(&s, i, 1, 0);
+        ufm_can_bus_close(s.rec);
         ufm_can_mem_destroy(s.wire);
+        close_records(&s);
         return 1;
     }
+    ufm_can_bus_close(s.rec);
     ufm_can_mem_destroy(s.wire);
+    if (close_records(&s) != 0) {
+        fprintf(stderr, "vstack: cannot write %s/bus.log: %s\n", o.out, strerror(errno));
+        return 1;
+    }
     printf("{\"vstack\": \"%s\", \"controller_cycles\": %lld, \"plant_cycles\": %lld, \"controller_starts\": %d, "
            "\"plant_starts\": %d}\n",
            o.out, s.slot[CTL].cycles, s.slot[PLANT].cycles, s.slot[CTL].incarnation, s.slot[PLANT].incarnation);
