@@ -56,7 +56,8 @@ def ctl_replay(binary, config, log, lockstep, out_csv, extra):
            "--out", str(out_csv), *extra]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0 or not r.stdout.strip():
-        raise SystemExit(f"replay: {r.stderr.strip() or 'ctl_replay failed'}")
+        print(f"replay: {r.stderr.strip() or 'ctl_replay failed'}", file=sys.stderr)
+        raise SystemExit(2)
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 

@@ -416,8 +416,11 @@ static ufm_bus_status_t loopback_join(sock_t *s, const char *group, unsigned por
         setsockopt(s->fd, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one) < 0 ||
         setsockopt(s->fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) < 0)
         return ufm_can_say_(err, len, UFM_BUS_E_SYS, "loopback: setsockopt: %s", strerror(errno));
-    /* A small buffer only risks drops, which are counted; it is not worth failing over. */
-    (void)setsockopt(s->fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    /* A small buffer only risks drops, which are counted; it is not worth failing over. Past
+     * net.core.rmem_max only with CAP_NET_ADMIN (a recorder beside a lockstep run: 2 MB hold
+     * about 0.2 s of its frames). */
+    if (setsockopt(s->fd, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof rcvbuf) < 0)
+        (void)setsockopt(s->fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
     struct sockaddr_in bind_addr = s->group;
     if (bind(s->fd, (struct sockaddr *)&bind_addr, sizeof bind_addr) < 0)
         return ufm_can_say_(err, len, UFM_BUS_E_SYS, "loopback: bind %s:%u: %s", group, port, strerror(errno));

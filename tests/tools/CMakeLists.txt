@@ -35,3 +35,19 @@ ufm_command_test(NAME tools_config_ref
   COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_config_ref.py $<TARGET_FILE:config_ref>
           ${PROJECT_SOURCE_DIR}/config/ufm.ini ${PROJECT_SOURCE_DIR}/docs/configuration.md
   LABELS unit python)
+# tools/replay: the short lockstep log kept in tests/golden/replay bit for bit (every command of
+# the controller's per-cycle path: a regression test), other gains on its frames, bad logs; and
+# real-time runs in virtual time (tools/vstack) with ties, preemptions, overruns, an outage, a
+# restarted plant and lost frames.
+ufm_command_test(NAME tools_replay_golden
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_replay.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/replay golden
+  LABELS controller python)
+ufm_command_test(NAME tools_replay_vstack
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_replay.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/replay vstack
+  LABELS integration TIMEOUT 300)
+# The demo's four lockstep runs (two processes, the recorder) replayed: alone, as the lockstep
+# test, so that the recorder keeps up.
+ufm_command_test(NAME integration_replay_demo
+  COMMAND ${UFM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_replay.py ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/replay demo
+  LABELS integration NETNS TIMEOUT 600)
+ufm_test_alone(integration_replay_demo)
