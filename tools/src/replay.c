@@ -51,7 +51,8 @@ enum { FINAL = 0, SEARCH = 1, TRIAL = 2, N_WIRES = 3, N_SNAP = 8, SNAP0 = 3, N_N
 
 typedef struct {
     ufm_can_frame_t f;
-    int ctl; /* sent by the controller: TorqueCmd or CtrlStatus */
+    int ctl;     /* sent by the controller: TorqueCmd or CtrlStatus */
+    size_t line; /* its place in the file */
 } rec_t;
 
 typedef struct {
@@ -99,6 +100,14 @@ static void usage(FILE *to)
 
 /* ---- the log ------------------------------------------------------------------------------ */
 
+static int by_time(const void *a, const void *b)
+{
+    const rec_t *x = a, *y = b;
+    if (x->f.t_ns != y->f.t_ns)
+        return x->f.t_ns < y->f.t_ns ? -1 : 1;
+    return x->line < y->line ? -1 : x->line > y->line;
+}
+
 static int read_log(const char *path, busl_t *L)
 {
     FILE *in = fopen(path, "r");
@@ -128,9 +137,14 @@ static int read_log(const char *path, busl_t *L)
             }
             L->r = r2;
         }
-        L->r[L->n++] = (rec_t){f, f.id == UFM_CAN_ID_TORQUE_CMD || f.id == UFM_CAN_ID_CTRL_STATUS};
+        L->r[L->n] = (rec_t){f, f.id == UFM_CAN_ID_TORQUE_CMD || f.id == UFM_CAN_ID_CTRL_STATUS, L->n};
+        L->n++;
     }
     fclose(in);
+    /* In the order of the stamps, the file's order among equal ones: a recorder on the loopback
+     * bus may read two nodes' datagrams in another order than they were stamped (a sensor frame
+     * the controller answered, read after the answer). */
+    qsort(L->r, L->n, sizeof *L->r, by_time);
     return 0;
 }
 
@@ -469,7 +483,7 @@ static void pop_branch(rp_t *rp, const rt_plan_t *pl, branch_t *stack, int *dept
  * that gives the logged command is taken, and if another does too the place is kept, so that a
  * later command that no alternative gives sends the search back to the last such place and its
  * next alternative (at most MAX_BACKTRACK times in all). */
-static void search_rt(rp_t *rp, const rt_plan_t *pl, rt_pos_t pos)
+static int search_rt(rp_t *rp, const rt_plan_t *pl, rt_pos_t pos)
 {
     static branch_t stack[N_SNAP];
     int depth = 0, backtracks = 0;
@@ -504,6 +518,7 @@ static void search_rt(rp_t *rp, const rt_plan_t *pl, rt_pos_t pos)
         ufm_can_frame_t f;
         rt_cycle(rp, SEARCH, pl, &pos, c->split, c->cycle, &f);
     }
+    return backtracks;
 }
 
 /* The replay the search found, on node FINAL (whose telemetry is kept): every command compared. */
@@ -563,7 +578,8 @@ static int read_schedule(const char *path, cmd_t *c, size_t n)
     return 0;
 }
 
-static size_t replay_realtime(rp_t *rp, const opts_t *o, const busl_t *L, cmd_t *c, size_t n, int from_schedule)
+static size_t replay_realtime(rp_t *rp, const opts_t *o, const busl_t *L, cmd_t *c, size_t n, int from_schedule,
+                              int *backtracks)
 {
     const int64_t phi = grid_phase(L, c, n, rp->period);
     for (size_t k = 0; k < n; ++k) {
@@ -579,7 +595,7 @@ static size_t replay_realtime(rp_t *rp, const opts_t *o, const busl_t *L, cmd_t 
     rt_pos_t start = {.last_cycle = -1};
     ufm_vclock_init(&start.vc, phi - rp->period);
     if (!from_schedule)
-        search_rt(rp, &pl, start);
+        *backtracks = search_rt(rp, &pl, start);
     return final_rt(rp, &pl, start);
 }
 
@@ -630,8 +646,11 @@ static size_t replay_lockstep(rp_t *rp, const busl_t *L, cmd_t *c, size_t n)
         if (end) {
             ufm_ctl_node_finish(rp->node[0], 0);
         } else {
-            if (!has_set(L, lo, hi))
-                break; /* the log ends inside a cycle */
+            if (!has_set(L, lo, hi)) {
+                fprintf(stderr, "ctl_replay: command %zu (log line %zu) answers no sensor set the log has before it: "
+                                "replayed up to there\n", k2, L->r[hi].line + 1);
+                break;
+            }
             inject(rp, 0, L, lo, hi, SIZE_MAX);
             ufm_ctl_node_cycle(rp->node[0], &no_stop);
         }
@@ -689,7 +708,7 @@ static int write_schedule(const char *path, const cmd_t *c, size_t n)
 }
 
 static void print_summary(const opts_t *o, const rp_t *rp, const busl_t *L, const cmd_t *c, size_t n, size_t done,
-                          size_t unlogged)
+                          size_t unlogged, int backtracks)
 {
     size_t same = 0, open = 0, open_same = 0, differ = 0;
     for (size_t k = 0; k < n; ++k) {
@@ -704,7 +723,7 @@ static void print_summary(const opts_t *o, const rp_t *rp, const busl_t *L, cons
            o->log, o->lockstep ? "lockstep" : "realtime", ufm_ctl_law_name(rp->cfg.ctl.law), n, same, open, open_same,
            differ, done, L->n, L->unreadable, L->not_classic);
     if (!o->lockstep)
-        printf(", \"unlogged\": %zu, \"guard_us\": %g", unlogged, o->guard_us);
+        printf(", \"unlogged\": %zu, \"backtracks\": %d, \"guard_us\": %g", unlogged, backtracks, o->guard_us);
     printf("}\n");
 }
 
@@ -833,10 +852,11 @@ int main(int argc, char **argv)
         rc = 2;
     } else {
         size_t done = n, unlogged = 0;
+        int backtracks = 0;
         if (o.lockstep)
             done = replay_lockstep(&rp, &L, c, n);
         else
-            unlogged = replay_realtime(&rp, &o, &L, c, n, o.sched_in != NULL);
+            unlogged = replay_realtime(&rp, &o, &L, c, n, o.sched_in != NULL, &backtracks);
         FILE *f = o.out ? fopen(o.out, "w") : NULL;
         if (o.out && !f) {
             fprintf(stderr, "ctl_replay: cannot write %s: %s\n", o.out, strerror(errno));
@@ -847,7 +867,7 @@ int main(int argc, char **argv)
         }
         if (o.sched_out && write_schedule(o.sched_out, c, n) != 0)
             rc = 2;
-        print_summary(&o, &rp, &L, c, n, done, unlogged);
+        print_summary(&o, &rp, &L, c, n, done, unlogged, backtracks);
     }
     rp_close(&rp);
     free(L.r);
