@@ -72,6 +72,16 @@ def golden(build, out: pathlib.Path) -> list:
     checks += all_identical("noisy log", rc, res)
     checks.append((f"noisy log: {res.get('unreadable_lines')} unreadable lines and {res.get('not_classic')} other frames counted",
                    res.get("unreadable_lines") == len(range(0, len(lines), 97)) and res.get("not_classic") == 2 * len(range(0, len(lines), 97))))
+    # Read out of order (as a loopback recorder may): every 10th command before the sensor frame
+    # it answered, the stamps as they were; the stamps give the order back.
+    swapped, n_swapped = list(lines), 0
+    for i in range(1, len(swapped)):
+        if " 080#" in swapped[i] and " 120#" in swapped[i - 1] and i % 10 < 5:
+            swapped[i - 1], swapped[i] = swapped[i], swapped[i - 1]
+            n_swapped += 1
+    (bad / "bus.log").write_text("\n".join(swapped) + "\n")
+    rc, res, _ = replay(build, bad)
+    checks += all_identical(f"{n_swapped} commands read before their sensor frame", rc, res)
     # Cut in the middle of a cycle: what is there is replayed, the rest said.
     (bad / "bus.log").write_text("\n".join(lines[: len(lines) // 2 + 1]) + "\n")
     rc, res, _ = replay(build, bad)

@@ -623,6 +623,8 @@ static size_t replay_lockstep(rp_t *rp, const busl_t *L, cmd_t *c, size_t n)
 {
     ufm_vclock_init(&rp->vc, L->n ? L->r[0].f.t_ns : 1000000000LL);
     ufm_ctl_node_start(rp->node[0], rp->vc.now_ns);
+    for (size_t q = 0; q < n; ++q)
+        c[q].determined = 1; /* a lockstep log says every input; what is not replayed is said apart */
     size_t k = 0, lo = 0;
     int have_ctr = 0;
     uint8_t last_ctr = 0;
@@ -664,10 +666,8 @@ static size_t replay_lockstep(rp_t *rp, const busl_t *L, cmd_t *c, size_t n)
                 c[j].identical = same_frame(&sent[a], &L->r[c[j].at].f);
                 ++j;
             }
-        for (size_t q = k; q <= k2; ++q) {
-            c[q].determined = 1;
+        for (size_t q = k; q <= k2; ++q)
             c[q].cycle = (long long)q;
-        }
         have_ctr = 1;
         last_ctr = ctr;
         lo = hi + 1;
