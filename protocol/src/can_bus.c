@@ -31,6 +31,7 @@ static const struct {
     {"socketcan:", ARGS_ANY, ufm_can_socketcan_open_},
     {"loopback", ARGS_NONE, ufm_can_loopback_open_},
     {"loopback:", ARGS_SOME, ufm_can_loopback_open_},
+    {"wire:", ARGS_ANY, ufm_can_wire_open_},
     {"fault:", ARGS_ANY, ufm_can_fault_open_},
 };
 
@@ -104,8 +105,8 @@ ufm_bus_status_t ufm_can_bus_open(const char *spec, const uint32_t *ids, size_t 
         return transports[i].open(args, ids, n_ids, bus, err, err_len);
     }
     return ufm_can_say_(err, err_len, UFM_BUS_E_SPEC,
-                        "unknown transport '%s': use socketcan:<ifname>, loopback[:<group>:<port>] "
-                        "or fault:<faults>:<inner spec>", spec);
+                        "unknown transport '%s': use socketcan:<ifname>, loopback[:<group>:<port>], "
+                        "wire:<bitrate>[:<group>:<port>] or fault:<faults>:<inner spec>", spec);
 }
 
 void ufm_can_bus_close(ufm_can_bus_t *bus)

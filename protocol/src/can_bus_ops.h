@@ -45,6 +45,8 @@ ufm_bus_status_t ufm_can_socketcan_open_(const char *args, const uint32_t *ids, 
                                          ufm_can_bus_t **bus, char *err, size_t len);
 ufm_bus_status_t ufm_can_loopback_open_(const char *args, const uint32_t *ids, size_t n_ids,
                                         ufm_can_bus_t **bus, char *err, size_t len);
+ufm_bus_status_t ufm_can_wire_open_(const char *args, const uint32_t *ids, size_t n_ids,
+                                    ufm_can_bus_t **bus, char *err, size_t len);
 ufm_bus_status_t ufm_can_fault_open_(const char *args, const uint32_t *ids, size_t n_ids,
                                      ufm_can_bus_t **bus, char *err, size_t len);
 

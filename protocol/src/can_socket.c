@@ -15,6 +15,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
@@ -23,10 +24,16 @@
 
 #define UFM_LOOPBACK_GROUP "239.255.76.81"
 #define UFM_LOOPBACK_PORT 7681
-/* Loopback datagram: magic, version, sender, sequence, frame. Fixed layout, little endian. */
+#define UFM_WIRE_PORT 7682 /* a "wire:" bus's default port: its own bus, not the plain loopback's */
+/* Loopback datagram: magic, version, length, kind, sender, sequence, id, data, time. Fixed
+ * layout, little endian. Kind: a frame on a plain loopback bus; on a "wire:" bus, a node's
+ * request to send, or a frame the bus carried (its time: the end of the frame on the wire). */
 #define UFM_LB_MAGIC 0x4e414355u /* "UCAN" */
-#define UFM_LB_VERSION 1
-#define UFM_LB_SIZE 28
+#define UFM_LB_VERSION 2
+#define UFM_LB_SIZE 36
+enum { LB_FRAME = 0, LB_REQUEST = 1, LB_CARRIED = 2 };
+/* The roles on a loopback group: a node of a plain bus, a node of a wire: bus, the wire itself. */
+enum { ROLE_PLAIN = 0, ROLE_WIRED = 1, ROLE_WIRE = 2 };
 #define MAX_FILTER 64
 
 typedef struct sock sock_t;
@@ -46,6 +53,9 @@ struct sock {
     uint32_t node_id, tx_seq;
     uint32_t filter[MAX_FILTER];
     size_t n_filter;
+    int role;              /* ROLE_* */
+    uint32_t last_sender;  /* the wire: who asked for the frame just read */
+    int64_t carried_ns;    /* a wired node: the end on the wire of the frame just read (0: none) */
 };
 
 static int64_t now_ns(clockid_t c)
@@ -168,9 +178,10 @@ static int read_one(sock_t *s, ufm_can_frame_t *f)
     if (n < 0)
         return (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) ? 0 : -1;
     int64_t t = read_cmsgs(s, &msg);
+    s->carried_ns = 0;
     if (!s->decode(s, buf, n, f))
         return 0;
-    f->t_ns = t;
+    f->t_ns = s->carried_ns ? s->carried_ns : t;
     s->stats.rx++;
     return 1;
 }
@@ -335,31 +346,46 @@ ufm_bus_status_t ufm_can_socketcan_open_(const char *args, const uint32_t *ids, 
 
 /* ---- loopback ------------------------------------------------------------------------------ */
 
-static ufm_bus_status_t loopback_send(void *state, const ufm_can_frame_t *f)
+/* One datagram of kind @p kind for @p f as @p sender's, stamped @p t_ns (LB_CARRIED). */
+static ufm_bus_status_t loopback_put(sock_t *s, const ufm_can_frame_t *f, int kind, uint32_t sender, int64_t t_ns)
 {
-    sock_t *s = state;
     if (!sendable(s, f))
         return UFM_BUS_E_FRAME;
     uint8_t d[UFM_LB_SIZE] = {0};
     put_u32(d + 0, UFM_LB_MAGIC);
     d[4] = UFM_LB_VERSION;
-    put_u32(d + 8, s->node_id);
+    d[5] = f->dlc;
+    d[6] = (uint8_t)kind;
+    put_u32(d + 8, sender);
     put_u32(d + 12, s->tx_seq++);
     put_u32(d + 16, f->id);
-    d[5] = f->dlc;
     memcpy(d + 20, f->data, f->dlc);
+    put_u32(d + 28, (uint32_t)((uint64_t)t_ns & 0xFFFFFFFFu));
+    put_u32(d + 32, (uint32_t)((uint64_t)t_ns >> 32));
     ssize_t n = sendto(s->fd, d, sizeof d, MSG_DONTWAIT, (struct sockaddr *)&s->group, sizeof s->group);
     return sent(s, n, UFM_LB_SIZE);
 }
 
+static ufm_bus_status_t loopback_send(void *state, const ufm_can_frame_t *f)
+{
+    sock_t *s = state;
+    return loopback_put(s, f, s->role == ROLE_WIRED ? LB_REQUEST : LB_FRAME, s->node_id, 0);
+}
+
+/* The kind of datagram each role reads: a plain node frames, a wired node what the wire
+ * carried, the wire the requests. Others are another role's and pass by uncounted. */
 static int loopback_decode(sock_t *s, const uint8_t *buf, ssize_t n, ufm_can_frame_t *f)
 {
+    static const int reads[] = {[ROLE_PLAIN] = LB_FRAME, [ROLE_WIRED] = LB_CARRIED, [ROLE_WIRE] = LB_REQUEST};
     if (n != UFM_LB_SIZE || get_u32(buf) != UFM_LB_MAGIC || buf[4] != UFM_LB_VERSION ||
-        buf[5] > 8 || get_u32(buf + 16) > CAN_SFF_MASK) {
+        buf[5] > 8 || buf[6] > LB_CARRIED || get_u32(buf + 16) > CAN_SFF_MASK) {
         s->stats.rx_malformed++;
         return 0;
     }
-    if (get_u32(buf + 8) == s->node_id)
+    if (buf[6] != reads[s->role])
+        return 0;
+    const uint32_t sender = get_u32(buf + 8);
+    if (sender == s->node_id)
         return 0; /* our own frame */
     f->id = get_u32(buf + 16);
     if (!ufm_can_filter_passes_(s->filter, s->n_filter, f->id))
@@ -367,6 +393,9 @@ static int loopback_decode(sock_t *s, const uint8_t *buf, ssize_t n, ufm_can_fra
     f->dlc = buf[5];
     memset(f->data, 0, sizeof f->data);
     memcpy(f->data, buf + 20, f->dlc);
+    s->last_sender = sender;
+    if (s->role == ROLE_WIRED)
+        s->carried_ns = (int64_t)((uint64_t)get_u32(buf + 28) | (uint64_t)get_u32(buf + 32) << 32);
     return 1;
 }
 
@@ -445,21 +474,80 @@ static uint32_t node_id(void)
     return seed ? seed : 1;
 }
 
-ufm_bus_status_t ufm_can_loopback_open_(const char *args, const uint32_t *ids, size_t n_ids,
-                                        ufm_can_bus_t **bus, char *err, size_t len)
+/* A socket on the group of "<group>:<port>" (args; "" for the default at @p port) in @p role. */
+static ufm_bus_status_t group_open(const char *args, unsigned port, int role, const uint32_t *ids, size_t n_ids,
+                                   ufm_can_bus_t **bus, char *err, size_t len)
 {
     ufm_can_bus_t *b = sock_new(&loopback_ops, loopback_decode, err, len);
     if (!b)
         return UFM_BUS_E_SYS;
     sock_t *s = ufm_can_bus_state_(b);
+    s->role = role;
     char group[64] = UFM_LOOPBACK_GROUP;
-    unsigned port = UFM_LOOPBACK_PORT;
     ufm_bus_status_t st = loopback_args(s, args, ids, n_ids, group, &port, err, len);
     if (st == UFM_BUS_OK)
         st = loopback_join(s, group, port, err, len);
     if (st == UFM_BUS_OK) {
-        s->node_id = node_id();
-        snprintf(s->name, sizeof s->name, "lo:%u", port);
+        s->node_id = role == ROLE_WIRE ? 0 : node_id();
+        snprintf(s->name, sizeof s->name, "%s:%u", role == ROLE_PLAIN ? "lo" : "wire", port);
     }
     return sock_opened(b, st, bus);
+}
+
+ufm_bus_status_t ufm_can_loopback_open_(const char *args, const uint32_t *ids, size_t n_ids,
+                                        ufm_can_bus_t **bus, char *err, size_t len)
+{
+    return group_open(args, UFM_LOOPBACK_PORT, ROLE_PLAIN, ids, n_ids, bus, err, len);
+}
+
+/* "<bitrate>[:<group>:<port>]": the bit rate and what follows it. */
+static ufm_bus_status_t wire_args(const char *args, long *bitrate, const char **rest, char *err, size_t len)
+{
+    char *end = NULL;
+    errno = 0;
+    const long b = strtol(args, &end, 10);
+    if (end == args || errno || b < 10000 || b > 1000000 || (*end && *end != ':'))
+        return ufm_can_say_(err, len, UFM_BUS_E_SPEC,
+                            "wire: expected wire:<bitrate>[:<group>:<port>], a classic CAN bit rate of 10000 to "
+                            "1000000 bit/s (e.g. wire:1000000), got 'wire:%s'", args);
+    *bitrate = b;
+    *rest = *end ? end + 1 : end;
+    return UFM_BUS_OK;
+}
+
+ufm_bus_status_t ufm_can_wire_open_(const char *args, const uint32_t *ids, size_t n_ids, ufm_can_bus_t **bus,
+                                    char *err, size_t len)
+{
+    long bitrate;
+    const char *rest;
+    ufm_bus_status_t st = wire_args(args, &bitrate, &rest, err, len);
+    return st != UFM_BUS_OK ? st : group_open(rest, UFM_WIRE_PORT, ROLE_WIRED, ids, n_ids, bus, err, len);
+}
+
+ufm_bus_status_t ufm_can_wire_port_open(const char *spec, ufm_can_bus_t **port, long *bitrate, char *err, size_t len)
+{
+    *port = NULL;
+    if (!spec || strncmp(spec, "wire:", 5) != 0)
+        return ufm_can_say_(err, len, UFM_BUS_E_SPEC, "wire: expected wire:<bitrate>[:<group>:<port>], got '%s'",
+                            spec ? spec : "(null)");
+    const char *rest;
+    ufm_bus_status_t st = wire_args(spec + 5, bitrate, &rest, err, len);
+    return st != UFM_BUS_OK ? st : group_open(rest, UFM_WIRE_PORT, ROLE_WIRE, NULL, 0, port, err, len);
+}
+
+ufm_bus_status_t ufm_can_wire_port_take(ufm_can_bus_t *port, ufm_can_frame_t *f, uint32_t *sender, int64_t timeout_ns)
+{
+    const ufm_bus_status_t st = ufm_can_bus_recv(port, f, timeout_ns);
+    const sock_t *s = ufm_can_bus_state_of_(port, &loopback_ops);
+    if (st == UFM_BUS_OK && s)
+        *sender = s->last_sender;
+    return s ? st : UFM_BUS_E_SPEC;
+}
+
+ufm_bus_status_t ufm_can_wire_port_put(ufm_can_bus_t *port, const ufm_can_frame_t *f, uint32_t sender)
+{
+    sock_t *s = (sock_t *)ufm_can_bus_state_of_(port, &loopback_ops);
+    if (!s || s->role != ROLE_WIRE)
+        return UFM_BUS_E_SPEC;
+    return loopback_put(s, f, LB_CARRIED, sender, f->t_ns);
 }

@@ -166,6 +166,20 @@ int ufm_can_wire_next(ufm_can_wire_t *w, int64_t t_ns, ufm_can_wire_tx_t *out)
     return 1;
 }
 
+int ufm_can_wire_on_wire(ufm_can_wire_t *w, ufm_can_wire_tx_t *out)
+{
+    start_next(w);
+    if (w->on_wire < 0)
+        return 0;
+    const ufm_can_wire_node_t *n = &w->node[w->on_wire];
+    out->node = w->on_wire;
+    out->f = n->f[n->head];
+    out->queued_ns = n->ready[n->head];
+    out->start_ns = w->start_ns;
+    out->end_ns = w->idle_at;
+    return 1;
+}
+
 int ufm_can_wire_error(ufm_can_wire_t *w, int64_t t_ns)
 {
     start_next(w);

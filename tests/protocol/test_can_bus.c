@@ -117,21 +117,28 @@ START_TEST(test_filter_and_garbage)
     setsockopt(s, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl);
     struct sockaddr_in to = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
     inet_pton(AF_INET, "239.255.76.82", &to.sin_addr);
-    uint8_t good[28] = {0x55, 0x43, 0x41, 0x4e, 1, 8, 0, 0, 9, 9, 9, 9, 0, 0, 0, 0, 0x10, 0x01};
-    uint8_t bad[4][28];
-    for (int i = 0; i < 4; ++i)
+    /* version 2: magic, version, dlc, kind (0: a frame of a plain bus), sender, sequence, id,
+     * data, time */
+    uint8_t good[36] = {0x55, 0x43, 0x41, 0x4e, 2, 8, 0, 0, 9, 9, 9, 9, 0, 0, 0, 0, 0x10, 0x01};
+    enum { N_BAD = 7 };
+    uint8_t bad[N_BAD][36];
+    for (int i = 0; i < N_BAD; ++i)
         memcpy(bad[i], good, sizeof good);
     bad[1][0] = 0;       /* magic */
     bad[2][5] = 9;       /* dlc */
     bad[3][18] = 0x01;   /* id 0x10110 > 11 bits */
+    bad[4][4] = 1;       /* version 1 */
+    bad[5][6] = 3;       /* no such kind */
+    bad[6][6] = 1;       /* a request to a wire: not this bus's, passed by uncounted */
     sendto(s, good, 10, 0, (struct sockaddr *)&to, sizeof to); /* short */
-    for (int i = 1; i < 4; ++i)
+    sendto(s, good, 28, 0, (struct sockaddr *)&to, sizeof to); /* version 1's length */
+    for (int i = 1; i < N_BAD; ++i)
         sendto(s, bad[i], sizeof bad[i], 0, (struct sockaddr *)&to, sizeof to);
     sendto(s, good, sizeof good, 0, (struct sockaddr *)&to, sizeof to); /* a valid one last */
     close(s);
     ck_assert_int_eq(ufm_can_bus_recv(rx, &g, 100000000), UFM_BUS_OK);
     ck_assert_uint_eq(g.id, 0x110);
-    ck_assert_uint_eq(ufm_can_bus_stats(rx).rx_malformed, 4);
+    ck_assert_uint_eq(ufm_can_bus_stats(rx).rx_malformed, 7);
     ufm_can_bus_close(tx);
     ufm_can_bus_close(rx);
 }
@@ -323,7 +330,15 @@ START_TEST(test_open_dispatch)
     ck_assert(strncmp(ufm_can_bus_name(b), "fault:", 6) == 0);
     ufm_can_bus_close(b);
     static const struct { const char *spec; const char *says; } bad[] = {
-        {"loopbackx", "unknown transport 'loopbackx': use socketcan:<ifname>, loopback[:<group>:<port>] or fault:<faults>:<inner spec>"},
+        {"loopbackx", "unknown transport 'loopbackx': use socketcan:<ifname>, loopback[:<group>:<port>], wire:<bitrate>[:<group>:<port>] or fault:<faults>:<inner spec>"},
+        {"wire", "unknown transport 'wire'"},
+        {"wire:", "wire: expected wire:<bitrate>"},
+        {"wire:fast", "wire: expected wire:<bitrate>"},
+        {"wire:9999", "wire: expected wire:<bitrate>"},
+        {"wire:1000001", "wire: expected wire:<bitrate>"},
+        {"wire:1000000x", "wire: expected wire:<bitrate>"},
+        {"wire:1000000:1.2.3.4:7000", "loopback: '1.2.3.4' is not a multicast group"},
+        {"wire:1000000:239.1.1.1", "loopback: expected loopback:<group>:<port>"},
         {"", "unknown transport ''"},
         {"Loopback", "unknown transport 'Loopback'"},
         {"fault", "unknown transport 'fault'"},
@@ -392,6 +407,62 @@ START_TEST(test_candump_log_format)
         for (size_t k = len; k < sizeof line; ++k)
             ck_assert_msg(line[k] == '~', "out_len %zu: byte %zu written", len, k);
     }
+}
+END_TEST
+
+/* A wire: bus: a node's frames go to the bus process only, as requests with its id; what the
+ * bus puts on it reaches every other node, stamped with the end the bus gave it, and not its
+ * sender; a plain loopback node on the same group and port sees neither. */
+START_TEST(test_wire_transport)
+{
+    char wspec[96], err[256];
+    snprintf(wspec, sizeof wspec, "wire:500000:239.255.76.82:%u", port + 1);
+    ufm_can_bus_t *bus = NULL, *a = NULL, *b = NULL, *plain = NULL;
+    long bitrate = 0;
+    ck_assert_msg(ufm_can_wire_port_open(wspec, &bus, &bitrate, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ck_assert_int_eq(bitrate, 500000);
+    ck_assert_msg(ufm_can_bus_open(wspec, NULL, 0, &a, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ck_assert_msg(ufm_can_bus_open(wspec, NULL, 0, &b, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    char pspec[96];
+    snprintf(pspec, sizeof pspec, "loopback:239.255.76.82:%u", port + 1);
+    ck_assert_msg(ufm_can_bus_open(pspec, NULL, 0, &plain, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ck_assert(strncmp(ufm_can_bus_name(a), "wire:", 5) == 0);
+    ufm_can_frame_t f = {.id = 0x110, .dlc = 3, .data = {1, 2, 3}}, g;
+    uint32_t from_a = 0, from_b = 0;
+    ck_assert_int_eq(ufm_can_bus_send(a, &f), UFM_BUS_OK);
+    f.id = 0x080;
+    ck_assert_int_eq(ufm_can_bus_send(b, &f), UFM_BUS_OK);
+    ck_assert_int_eq(ufm_can_wire_port_take(bus, &g, &from_a, 100000000), UFM_BUS_OK);
+    ck_assert_uint_eq(g.id, 0x110);
+    ck_assert_int_gt(g.t_ns, 0);
+    ck_assert_int_eq(ufm_can_wire_port_take(bus, &g, &from_b, 100000000), UFM_BUS_OK);
+    ck_assert_uint_eq(g.id, 0x080);
+    ck_assert(from_a != 0 && from_b != 0 && from_a != from_b);
+    /* requests reach no node */
+    ck_assert_int_eq(ufm_can_bus_recv(a, &g, 20000000), UFM_BUS_TIMEOUT);
+    ck_assert_int_eq(ufm_can_bus_recv(b, &g, 0), UFM_BUS_TIMEOUT);
+    ck_assert_int_eq(ufm_can_bus_recv(plain, &g, 0), UFM_BUS_TIMEOUT);
+    /* a's frame carried, with its end on the wire */
+    f = (ufm_can_frame_t){.id = 0x110, .dlc = 3, .data = {1, 2, 3}, .t_ns = 1234567890123456789LL};
+    ck_assert_int_eq(ufm_can_wire_port_put(bus, &f, from_a), UFM_BUS_OK);
+    ck_assert_int_eq(ufm_can_bus_recv(b, &g, 100000000), UFM_BUS_OK);
+    ck_assert(g.id == 0x110 && g.dlc == 3 && g.data[2] == 3 && g.t_ns == 1234567890123456789LL);
+    ck_assert_int_eq(ufm_can_bus_recv(a, &g, 20000000), UFM_BUS_TIMEOUT); /* not to its sender */
+    ck_assert_int_eq(ufm_can_bus_recv(plain, &g, 0), UFM_BUS_TIMEOUT);
+    ck_assert_int_eq(ufm_can_wire_port_take(bus, &g, &from_a, 0), UFM_BUS_TIMEOUT); /* nor the bus */
+    ck_assert_uint_eq(ufm_can_bus_stats(plain).rx_malformed, 0);
+    /* what only the bus may do */
+    ck_assert_int_eq(ufm_can_wire_port_put(a, &f, from_a), UFM_BUS_E_SPEC);
+    ck_assert_int_eq(ufm_can_wire_port_put(plain, &f, from_a), UFM_BUS_E_SPEC);
+    ufm_can_bus_t *none = (ufm_can_bus_t *)1;
+    ck_assert_int_eq(ufm_can_wire_port_open(pspec, &none, &bitrate, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_ptr_null(none);
+    ck_assert_int_eq(ufm_can_wire_port_open("wire:12", &none, &bitrate, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_ptr_null(none);
+    ufm_can_bus_close(a);
+    ufm_can_bus_close(b);
+    ufm_can_bus_close(plain);
+    ufm_can_bus_close(bus);
 }
 END_TEST
 
@@ -472,6 +543,7 @@ int main(void)
     printf("can_bus: transport under test: %s\n", spec);
     tcase_add_test(tc, test_candump_log_format);
     tcase_add_test(tc, test_candump_log_parse);
+    tcase_add_test(tc, test_wire_transport);
     tcase_add_test(tc, test_open_dispatch);
     suite_add_tcase(su, tc);
     TCase *down = tcase_create("interface_down");

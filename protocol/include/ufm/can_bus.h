@@ -7,6 +7,12 @@
  *                               host, no multicast route needed). Bus semantics as SocketCAN's
  *                               default: every other node on the same group sees every frame, in
  *                               order; a node does not receive its own frames.
+ *   wire:<bitrate>[:<group>:<port>]  a loopback bus (its own port, 7682) with wire time: the
+ *                               nodes ask to send, and a bus process (tools/can_wire_bus, which
+ *                               tools/run starts) models classic CAN at the bit rate - bit
+ *                               stuffing, arbitration by identifier, a queue per node, error
+ *                               frames, bus-off (ufm/can_wire.h) - and puts each frame on the
+ *                               bus at its end on the wire; a received frame's t_ns is that end
  *   fault:<faults>:<inner spec> a wrapper that injects loss, delay, duplicates, reordering,
  *                               corruption and foreign frames into what the inner transport
  *                               receives, seeded (ufm/can_fault.h; ufm_can_fault_stats)
@@ -99,6 +105,21 @@ ufm_can_bus_stats_t ufm_can_bus_stats(const ufm_can_bus_t *bus);
  * without a newline, into @p out. Returns the length, or -1 if @p out_len is too small.
  */
 int ufm_can_log_format(const ufm_can_frame_t *f, const char *ifname, char *out, size_t out_len);
+
+/* The bus side of a "wire:" transport (tools/can_wire_bus): the nodes' requests to send in, the
+ * frames the bus model lets through out. */
+
+/** A handle of the bus itself on @p spec ("wire:<bitrate>[:<group>:<port>]"), its bit rate in
+ *  *bitrate. */
+ufm_bus_status_t ufm_can_wire_port_open(const char *spec, ufm_can_bus_t **port, long *bitrate, char *err,
+                                        size_t err_len);
+
+/** The next request to send, as ufm_can_bus_recv: f->t_ns its arrival, *sender the node's id. */
+ufm_bus_status_t ufm_can_wire_port_take(ufm_can_bus_t *port, ufm_can_frame_t *f, uint32_t *sender,
+                                        int64_t timeout_ns);
+
+/** @p f on the bus as @p sender's, f->t_ns the end of the frame on the wire. */
+ufm_bus_status_t ufm_can_wire_port_put(ufm_can_bus_t *port, const ufm_can_frame_t *f, uint32_t sender);
 
 /** What ufm_can_log_parse found on a line. */
 typedef enum {

@@ -83,6 +83,11 @@ int ufm_can_wire_queue(ufm_can_wire_t *w, int node, const ufm_can_frame_t *f, in
  *  none does (the bus state moves on to @p t_ns only as far as frames complete). */
 int ufm_can_wire_next(ufm_can_wire_t *w, int64_t t_ns, ufm_can_wire_tx_t *out);
 
+/** The frame on the wire now or next, with what is queued so far: 1 with it in @p out (its
+ *  start and end as they stand), 0 if nothing is queued. The bus of a real-time process sleeps
+ *  until its end (or the next request). */
+int ufm_can_wire_on_wire(ufm_can_wire_t *w, ufm_can_wire_tx_t *out);
+
 /** An error at @p t_ns: if a frame is on the wire then, it is destroyed and sent again after an
  *  error frame; its node's counter rises by 8 (bus-off above 255). 1 if a frame was hit. Frames
  *  that complete before @p t_ns must have been taken with ufm_can_wire_next first. */
