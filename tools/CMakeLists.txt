@@ -49,3 +49,8 @@ target_link_libraries(ufm_lcm_queue PRIVATE PkgConfig::LCM ${CMAKE_DL_LIBS})
 add_executable(ctl_replay src/replay.c)
 ufm_target_defaults(ctl_replay)
 target_link_libraries(ctl_replay PRIVATE ufm_ctl_node)
+
+# The bus of a wire: transport: classic CAN at a bit rate between the nodes, in real time.
+add_executable(can_wire_bus src/can_wire_bus.c)
+ufm_target_defaults(can_wire_bus)
+target_link_libraries(can_wire_bus PRIVATE ufm_protocol ufm_common)

@@ -51,6 +51,38 @@ def detect_lockstep(log: pathlib.Path) -> bool:
     return running > 0 and answered == running
 
 
+CONTROLLER_IDS = (0x080, 0x701)  # TorqueCmd, CtrlStatus
+
+
+def sends_log(log: pathlib.Path, trace: pathlib.Path, out: pathlib.Path) -> pathlib.Path:
+    """A wire: run's log restamped with when the controller saw each frame happen.
+
+    On a bus with wire time a frame's stamp is its end on the wire. The controller's command may
+    have waited there behind another frame, and a frame reached the nodes only when the bus
+    process put it on the bus, late by its own wake-up. The bus's trace (can_wire_bus --trace) has
+    both: the controller's frames take the time it asked to send them, the others the time they
+    were put on the bus."""
+    when = {}
+    with open(trace, newline="") as f:
+        for r in csv.DictReader(f):
+            if r["what"] == "frame":
+                ident = int(r["id"])
+                when[(ident, int(r["end_ns"]) // 1000)] = int(r["queued_ns"] if ident in CONTROLLER_IDS else r["put_ns"])
+    lines = []
+    for line in log.read_text().splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0].startswith("(") and "#" in parts[2]:
+            sec, usec = parts[0][1:-1].split(".")
+            key = (int(parts[2].split("#")[0], 16), int(sec) * 1_000_000 + int(usec))
+            if key in when:
+                t = when[key]
+                line = f"({t // 1_000_000_000}.{t % 1_000_000_000:09d}) {parts[1]} {parts[2]}"
+        lines.append(line)
+    path = out / "bus_sends.log"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 def ctl_replay(binary, config, log, lockstep, out_csv, extra):
     cmd = [str(binary), "--config", str(config), "--log", str(log), "--lockstep" if lockstep else "--realtime",
            "--out", str(out_csv), *extra]
@@ -159,6 +191,8 @@ def main(argv=None) -> int:
         lockstep = detect_lockstep(log)
     out = pathlib.Path(a.out) if a.out else run / "replay"
     out.mkdir(parents=True, exist_ok=True)
+    if not a.log and (run / "wire.csv").is_file():
+        log = sends_log(log, run / "wire.csv", out)
     extra = (["--law", a.law] if a.law else []) + (["--guard-us", repr(a.guard_us)] if a.guard_us is not None else [])
     base = ctl_replay(binary, config, log, lockstep, out / "commands.csv",
                       extra + ["--schedule-out", str(out / "schedule.txt"), "--lcmlog", str((out / "replay.lcmlog").resolve())])
@@ -182,7 +216,7 @@ def main(argv=None) -> int:
         write_diff(out, rows, summary, what)
         result["variant"] = {"config": what, "commands": var["commands"], **summary}
     print(json.dumps(result))
-    return 0 if base["determined_differ"] == 0 and base["replayed"] == base["commands"] else 1
+    return 0 if base["determined_differ"] == 0 and base["replayed"] == base["commands"] and base.get("lost_at", -1) < 0 else 1
 
 
 def rate_hz(config: pathlib.Path) -> float:

@@ -55,7 +55,13 @@ def parse_args(argv):
 
 def private_namespace_wanted(a) -> bool:
     """Loopback runs go into a namespace of their own; SocketCAN runs need the host's interface."""
-    return a.can.startswith("loopback") and os.environ.get("UFM_IN_NETNS") != "1"
+    return (a.can.startswith("loopback") or wire_spec(a.can) is not None) and os.environ.get("UFM_IN_NETNS") != "1"
+
+
+def wire_spec(can: str):
+    """The wire:<bitrate>[...] part of a --can spec (a fault: wrapper's inner spec too), or None."""
+    i = can.find("wire:")
+    return can[i:] if i == 0 or (i > 0 and can.startswith("fault:")) else None
 
 
 def spy_command(url: str) -> list:
@@ -145,7 +151,8 @@ def main(argv=None) -> int:
     ctl_bin = build / "controller" / "app" / "ufm_controller"
     plant_bin = build / "plant_sim" / "ufm_plant"
     rec_bin = build / "tools" / "can_record"
-    for b in (ctl_bin, plant_bin, rec_bin):
+    wire_bin = build / "tools" / "can_wire_bus"
+    for b in (ctl_bin, plant_bin, rec_bin) + ((wire_bin,) if wire_spec(a.can) else ()):
         if not b.exists():
             print(f"run: {b} is missing: build first (./tools/test or cmake --build build)", file=sys.stderr)
             return 2
@@ -197,9 +204,14 @@ def main(argv=None) -> int:
         procs[name] = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, env=env, cwd=out)
         return procs[name]
 
+    if wire_spec(a.can):
+        # The bus of a wire: run first, above the nodes' priority in real time, so that frames end
+        # on its clock (its trace: every frame's queueing, start and end).
+        start("wire", [str(wire_bin), "--can", wire_spec(a.can), "--trace", str(out / "wire.csv")] +
+              ([] if a.no_rt or a.lockstep else ["--priority", "90"]))
     start("logger", logger_command(build, env["LCM_DEFAULT_URL"], out / "telemetry.lcmlog"), env=logger_env(build, env))
     if not a.no_record:
-        start("recorder", [str(rec_bin), "--can", a.can, "--out", str(out / "bus.log"),
+        start("recorder", [str(rec_bin), "--can", wire_spec(a.can) or a.can, "--out", str(out / "bus.log"),
                            "--iface-name", a.can.split(":")[1] if a.can.startswith("socketcan:") else "vcan0"])
     spy = None
     if a.spy:
@@ -220,6 +232,7 @@ def main(argv=None) -> int:
         print(f"run: lcm-logger exited at once ({procs['logger'].returncode}): "
               f"{(out / 'logger.log').read_text().strip()[-300:]}", file=sys.stderr)
         stop(procs.get("recorder"))
+        stop(procs.get("wire"))
         return 2
     t0 = time.monotonic()
     ctl = start("controller", ctl_cmd)
@@ -271,6 +284,7 @@ def main(argv=None) -> int:
         still = still + 0.1 if now == size else 0.0
         size = now
     stop(procs.get("recorder"))
+    stop(procs.get("wire"))
     stop(procs["logger"])
     spy_summary = end_spy(spy, out / "spy.log") if spy else None
     for f in files:

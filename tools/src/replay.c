@@ -47,7 +47,7 @@
 /* The nodes: FINAL replays what the search found (its telemetry is the replay's), SEARCH and
  * TRIAL search, N_SNAP more keep the states the search may come back to. Each of the first
  * three has its own wire. */
-enum { FINAL = 0, SEARCH = 1, TRIAL = 2, N_WIRES = 3, N_SNAP = 8, SNAP0 = 3, N_NODES = SNAP0 + N_SNAP };
+enum { FINAL = 0, SEARCH = 1, TRIAL = 2, N_WIRES = 3, N_SNAP = 64, SNAP0 = 3, N_NODES = SNAP0 + N_SNAP };
 
 typedef struct {
     ufm_can_frame_t f;
@@ -319,6 +319,7 @@ typedef struct {
     cmd_t *c;
     size_t n;
     int64_t phi, guard, period;
+    size_t *lost_at; /* the first command the search could not explain (SIZE_MAX: none) */
 } rt_plan_t;
 
 /* A cycle whose command more than one input gives: where the search can come back to. */
@@ -512,6 +513,8 @@ static int search_rt(rp_t *rp, const rt_plan_t *pl, rt_pos_t pos)
         }
         if (n_match > 1)
             push_branch(rp, stack, &depth, &b, match, n_match);
+        if (n_match == 0 && pl->lost_at[0] == SIZE_MAX)
+            pl->lost_at[0] = pos.k; /* no input explains it, and no place left to go back to */
         const int pick = n_match ? match[0] : 0;
         c->split = b.split[pick];
         c->cycle = b.cyc[pick];
@@ -542,6 +545,9 @@ static size_t final_rt(rp_t *rp, const rt_plan_t *pl, rt_pos_t pos)
         unlogged_cycles(rp, FINAL, pl, &pos);
         c->sent = rt_cycle(rp, FINAL, pl, &pos, c->split, c->cycle, &c->ours);
         c->identical = c->sent && same_frame(&c->ours, &pl->L->r[c->at].f);
+        /* from where the search lost the controller's state on, no input is determined */
+        if (pos.k - 1 >= *pl->lost_at)
+            c->determined = 0;
     }
     return pos.unlogged;
 }
@@ -579,7 +585,7 @@ static int read_schedule(const char *path, cmd_t *c, size_t n)
 }
 
 static size_t replay_realtime(rp_t *rp, const opts_t *o, const busl_t *L, cmd_t *c, size_t n, int from_schedule,
-                              int *backtracks)
+                              int *backtracks, size_t *lost_at)
 {
     const int64_t phi = grid_phase(L, c, n, rp->period);
     for (size_t k = 0; k < n; ++k) {
@@ -591,7 +597,8 @@ static size_t replay_realtime(rp_t *rp, const opts_t *o, const busl_t *L, cmd_t 
     }
     for (int i = 0; i < N_NODES; ++i)
         ufm_ctl_node_start(rp->node[i], phi);
-    const rt_plan_t pl = {L, c, n, phi, (int64_t)llround(o->guard_us * 1e3), rp->period};
+    *lost_at = SIZE_MAX;
+    const rt_plan_t pl = {L, c, n, phi, (int64_t)llround(o->guard_us * 1e3), rp->period, lost_at};
     rt_pos_t start = {.last_cycle = -1};
     ufm_vclock_init(&start.vc, phi - rp->period);
     if (!from_schedule)
@@ -708,7 +715,7 @@ static int write_schedule(const char *path, const cmd_t *c, size_t n)
 }
 
 static void print_summary(const opts_t *o, const rp_t *rp, const busl_t *L, const cmd_t *c, size_t n, size_t done,
-                          size_t unlogged, int backtracks)
+                          size_t unlogged, int backtracks, size_t lost_at)
 {
     size_t same = 0, open = 0, open_same = 0, differ = 0;
     for (size_t k = 0; k < n; ++k) {
@@ -723,7 +730,8 @@ static void print_summary(const opts_t *o, const rp_t *rp, const busl_t *L, cons
            o->log, o->lockstep ? "lockstep" : "realtime", ufm_ctl_law_name(rp->cfg.ctl.law), n, same, open, open_same,
            differ, done, L->n, L->unreadable, L->not_classic);
     if (!o->lockstep)
-        printf(", \"unlogged\": %zu, \"backtracks\": %d, \"guard_us\": %g", unlogged, backtracks, o->guard_us);
+        printf(", \"unlogged\": %zu, \"backtracks\": %d, \"lost_at\": %lld, \"guard_us\": %g", unlogged, backtracks,
+               lost_at == SIZE_MAX ? -1LL : (long long)lost_at, o->guard_us);
     printf("}\n");
 }
 
@@ -853,10 +861,11 @@ int main(int argc, char **argv)
     } else {
         size_t done = n, unlogged = 0;
         int backtracks = 0;
+        size_t lost_at = SIZE_MAX;
         if (o.lockstep)
             done = replay_lockstep(&rp, &L, c, n);
         else
-            unlogged = replay_realtime(&rp, &o, &L, c, n, o.sched_in != NULL, &backtracks);
+            unlogged = replay_realtime(&rp, &o, &L, c, n, o.sched_in != NULL, &backtracks, &lost_at);
         FILE *f = o.out ? fopen(o.out, "w") : NULL;
         if (o.out && !f) {
             fprintf(stderr, "ctl_replay: cannot write %s: %s\n", o.out, strerror(errno));
@@ -867,7 +876,7 @@ int main(int argc, char **argv)
         }
         if (o.sched_out && write_schedule(o.sched_out, c, n) != 0)
             rc = 2;
-        print_summary(&o, &rp, &L, c, n, done, unlogged, backtracks);
+        print_summary(&o, &rp, &L, c, n, done, unlogged, backtracks, lost_at);
     }
     rp_close(&rp);
     free(L.r);
