@@ -11,6 +11,8 @@ from the controller's loop-timing telemetry, the sensor-to-torque latency throug
 deadline misses by cause (late wake-up against our own execution) and cyclictest's figures.
 
     tools/timing [--rates 1000,2000] [--loads idle,plant_core,both] [--seconds 20] [--out DIR]
+                 [--can SPEC]    (e.g. wire:1000000: a classic CAN bus's wire time, arbitration
+                                  and queueing between the processes, tools/can_wire_bus)
                  [--bench]       (--bench: one JSON line per run on stdout, for tools/bench)
 
 Writes DIR/timing.md (the table), DIR/timing.json and DIR/latency_<rate>_<load>.png.
@@ -87,6 +89,27 @@ def sensor_to_torque_us(bus_log: pathlib.Path, rate_hz: float):
     return np.array(lat, dtype=float)
 
 
+def torque_on_the_wire(trace: pathlib.Path):
+    """A wire: run's TorqueCmd frames on the bus trace: the wait for the bus (asked -> start) and
+    the whole passage (asked -> end) [us], and the bus's load over the run; None without a trace."""
+    if not trace.exists():
+        return None
+    import csv
+
+    with open(trace, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["what"] == "frame"]
+    cmd = [r for r in rows if int(r["id"]) == 0x080]
+    if not rows or not cmd:
+        return None
+    wait = np.array([int(r["start_ns"]) - int(r["queued_ns"]) for r in cmd], dtype=float) / 1e3
+    passage = np.array([int(r["end_ns"]) - int(r["queued_ns"]) for r in cmd], dtype=float) / 1e3
+    busy = sum(int(r["end_ns"]) - int(r["start_ns"]) for r in rows)
+    span = int(rows[-1]["end_ns"]) - int(rows[0]["start_ns"])
+    return {"wire_torque_wait_p50_us": pct(wait, 50), "wire_torque_wait_p99_us": pct(wait, 99),
+            "wire_torque_wait_max_us": float(wait.max()), "wire_torque_passage_max_us": float(passage.max()),
+            "wire_bus_load": busy / span if span > 0 else float("nan")}
+
+
 def one_run(a, rate: int, load: str, out: pathlib.Path) -> dict:
     from analyze import read_log
 
@@ -117,7 +140,7 @@ def one_run(a, rate: int, load: str, out: pathlib.Path) -> dict:
     time.sleep(0.5)
     r = subprocess.run([sys.executable, str(ROOT / "tools" / "run_stack.py"), "--config", str(config),
                         "--duration", str(a.seconds), "--build-dir", a.build_dir, "--out", str(run_dir / "stack"),
-                        "--quiet", "--model", a.model], capture_output=True, text=True)
+                        "--quiet", "--model", a.model, "--can", a.can], capture_output=True, text=True)
     ct.wait(timeout=a.seconds + 60)
     for p in procs:
         p.terminate()
@@ -136,7 +159,7 @@ def one_run(a, rate: int, load: str, out: pathlib.Path) -> dict:
     ct_p50, ct_p99, ct_p999 = hist_percentiles(hist, overflows, (50, 99, 99.9))
     safe = sum(1 for e in log["UFM_EVENTS"] if e.code == 3 and e.node == "controller")
     res = {
-        "bench": "loop_timing", "rate_hz": rate, "load": load, "cycles": len(tim),
+        "bench": "loop_timing", "rate_hz": rate, "load": load, "can": a.can, "cycles": len(tim),
         "ours_min_us": float(lat.min()) if len(lat) else None, "ours_p50_us": pct(lat, 50), "ours_p99_us": pct(lat, 99),
         "ours_p999_us": pct(lat, 99.9), "ours_max_us": float(lat.max()) if len(lat) else None,
         "exec_p50_us": pct(exe, 50), "exec_p99_us": pct(exe, 99), "exec_max_us": float(exe.max()) if len(exe) else None,
@@ -146,6 +169,7 @@ def one_run(a, rate: int, load: str, out: pathlib.Path) -> dict:
         "cyclictest_p999_us": ct_p999, "cyclictest_max_us": th.get("max"), "run_ok": r.returncode == 0,
         "telemetry_gaps": sum(log["gaps"].values()),
     }
+    res.update(torque_on_the_wire(run_dir / "stack" / "wire.csv") or {})
     try:
         import matplotlib
 
@@ -187,6 +211,7 @@ def main() -> int:
     ap.add_argument("--plant-cpu", type=int, default=0)
     ap.add_argument("--build-dir", default=str(ROOT / "build-release"))
     ap.add_argument("--out", default=str(ROOT / "out" / "timing"))
+    ap.add_argument("--can", default="loopback", help="the transport (wire:1000000: with wire time)")
     ap.add_argument("--bench", action="store_true")
     a = ap.parse_args()
     sys.path.insert(0, str(pathlib.Path(a.build_dir) / "lcmtypes" / "python"))
@@ -199,12 +224,13 @@ def main() -> int:
             results.append(res)
             print(json.dumps(res) if a.bench else
                   f"timing: {rate} Hz {load}: ours p99 {res['ours_p99_us']:.0f} us, cyclictest p99 "
-                  f"{res['cyclictest_p99_us']:.0f} us, misses exec {res['misses_exec']} wake-up {res['misses_wakeup']}",
+                  f"{res['cyclictest_p99_us']:.0f} us, sensor-to-torque p99 {res['s2t_p99_us']:.0f} max "
+                  f"{res['s2t_max_us']:.0f} us, misses exec {res['misses_exec']} wake-up {res['misses_wakeup']}",
                   flush=True)
     (out / "timing.json").write_text(json.dumps(results, indent=2) + "\n")
     L = ["# Loop timing beside cyclictest", "",
          "Controller on CPU %d, plant on CPU %d, SCHED_FIFO; cyclictest at the same period, priority and "
-         "core in the same run. Latencies in us." % (a.ctl_cpu, a.plant_cpu), "",
+         "core in the same run; transport %s. Latencies in us." % (a.ctl_cpu, a.plant_cpu, a.can), "",
          "| rate | load | cycles | ours min/p50/p99/p99.9/max | cyclictest min/p50/p99/p99.9/max | exec p50/p99/max | "
          "sensor-to-torque p50/p99/max | misses exec | misses wake-up | safe |",
          "|---|---|---|---|---|---|---|---|---|---|"]
@@ -216,6 +242,14 @@ def main() -> int:
                  f"{f(r['cyclictest_max_us'])} | {f(r['exec_p50_us'])}/{f(r['exec_p99_us'])}/{f(r['exec_max_us'])} | "
                  f"{f(r['s2t_p50_us'])}/{f(r['s2t_p99_us'])}/{f(r['s2t_max_us'])} | {r['misses_exec']} | "
                  f"{r['misses_wakeup']} | {r['safe_entered']} |")
+    wired = [r for r in results if "wire_bus_load" in r]
+    if wired:
+        L += ["", "On the wire (the bus's trace): TorqueCmd's wait for the bus, asked -> start, and its whole "
+              "passage, asked -> end of frame; the bus's load over the run.", "",
+              "| rate | load | wait p50/p99/max | passage max | bus load |", "|---|---|---|---|---|"]
+        L += [f"| {r['rate_hz']} | {r['load']} | {f(r['wire_torque_wait_p50_us'])}/{f(r['wire_torque_wait_p99_us'])}/"
+              f"{f(r['wire_torque_wait_max_us'])} | {f(r['wire_torque_passage_max_us'])} | {100 * r['wire_bus_load']:.1f} % |"
+              for r in wired]
     L += ["", *[f"![{p.name}]({p.name})" for p in sorted(out.glob("latency_*.png"))]]
     (out / "timing.md").write_text("\n".join(L) + "\n")
     if not a.bench:

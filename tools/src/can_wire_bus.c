@@ -198,8 +198,9 @@ static void deliver(bus_t *b)
         if (!ufm_can_wire_next(&b->w, now_ns(), &tx))
             break;
         tx.f.t_ns = tx.end_ns;
+        const int64_t put = now_ns(); /* before the send: no node has the frame earlier */
         ufm_can_wire_port_put(b->port, &tx.f, b->sender[tx.node]);
-        trace_row(b, "frame", tx.node, &tx.f, tx.queued_ns, tx.start_ns, tx.end_ns, now_ns());
+        trace_row(b, "frame", tx.node, &tx.f, tx.queued_ns, tx.start_ns, tx.end_ns, put);
         if (tx.start_ns - tx.queued_ns > b->longest_wait)
             b->longest_wait = tx.start_ns - tx.queued_ns;
         b->frames++;
