@@ -19,6 +19,7 @@
 #include <check.h>
 #include <math.h>
 #include <poll.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -289,6 +290,167 @@ START_TEST(test_fd_polls_when_due)
 }
 END_TEST
 
+static int64_t cpu_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static int readable_now(ufm_can_bus_t *b)
+{
+    struct pollfd p = {.fd = ufm_can_bus_fd(b), .events = POLLIN};
+    return poll(&p, 1, 0);
+}
+
+/* The descriptor says "a frame may be due" and nothing else: quiet while the queue holds only
+ * frames due seconds later (after the timer fired for an earlier one, and once the queue is
+ * empty), readable from the due time on. Each "quiet" check comes right after what it follows,
+ * seconds before the next frame is due; each "readable" one waits for it, never with an upper
+ * bound. */
+START_TEST(test_fd_quiet_until_due)
+{
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault:delay_ms=1500:%s", inner);
+    ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+    ufm_can_frame_t f;
+    joint_frame(1, &f);
+    const int64_t t0 = mono_ns();
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    struct pollfd p = {.fd = ufm_can_bus_fd(rx), .events = POLLIN};
+    ck_assert_int_eq(poll(&p, 1, 1000), 1);                      /* the inner socket has it */
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT); /* taken, not due */
+    ck_assert_int_eq(readable_now(rx), 0);
+    ck_assert_int_eq(poll(&p, 1, 10000), 1);                     /* the timer, at the due time */
+    ck_assert_int_ge(mono_ns() - t0, 1490000000);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);
+    ck_assert_int_eq(readable_now(rx), 0);                       /* empty: the timer is off */
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT);
+    /* two frames 3 s apart: once the first is out, the descriptor is quiet for the second */
+    joint_frame(2, &f);
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    ck_assert_int_eq(poll(&p, 1, 1000), 1);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT);
+    usleep(300000);
+    joint_frame(3, &f);
+    const int64_t t3 = mono_ns();
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    ck_assert_int_eq(poll(&p, 1, 10000), 1);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT); /* the third, taken, not due */
+    ck_assert_int_eq(poll(&p, 1, 10000), 1);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);   /* the second */
+    ck_assert_int_lt(mono_ns() - t3, 1500000000);                /* ... came before the third was due */
+    ufm_can_mailbox_t mb;
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
+    ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), UFM_MSG_JOINTS);
+    ck_assert_int_eq(index_of(&mb.joints), 2);
+    ck_assert_int_eq(readable_now(rx), 0);                       /* the third is due 1.2 s later */
+    ck_assert_int_eq(poll(&p, 1, 10000), 1);
+    ck_assert_int_ge(mono_ns() - t3, 1490000000);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);
+    ufm_can_bus_close(rx);
+    ufm_can_bus_close(tx);
+}
+END_TEST
+
+/* A receive with a long timeout hands a delayed frame out when it is due, not at its timeout;
+ * one with nothing coming waits its whole timeout; a held (reordered) frame whose successor
+ * never comes is handed out at its hold deadline. Lower bounds exact, upper bounds generous.
+ * A wait sleeps: its thread's CPU time stays under 30 ms (a few system calls take
+ * microseconds; a wait that spins takes what the scheduler gives it). */
+START_TEST(test_recv_waits_for_due)
+{
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault:delay_ms=200:%s", inner);
+    ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+    ufm_can_frame_t f;
+    joint_frame(4, &f);
+    int64_t t0 = mono_ns(), c0 = cpu_ns();
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 8000000000LL), UFM_BUS_OK);
+    int64_t dt = mono_ns() - t0;
+    ck_assert_int_ge(dt, 199000000);
+    ck_assert_int_lt(dt, 4000000000LL);
+    ck_assert_int_lt(cpu_ns() - c0, 30000000);
+    t0 = mono_ns();
+    c0 = cpu_ns();
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 300000000), UFM_BUS_TIMEOUT);
+    ck_assert_int_ge(mono_ns() - t0, 300000000);
+    ck_assert_int_lt(cpu_ns() - c0, 30000000);
+    c0 = cpu_ns();
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 250000000), UFM_BUS_TIMEOUT);
+    ck_assert_int_lt(cpu_ns() - c0, 30000000);
+    ufm_can_bus_close(rx);
+    snprintf(spec, sizeof spec, "fault:reorder=1,hold_ms=250,seed=5:%s", inner);
+    rx = open_ok(spec);
+    joint_frame(5, &f);
+    t0 = mono_ns();
+    c0 = cpu_ns();
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 8000000000LL), UFM_BUS_OK);
+    dt = mono_ns() - t0;
+    ck_assert_int_ge(dt, 249000000);
+    ck_assert_int_lt(dt, 4000000000LL);
+    ck_assert_int_lt(cpu_ns() - c0, 30000000);
+    ufm_can_bus_close(rx);
+    ufm_can_bus_close(tx);
+}
+END_TEST
+
+typedef struct {
+    ufm_can_bus_t *tx;
+    int64_t after_ns;
+} later_t;
+
+static void *send_later(void *arg)
+{
+    const later_t *l = arg;
+    struct timespec ts = {(time_t)(l->after_ns / 1000000000), (long)(l->after_ns % 1000000000)};
+    nanosleep(&ts, NULL);
+    ufm_can_frame_t f;
+    joint_frame(6, &f);
+    ufm_can_bus_send(l->tx, &f);
+    return NULL;
+}
+
+/* A receive without a deadline (or a long one) sleeps until a frame comes - from another thread's
+ * send 300 ms later - and hands it out: the wake-up by the inner transport is no error, and the
+ * wait spins no CPU. One with a short timeout ends at it, though a delayed frame is due long
+ * after. */
+START_TEST(test_recv_wakes_for_frames)
+{
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault::%s", inner);
+    for (int forever = 0; forever < 2; ++forever) {
+        ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+        later_t l = {tx, 300000000};
+        pthread_t th;
+        const int64_t t0 = mono_ns(), c0 = cpu_ns();
+        ck_assert_int_eq(pthread_create(&th, NULL, send_later, &l), 0);
+        ufm_can_frame_t f;
+        ck_assert_int_eq(ufm_can_bus_recv(rx, &f, forever ? -1 : 8000000000LL), UFM_BUS_OK);
+        ck_assert_uint_eq(f.id, UFM_CAN_ID_JOINT_ANGLES);
+        ck_assert_int_ge(mono_ns() - t0, 299000000);
+        ck_assert_int_lt(cpu_ns() - c0, 30000000);
+        pthread_join(th, NULL);
+        ufm_can_bus_close(rx);
+        ufm_can_bus_close(tx);
+    }
+    snprintf(spec, sizeof spec, "fault:delay_ms=5000:%s", inner);
+    ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+    ufm_can_frame_t f;
+    joint_frame(7, &f);
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    const int64_t t0 = mono_ns();
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 100000000), UFM_BUS_TIMEOUT);
+    const int64_t dt = mono_ns() - t0;
+    ck_assert_int_ge(dt, 100000000);
+    ck_assert_int_lt(dt, 2500000000LL); /* not at the frame's due time, 5 s on */
+    ufm_can_bus_close(rx);
+    ufm_can_bus_close(tx);
+}
+END_TEST
+
 START_TEST(test_reproducible)
 {
     const char *faults = "loss=0.03,burst=2,counter=0.01,corrupt=0.02,unknown=0.02,dup=0.02,seed=42";
@@ -362,6 +524,9 @@ int main(void)
     tcase_add_test(tc, test_flood_does_not_starve);
     tcase_add_test(tc, test_delay_and_jitter);
     tcase_add_test(tc, test_fd_polls_when_due);
+    tcase_add_test(tc, test_fd_quiet_until_due);
+    tcase_add_test(tc, test_recv_waits_for_due);
+    tcase_add_test(tc, test_recv_wakes_for_frames);
     tcase_add_test(tc, test_reproducible);
     tcase_add_test(tc, test_send_passes_through);
     tcase_add_test(tc, test_bad_specs);
