@@ -311,7 +311,7 @@ typedef struct {
     ufm_vclock_t vc;
 } rt_pos_t;
 
-/* The frames of command k's window not used by cycles before it: [*lo, c->hi). */
+/* Where command k's window starts once the cycles before it used some of it. */
 static size_t window_lo(const cmd_t *c, const rt_pos_t *pos) { return pos->used > c->lo ? pos->used : c->lo; }
 
 typedef struct {
@@ -330,6 +330,28 @@ typedef struct {
     size_t split[MAX_TRIALS];
     long long cyc[MAX_TRIALS];
 } branch_t;
+
+/* Frames node i left on its bus (a drain takes UFM_CAN_DRAIN_MAX at most: after a long stall the
+ * controller's next cycle has them), taken off it: their count. They are the last ones put
+ * there, and go again to the next cycle. */
+static size_t leftovers(rp_t *rp, int i)
+{
+    size_t n = 0;
+    ufm_can_frame_t f;
+    while (ufm_can_bus_recv(rp->bus[i], &f, 0) == UFM_BUS_OK)
+        n++;
+    return n;
+}
+
+/* The log index at which the last @p m controller-bound frames before @p end begin. */
+static size_t back_by(const busl_t *L, size_t end, size_t m)
+{
+    size_t j = end;
+    while (m > 0 && j > 0)
+        if (!L->r[--j].ctl)
+            --m;
+    return j;
+}
 
 /* Node i with the split and cycle given for command pos->k: its command into *ours (1 if it
  * sent one); pos moves past it. */
@@ -355,6 +377,7 @@ static int rt_cycle(rp_t *rp, int i, const rt_plan_t *pl, rt_pos_t *pos, size_t 
     for (size_t left = split; pos->carried_lo < pos->carried_hi && (left > 0 || pl->L->r[pos->carried_lo].ctl); ++pos->carried_lo)
         if (!pl->L->r[pos->carried_lo].ctl)
             --left;
+    pos->carried_lo = back_by(pl->L, pos->carried_lo, leftovers(rp, i));
     pos->k++;
     return cmd != NULL;
 }
@@ -394,8 +417,9 @@ static void unlogged_cycles(rp_t *rp, int i, const rt_plan_t *pl, rt_pos_t *pos)
         size_t j = from;
         for (; j < c->hi && pl->L->r[j].f.t_ns < release; ++j)
             inject(rp, i, pl->L, j, j + 1, 1);
-        pos->carried_lo = pos->carried_hi = pos->used = from = j;
+        pos->carried_hi = pos->used = from = j;
         ufm_ctl_node_cycle(rp->node[i], &no_stop);
+        pos->carried_lo = back_by(pl->L, j, leftovers(rp, i));
         ufm_can_frame_t sent[MAX_SENT];
         collect(rp, i, sent);
         pos->vc = rp->vc;
