@@ -304,14 +304,14 @@ static int readable_now(ufm_can_bus_t *b)
 }
 
 /* The descriptor says "a frame may be due" and nothing else: quiet while the queue holds only
- * frames due seconds later (after the timer fired for an earlier one, and once the queue is
- * empty), readable from the due time on. Each "quiet" check comes right after what it follows,
- * seconds before the next frame is due; each "readable" one waits for it, never with an upper
- * bound. */
+ * frames due later (after the timer fired for an earlier one, and once the queue is empty),
+ * readable from the due time on. Each "quiet" check comes right after what it follows, at least
+ * 1 s before the next frame is due (a margin no scheduler of a working host eats); each
+ * "readable" one waits for it, never with an upper bound. */
 START_TEST(test_fd_quiet_until_due)
 {
     char spec[256];
-    snprintf(spec, sizeof spec, "fault:delay_ms=1500:%s", inner);
+    snprintf(spec, sizeof spec, "fault:delay_ms=2500:%s", inner);
     ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
     ufm_can_frame_t f;
     joint_frame(1, &f);
@@ -322,16 +322,16 @@ START_TEST(test_fd_quiet_until_due)
     ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT); /* taken, not due */
     ck_assert_int_eq(readable_now(rx), 0);
     ck_assert_int_eq(poll(&p, 1, 10000), 1);                     /* the timer, at the due time */
-    ck_assert_int_ge(mono_ns() - t0, 1490000000);
+    ck_assert_int_ge(mono_ns() - t0, 2490000000LL);
     ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);
     ck_assert_int_eq(readable_now(rx), 0);                       /* empty: the timer is off */
     ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT);
-    /* two frames 3 s apart: once the first is out, the descriptor is quiet for the second */
+    /* two frames 1 s apart: once the first is out, the descriptor is quiet for the second */
     joint_frame(2, &f);
     ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
     ck_assert_int_eq(poll(&p, 1, 1000), 1);
     ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT);
-    usleep(300000);
+    usleep(1000000);
     joint_frame(3, &f);
     const int64_t t3 = mono_ns();
     ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
@@ -339,14 +339,14 @@ START_TEST(test_fd_quiet_until_due)
     ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT); /* the third, taken, not due */
     ck_assert_int_eq(poll(&p, 1, 10000), 1);
     ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);   /* the second */
-    ck_assert_int_lt(mono_ns() - t3, 1500000000);                /* ... came before the third was due */
+    ck_assert_int_lt(mono_ns() - t3, 2500000000LL);              /* ... came before the third was due */
     ufm_can_mailbox_t mb;
     ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
     ck_assert_int_eq(ufm_can_mailbox_put(&mb, &f), UFM_MSG_JOINTS);
     ck_assert_int_eq(index_of(&mb.joints), 2);
-    ck_assert_int_eq(readable_now(rx), 0);                       /* the third is due 1.2 s later */
+    ck_assert_int_eq(readable_now(rx), 0);                       /* the third is due about 1 s later */
     ck_assert_int_eq(poll(&p, 1, 10000), 1);
-    ck_assert_int_ge(mono_ns() - t3, 1490000000);
+    ck_assert_int_ge(mono_ns() - t3, 2490000000LL);
     ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);
     ufm_can_bus_close(rx);
     ufm_can_bus_close(tx);
