@@ -33,17 +33,15 @@ ufm_ctl_status_t ufm_ctl_init(const ufm_ctl_params_t *p, ufm_ctl_state_t *x)
         return UFM_CTL_E_PARAMS;
     /* NFSMC and CTPD have no adaptive gain; K1 stays 0 there so telemetry shows no stale value. */
     const double K1 = ufm_law_uses_sta(p->law) ? p->sta.K1_0 : 0.0;
-    for (int i = 0; i < 2; ++i) {
-        x->sta[i].K1 = K1;
-        x->sta[i].w = 0.0;
-    }
+    for (int i = 0; i < 2; ++i)
+        x->sta[i].K1 = K1; /* w, the observers, the histories: zero from the memset */
     x->initialised = 1;
     return UFM_CTL_OK;
 }
 
+/* out is all zero from the step's start: a failed step commands no torque and shows no stale value */
 static ufm_ctl_status_t fail(ufm_ctl_output_t *out, ufm_ctl_status_t st)
 {
-    out->tau[0] = out->tau[1] = 0.0;
     out->status = (int)st;
     return st;
 }

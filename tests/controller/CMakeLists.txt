@@ -15,6 +15,7 @@ ufm_check_test(NAME test_ctl_observer SOURCES test_ctl_observer.c LIBS ufm_ctl
 ufm_check_test(NAME test_supervisor SOURCES test_supervisor.c LIBS ufm_ctl LABELS controller unit)
 ufm_check_test(NAME test_ctl_sta SOURCES test_ctl_sta.c LIBS ufm_ctl_test_fixture
                LABELS controller unit)
+target_include_directories(test_ctl_sta PRIVATE ${PROJECT_SOURCE_DIR}/controller/src) # ufm_step_adapt
 ufm_check_test(NAME test_ctl_guards SOURCES test_ctl_guards.c LIBS ufm_ctl_test_fixture
                LABELS controller faults TIMEOUT 300)
 # Every heap call of the step's code resolves to the counting __wrap_* of the test.

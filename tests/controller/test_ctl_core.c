@@ -41,6 +41,21 @@ static void measure(const ufm_ctl_core_t *c, int k, double theta[2], double stra
     }
 }
 
+/* The gauges' rule for "cannot separate the modes": |det A| <= 1e-6 (|A11 A22| + |A12 A21|),
+ * A_si = (D/2) phi_i''(x_s) the gauges' model. */
+static int separable(const ufm_ctl_core_t *shape, double x1, double x2)
+{
+    const double x[2] = {x1, x2};
+    double A[2][2];
+    for (int s = 0; s < 2; ++s)
+        for (int i = 0; i < 2; ++i) {
+            double sh[3];
+            ufm_mode_shape(&shape->model.modes, i, x[s], sh);
+            A[s][i] = 0.5 * shape->cfg.arm.D * sh[2];
+        }
+    return fabs(A[0][0] * A[1][1] - A[0][1] * A[1][0]) > 1e-6 * (fabs(A[0][0] * A[1][1]) + fabs(A[0][1] * A[1][0]));
+}
+
 START_TEST(test_gauge_inverse)
 {
     static ufm_ctl_core_t c;
@@ -60,8 +75,31 @@ START_TEST(test_gauge_inverse)
     bad.strain_x[1] = bad.strain_x[0];
     ck_assert_int_eq(ufm_ctl_core_init(&c, &bad, err, sizeof err), -1);
     ck_assert_ptr_nonnull(strstr(err, "cannot separate the two modes (singular)"));
+    /* a gauge at the free end sees no curvature of either mode; the message names both stations */
+    bad.strain_x[1] = bad.arm.l2;
+    ck_assert_int_eq(ufm_ctl_core_init(&c, &bad, err, sizeof err), -1);
+    char want[128];
+    snprintf(want, sizeof want, "x1 = %g, x2 = %g cannot", bad.strain_x[0], bad.strain_x[1]);
+    ck_assert_msg(strstr(err, want) != NULL, "%s", err);
     bad.strain_x[1] = bad.strain_x[0] + 1e-9;
     ck_assert_int_eq(ufm_ctl_core_init(&c, &bad, err, sizeof err), -1);
+    /* the rule, across its edge: the second station 1e-12 to 1e-2 m from the first, either side,
+     * 50 a decade */
+    static ufm_ctl_core_t shape;
+    ck_assert_int_eq(ufm_ctl_core_init(&shape, &ccfg, err, sizeof err), 0);
+    int refused = 0, taken = 0;
+    for (int side = -1; side <= 1; side += 2)
+        for (int k = 0; k <= 500; ++k) {
+            bad.strain_x[1] = bad.strain_x[0] + side * pow(10.0, -12.0 + k / 50.0);
+            const int want_ok = separable(&shape, bad.strain_x[0], bad.strain_x[1]);
+            const int got = ufm_ctl_core_init(&c, &bad, err, sizeof err);
+            ck_assert_msg(got == (want_ok ? 0 : -1), "x2 - x1 = %.3g: %s (want %s)", bad.strain_x[1] - bad.strain_x[0],
+                          got ? err : "taken", want_ok ? "taken" : "refused");
+            refused += !want_ok;
+            taken += want_ok;
+        }
+    ck_assert_int_gt(refused, 50);
+    ck_assert_int_gt(taken, 50);
     /* parameters the law refuses */
     bad = ccfg;
     bad.ctl.dt = -1.0;

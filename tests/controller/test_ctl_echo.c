@@ -225,6 +225,16 @@ START_TEST(test_echo_names_the_command)
     ck_assert_int_eq(e.acted, UFM_ECHO_UNKNOWN);
     for (int i = 0; i < 5; ++i)
         ufm_echo_sent(&e, (uint8_t)(i + 16)); /* counters taken mod 16: 0..4 */
+    /* the very first command is command 0, not unknown */
+    ufm_echo_t first = e;
+    ufm_echo_cycle(&first, 0);
+    ufm_echo_frame(&first, 1, 0, 0, 2);
+    ck_assert_int_eq(first.acted, 0);
+    /* a cycle without a frame: no fresh sample, its gap not known */
+    ufm_echo_cycle(&first, 0);
+    ck_assert_int_eq(first.fresh, 0);
+    ck_assert_int_eq(first.gap, 0);
+    ck_assert_int_eq(first.acted, UFM_ECHO_UNKNOWN);
     /* the plant says command 2 acted: 3 commands sent after it... */
     ufm_echo_cycle(&e, 0);
     ufm_echo_frame(&e, 1, 0, 2, 2);

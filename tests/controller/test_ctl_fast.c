@@ -454,6 +454,7 @@ START_TEST(test_fast_mode)
         {{{1.0, 2.0}, {-3.0, 1.0}}, 0, 0, 0},  /* complex */
         {{{-1.0, 0.0}, {0.0, 2.0}}, 0, 0, 0},  /* lambda < 0 */
         {{{0.0, 0.0}, {0.0, 0.0}}, 0, 0, 0},
+        {{{3.0, 0.0}, {0.0, 3.0}}, 0, 0, 0},   /* a double eigenvalue: both candidates vanish */
     };
     for (size_t c = 0; c < sizeof cases / sizeof *cases; ++c) {
         ufm_fast_mode_t mm;
@@ -547,7 +548,7 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
     double Nqq_inv[2][2], Nqth_inv[2][2];
     ck_assert_int_eq(ufm_inv2(st.N_qq, Nqq_inv, 1e-12), 0);
     ck_assert_int_eq(ufm_inv2(st.N_qth, Nqth_inv, 1e-12), 0);
-    int clamped = 0, nonzero = 0, both = 0;
+    int clamped = 0, nonzero = 0, both = 0, horizons = 0, ds = 0;
     for (int k = 0; k < 400; ++k) {
         ufm_ctl_input_t in = {.t = k * p.dt, .slow = &st, .ref = &ref};
         in.theta[0] = 3.0 + 0.02 * sin(0.05 * k);
@@ -555,9 +556,16 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
         in.q[0] = 4e-4 * sin(0.9 * k) + 1e-4;
         in.q[1] = 2e-5 * cos(1.7 * k);
         in.q_stale = k % 7 == 3; /* a held gauge sample now and then */
+        if (form == UFM_FAST_DAMPING) /* a steady delay: the command acts 2 periods on (horizon > 0) */
+            in.delay = (ufm_ctl_delay_t){0, 1, 2, 1000};
         ufm_ctl_output_t out;
         const ufm_ctl_state_t before = x;
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+        if (form == UFM_FAST_PAPER && k == 0) /* eq. (52) starts at (zeta1, 0, 0) */
+            for (int i = 0; i < 2; ++i)
+                ck_assert(out.zeta1_hat[i] == out.zeta1[i] && out.zeta2_hat[i] == 0.0 && out.zeta3_hat[i] == 0.0);
+        if (form == UFM_FAST_DAMPING) /* one mode: the second's estimates are not made */
+            ck_assert(out.zeta1_hat[1] == 0.0 && out.zeta2_hat[1] == 0.0 && out.zeta3_hat[1] == 0.0);
         if (form == UFM_FAST_PAPER && k > 0) {
             for (int i = 0; i < 2; ++i) /* the estimates the law used: the observer's before the step */
                 ck_assert(out.zeta1_hat[i] == before.fobs[i].z0 && out.zeta2_hat[i] == before.fobs[i].z1 &&
@@ -622,8 +630,50 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
                     NK[i][j] = st.N_qq[i][j] * Kt[j];
             ufm_fast_mode_t m;
             ck_assert_int_eq(ufm_fast_mode(NK, st.N_qth, p.dt / st.eps, p.fast.obs_pole, &m), 0);
-            const double eta_bar = m.l[0] * out.xi_bar[0] + m.l[1] * out.xi_bar[1];
-            const double v = -p.fast.Kd[0] * out.s_f[0] - p.fast.Kp[0] * (out.zeta1_hat[0] - eta_bar);
+            const double eta_bar = m.l[0] * out.xi_bar[0] + m.l[1] * out.xi_bar[1], f_none = m.lambda * eta_bar;
+            /* from the estimate at the sample's time over the step's horizon, period r under the
+             * forcing of the command of age horizon - 1 - r (older than any step: this step's
+             * quasi-steady one); eta'_mean over the period after */
+            if (k > 0) {
+                /* the mode's observer, one period (a sample each period): from its estimate at the
+                 * last sample, corrected by that sample's gauges (if fresh), predicted under the
+                 * command that acted (age lag); stored with its rate and d clamped; then corrected
+                 * by this sample's gauges, it is the estimate at this sample's time */
+                double xo[3] = {before.fobs[0].z0, before.fobs[0].z1, before.fobs[0].z2};
+                if (before.q_s_fresh) {
+                    const double innov = (m.l[0] * before.q_s[0] + m.l[1] * before.q_s[1]) / eps2 - xo[0];
+                    for (int c = 0; c < 3; ++c)
+                        xo[c] += m.K[c] * innov;
+                }
+                const int slot = ufm_hist_slot(&before, out.lag);
+                ufm_fast_mode_predict(&m, xo, slot >= 0 ? before.f_hist[slot] : f_none);
+                xo[1] = clamp_sym(xo[1], p.fast.zeta2_max);
+                xo[2] = clamp_sym(xo[2], p.fast.zeta3_max);
+                ck_assert_msg(fabs(x.fobs[0].z0 - xo[0]) <= 1e-9 * (1 + fabs(xo[0])) &&
+                              fabs(x.fobs[0].z1 - xo[1]) <= 1e-9 * (1 + fabs(xo[1])) &&
+                              fabs(x.fobs[0].z2 - xo[2]) <= 1e-9 * (1 + fabs(xo[2])),
+                              "step %d: the mode's observer (%.12g, %.12g, %.12g), want (%.12g, %.12g, %.12g)", k, x.fobs[0].z0,
+                              x.fobs[0].z1, x.fobs[0].z2, xo[0], xo[1], xo[2]);
+                if (!in.q_stale) {
+                    const double innov = (m.l[0] * in.q[0] + m.l[1] * in.q[1]) / eps2 - xo[0];
+                    for (int c = 0; c < 3; ++c)
+                        xo[c] += m.K[c] * innov;
+                }
+                ck_assert(fabs(out.zeta1_hat[0] - xo[0]) <= 1e-9 * (1 + fabs(xo[0])) &&
+                          fabs(out.zeta3_hat[0] - xo[2]) <= 1e-9 * (1 + fabs(xo[2])));
+                ds += fabs(xo[2]) > 1e-9 * (1 + fabs(xo[0]));
+            }
+            double xp[3] = {out.zeta1_hat[0], out.zeta2_hat[0], out.zeta3_hat[0]};
+            for (int h = 0; h < out.horizon; ++h) {
+                const int slot = ufm_hist_slot(&before, out.horizon - 1 - h);
+                ufm_fast_mode_predict(&m, xp, slot >= 0 ? before.f_hist[slot] : f_none);
+            }
+            double x1[3] = {xp[0], xp[1], xp[2]};
+            ufm_fast_mode_predict(&m, x1, f_none);
+            const double sf = (x1[0] - xp[0]) / (p.dt / st.eps);
+            ck_assert_msg(fabs(out.s_f[0] - sf) <= 1e-9 * (1 + fabs(sf)), "step %d: eta'_mean %.12g, want %.12g", k, out.s_f[0], sf);
+            horizons += out.horizon;
+            const double v = -p.fast.Kd[0] * sf - p.fast.Kp[0] * (xp[0] - eta_bar);
             const double nn = m.row[0] * m.row[0] + m.row[1] * m.row[1];
             tf[0] = m.row[0] * v / nn;
             tf[1] = m.row[1] * v / nn;
@@ -644,6 +694,10 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
     ck_assert_int_gt(clamped, 5);
     ck_assert_int_lt(clamped, nonzero);
     ck_assert_int_gt(both, 300);
+    if (form == UFM_FAST_DAMPING) {
+        ck_assert_int_gt(horizons, 2 * 300); /* predicted over 2 periods or more, once warm */
+        ck_assert_int_gt(ds, 300);           /* and the model's lack d estimated */
+    }
 }
 
 START_TEST(test_fast_equations_paper_one) { check_fast_equations(UFM_FAST_PAPER, 1, 100.0); }
@@ -652,6 +706,40 @@ END_TEST
 START_TEST(test_fast_equations_paper_two) { check_fast_equations(UFM_FAST_PAPER, 2, 1e7); }
 END_TEST
 START_TEST(test_fast_equations_damping) { check_fast_equations(UFM_FAST_DAMPING, 1, 30.0); }
+END_TEST
+
+/* The one-mode torque is refused where its row vanishes against its matrix: |row|^2 <=
+ * det_tol max|N_qth|^2 (the paper's form: row = N_qth's first); here row = (s, 0) in
+ * N_qth = [[s, 0], [0, 10]], s from 1e-8 to 1, 20 a decade, across the edge. */
+START_TEST(test_fast_row_vanishes)
+{
+    int refused = 0, taken = 0;
+    for (int k = 0; k <= 160; ++k) {
+        const double sc = pow(10.0, -8.0 + k / 20.0);
+        ufm_slow_terms_t st;
+        build_model(&st);
+        st.N_qth[0][0] = sc;
+        st.N_qth[0][1] = st.N_qth[1][0] = 0.0;
+        st.N_qth[1][1] = 10.0;
+        ufm_ctl_params_t p;
+        fx_params(&p, UFM_CTL_ANFSMC);
+        p.fast.enabled = 1;
+        p.fast.form = UFM_FAST_PAPER;
+        p.fast.n_modes = 1;
+        ufm_ctl_state_t x;
+        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+        const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+        ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
+        ufm_ctl_output_t out;
+        const int want_ok = sc * sc > p.det_tol * 100.0;
+        const ufm_ctl_status_t got = ufm_ctl_step(&p, &x, &in, &out);
+        ck_assert_msg(got == (want_ok ? UFM_CTL_OK : UFM_CTL_E_SINGULAR), "row (%g, 0): %s", sc, ufm_ctl_strerror(got));
+        refused += !want_ok;
+        taken += want_ok;
+    }
+    ck_assert_int_gt(refused, 10);
+    ck_assert_int_gt(taken, 10);
+}
 END_TEST
 
 /* The fast law runs for the laws whose bit [fast] laws sets, and only for them. */
@@ -675,6 +763,11 @@ START_TEST(test_fast_for_the_laws_it_names)
                 in.t = k * p.dt;
                 ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
                 nonzero += out.tau_fast[0] != 0.0 || out.tau_fast[1] != 0.0;
+                if (!mask) /* no fast law: none of its quantities */
+                    for (int i = 0; i < 2; ++i)
+                        ck_assert(out.tau_fast[i] == 0.0 && out.zeta1[i] == 0.0 && out.xi_bar[i] == 0.0 &&
+                                  out.s_f[i] == 0.0 && out.zeta1_hat[i] == 0.0 && out.zeta2_hat[i] == 0.0 &&
+                                  out.zeta3_hat[i] == 0.0);
             }
             ck_assert_msg(mask ? nonzero > 0 : nonzero == 0, "law %d, its bit %s: %d steps with a fast torque", law,
                           mask ? "set" : "clear", nonzero);
@@ -688,6 +781,7 @@ static Suite *suite(void)
     TCase *tc = tcase_create("fast");
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, test_fast_damps_mode1);
+    tcase_add_test(tc, test_fast_row_vanishes);
     tcase_add_test(tc, test_damping_form_damps_mode1);
     tcase_add_test(tc, test_damping_form_through_a_delay);
     tcase_add_test(tc, test_damping_form_waits_for_a_steady_delay);

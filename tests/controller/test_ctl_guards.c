@@ -146,6 +146,8 @@ START_TEST(test_nonfinite)
                  {"huge C_r", UFM_CTL_E_NONFINITE}};
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
         one_step_inputs(&in, &st);
+        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK); /* out full of a step's values */
+        one_step_inputs(&in, &st);
         switch (c) {
         case 0: in.theta[1] = NAN; break;
         case 1: in.q[0] = INFINITY; break;
@@ -163,8 +165,19 @@ START_TEST(test_nonfinite)
                       ufm_ctl_strerror(s), cases[c].want);
         ck_assert_int_eq(out.status, s);
         ck_assert(out.tau[0] == 0.0 && out.tau[1] == 0.0);
+        ufm_ctl_output_t zero;
+        memset(&zero, 0, sizeof zero);
+        zero.status = (int)s;
+        ck_assert_msg(memcmp(&out, &zero, sizeof out) == 0, "%s: out holds more than its status", cases[c].what);
         ck_assert_msg(memcmp(&before, &x, sizeof x) == 0, "%s: state changed", cases[c].what);
     }
+    /* every status has its own text */
+    for (int a = 0; a < UFM_CTL_N_STATUS; ++a) {
+        ck_assert_str_ne(ufm_ctl_strerror((ufm_ctl_status_t)a), "unknown status");
+        for (int b = 0; b < a; ++b)
+            ck_assert_str_ne(ufm_ctl_strerror((ufm_ctl_status_t)a), ufm_ctl_strerror((ufm_ctl_status_t)b));
+    }
+    ck_assert_str_eq(ufm_ctl_strerror(UFM_CTL_N_STATUS), "unknown status");
     /* and the controller carries on once the inputs are sane again */
     one_step_inputs(&in, &st);
     ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);

@@ -7,6 +7,7 @@
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "fixture.h"
 #include "step.h" /* the private acquisition schedule, ufm_obs_L */
@@ -165,6 +166,93 @@ START_TEST(test_acquisition_heavy)
 }
 END_TEST
 
+static double sig(double x, double g) { return x == 0.0 ? 0.0 : copysign(pow(fabs(x), g), x); }
+
+/* The slow laws' equations, step by step from the estimates each step reports (e, edot, x3_hat)
+ * and the state before it, fast law off, on the rigid arm's terms at a moving pose:
+ *   CTPD    s = edot + Kp/Kd e,  a = thdd_d - Kd edot - Kp e - x3_hat
+ *   NFTSMC  eq. (81) s = e + C5 sig^G4(e) + C6 sig^G5(edot), eq. (83) a, + the STA term
+ *   IFTSMC  eq. (84) s = z + C7 I6 + C8 I7 (z = edot + C9 e), eq. (86) a, + the STA term
+ *   NFSMC   eq. (89): r = -C10 sig^G8(s) - C11 sig^G9(s) in a (M_scaled) or added as torque:
+ *           the two differ by exactly (I - M) r
+ *   all     tau_slow = M a + C_r - F_theta (+ r), eq. (48). */
+START_TEST(test_slow_law_equations)
+{
+    const fx_arm_t arm = fx_arm_nominal();
+    for (int law = 0; law < UFM_CTL_N_LAWS; ++law) {
+        if (law == UFM_CTL_ANFSMC)
+            continue; /* its surface: test_ctl_sta, test_ctl_numeric */
+        ufm_ctl_params_t p, p0;
+        fx_params(&p, law);
+        p.fast.enabled = 0;
+        p0 = p;
+        p0.nfsmc.M_scaled = 0;
+        ufm_ctl_state_t x;
+        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+        int checked = 0;
+        for (int k = 0; k < 60; ++k) {
+            const double t = k * p.dt;
+            const double th[2] = {3.0 + 0.05 * sin(3.0 * t) + 0.01 * sin(0.4 * k), 0.3 - 0.04 * cos(2.0 * t)};
+            const double dth[2] = {0.1, -0.2};
+            ufm_slow_terms_t st;
+            fx_slow_terms(&arm, th, dth, &st);
+            st.C_r[0] += 4.0;
+            st.F_theta[1] = -1.5;
+            const ufm_ref_t ref = {{3.02, 0.31}, {0.2, -0.1}, {1.5, -0.7}};
+            ufm_ctl_input_t in = {.t = t, .slow = &st, .ref = &ref, .theta = {th[0], th[1]}};
+            const ufm_ctl_state_t before = x;
+            ufm_ctl_output_t out, out0;
+            ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+            ufm_ctl_state_t x0 = before; /* M_scaled off, from the same state */
+            ck_assert_int_eq(ufm_ctl_step(&p0, &x0, &in, &out0), UFM_CTL_OK);
+            double a[2], s_want[2], r[2] = {0.0, 0.0};
+            for (int i = 0; i < 2; ++i) {
+                const double e = out.e[i], ed = out.edot[i];
+                if (law == UFM_CTL_CTPD) {
+                    s_want[i] = ed + p.ctpd.Kp[i] / p.ctpd.Kd[i] * e;
+                    a[i] = ref.ddtheta[i] - p.ctpd.Kd[i] * ed - p.ctpd.Kp[i] * e - out.x3_hat[i];
+                } else if (law == UFM_CTL_NFTSMC) {
+                    const double G4 = p.nftsmc.Gamma4, G5 = p.nftsmc.Gamma5, C5 = p.nftsmc.C5[i], C6 = p.nftsmc.C6[i];
+                    s_want[i] = e + C5 * sig(e, G4) + C6 * sig(ed, G5);
+                    a[i] = ref.ddtheta[i] - (1.0 + G4 * C5 * pow(fabs(e), G4 - 1.0)) / (G5 * C6) * sig(ed, 2.0 - G5) -
+                           out.x3_hat[i] + ufm_sta_u(&before.sta[i], s_want[i]);
+                } else if (law == UFM_CTL_IFTSMC) {
+                    const double C7 = p.iftsmc.C7[i], C8 = p.iftsmc.C8[i], C9 = p.iftsmc.C9[i], z = ed + C9 * e;
+                    s_want[i] = z + C7 * before.I6[i] + C8 * before.I7[i];
+                    a[i] = ref.ddtheta[i] - C9 * ed - C7 * sig(z, p.iftsmc.Gamma6) - C8 * sig(z, p.iftsmc.Gamma7) -
+                           out.x3_hat[i] + ufm_sta_u(&before.sta[i], s_want[i]);
+                } else { /* NFSMC: its surface is ANFSMC's; a from tau_slow, r from s */
+                    s_want[i] = out.s[i];
+                    r[i] = -p.nfsmc.C10[i] * sig(out.s[i], p.nfsmc.Gamma8) - p.nfsmc.C11[i] * sig(out.s[i], p.nfsmc.Gamma9);
+                }
+                ck_assert_msg(fabs(out.s[i] - s_want[i]) <= 1e-12 * (1.0 + fabs(s_want[i])), "law %d step %d: s%d %.15g, want %.15g",
+                              law, k, i + 1, out.s[i], s_want[i]);
+            }
+            if (law == UFM_CTL_NFSMC) {
+                /* M_scaled: tau = M (a + r) + ..., else M a + ... + r: the difference is (I - M) r;
+                 * from the same state, both steps see the same estimates */
+                ck_assert(memcmp(out.e, out0.e, sizeof out.e) == 0 && memcmp(out.s, out0.s, sizeof out.s) == 0);
+                for (int i = 0; i < 2; ++i) {
+                    const double d = r[i] - (st.M_thth[i][0] * r[0] + st.M_thth[i][1] * r[1]);
+                    ck_assert_msg(fabs((out0.tau_slow[i] - out.tau_slow[i]) - d) <= 1e-9 * (1.0 + fabs(out.tau_slow[i])),
+                                  "NFSMC step %d joint %d: M_scaled 0 - 1 = %.12g, want (I - M) r = %.12g", k, i + 1,
+                                  out0.tau_slow[i] - out.tau_slow[i], d);
+                }
+                checked++;
+                continue;
+            }
+            for (int i = 0; i < 2; ++i) {
+                const double tau = st.M_thth[i][0] * a[0] + st.M_thth[i][1] * a[1] + st.C_r[i] - st.F_theta[i];
+                ck_assert_msg(fabs(out.tau_slow[i] - tau) <= 1e-9 * (1.0 + fabs(tau)), "law %d step %d: tau_slow%d %.12g, want %.12g",
+                              law, k, i + 1, out.tau_slow[i], tau);
+            }
+            checked++;
+        }
+        ck_assert_int_eq(checked, 60);
+    }
+}
+END_TEST
+
 static Suite *suite(void)
 {
     Suite *s = suite_create("ctl_laws");
@@ -173,6 +261,7 @@ static Suite *suite(void)
     tcase_add_loop_test(tc, test_law_tracks, 0, UFM_CTL_N_LAWS);
     tcase_add_loop_test(tc, test_law_tracks_clean, 0, UFM_CTL_N_LAWS);
     tcase_add_test(tc, test_anfsmc_raw_encoder);
+    tcase_add_test(tc, test_slow_law_equations);
     tcase_add_test(tc, test_acquisition_schedule);
     tcase_add_test(tc, test_acquisition_heavy);
     suite_add_tcase(s, tc);

@@ -302,6 +302,118 @@ START_TEST(test_history_slots)
 }
 END_TEST
 
+/* The loop's delays for the slow observer (predictor.c), case by case, worked by hand:
+ * the usual shift is the commonest of the window, the larger on a tie; base = the echo's lag
+ * less (usual - this shift), at least 0; without an echo the lag is base less the skipped
+ * releases (the plant held the newest command over them); a stale sample changes nothing. */
+static void delays_state(ufm_ctl_params_t *p, ufm_ctl_state_t *n)
+{
+    fx_params(p, UFM_CTL_ANFSMC);
+    ck_assert_int_eq(ufm_ctl_init(p, n), UFM_CTL_OK);
+    n->primed = 1;
+    n->corrected = UFM_CTL_WARMUP;
+}
+
+static void echo_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *n, ufm_step_t *w, int skipped, int lag, long long shift,
+                      int stale)
+{
+    ufm_ctl_input_t in;
+    memset(&in, 0, sizeof in);
+    in.theta_stale = stale;
+    in.delay = (ufm_ctl_delay_t){skipped, 1, lag, shift};
+    ufm_step_delays(p, n, &in, w);
+}
+
+START_TEST(test_step_delays)
+{
+    ufm_ctl_params_t p;
+    ufm_ctl_state_t n;
+    ufm_step_t w;
+    /* steady: ten echoes of shift 100, lag 2 */
+    delays_state(&p, &n);
+    for (int k = 0; k < 10; ++k)
+        echo_step(&p, &n, &w, 0, 2, 100, 0);
+    ck_assert_int_eq(n.n_shifts, 10);
+    ck_assert_int_eq(n.base, 2);
+    ck_assert_int_eq(n.lag, 2);
+    ck_assert_int_eq(w.held_j, 0);
+    ck_assert_int_eq(w.periods, 1);
+    ck_assert_int_eq(n.unsteady, 0); /* every shift the same since init */
+    /* a tie between shifts 84 and 100 (LAG_MAX apart): the larger, this one; base = lag */
+    delays_state(&p, &n);
+    echo_step(&p, &n, &w, 0, 2, 100 - UFM_CTL_LAG_MAX, 0);
+    echo_step(&p, &n, &w, 0, 2, 100, 0);
+    ck_assert_int_eq(n.base, 2);
+    ck_assert_int_eq(n.unsteady, UFM_CTL_STEADY_MIN);
+    /* usual 99 twice, this one 100 with lag 0: base 0 - 1, at least 0 */
+    delays_state(&p, &n);
+    echo_step(&p, &n, &w, 0, 0, 99, 0);
+    echo_step(&p, &n, &w, 0, 0, 99, 0);
+    echo_step(&p, &n, &w, 0, 0, 100, 0);
+    ck_assert_int_eq(n.base, 0);
+    ck_assert_int_eq(n.lag, 0);
+    ck_assert_int_eq(w.held_j, 0);
+    /* usual 100, this one 103 with lag 5: three periods late, base 2, held 3 periods */
+    delays_state(&p, &n);
+    for (int k = 0; k < 5; ++k)
+        echo_step(&p, &n, &w, 0, 5, 100, 0);
+    echo_step(&p, &n, &w, 0, 5, 103, 0);
+    ck_assert_int_eq(n.base, 2);
+    ck_assert_int_eq(n.lag, 5);
+    ck_assert_int_eq(w.held_j, 3);
+    /* three releases skipped, no echo: the lag is base 5 less 3; the window restarts */
+    delays_state(&p, &n);
+    for (int k = 0; k < 5; ++k)
+        echo_step(&p, &n, &w, 0, 5, 100, 0);
+    echo_step(&p, &n, &w, 3, -1, 0, 0);
+    ck_assert_int_eq(w.periods, 4);
+    ck_assert_int_eq(n.n_shifts, 0);
+    ck_assert_int_eq(n.base, 5);
+    ck_assert_int_eq(n.lag, 2);
+    ck_assert_int_eq(w.held_j, -3);
+    ck_assert_int_eq(n.unsteady, UFM_CTL_STEADY_MIN);
+    /* a stale sample: the window, base and lag as they were */
+    delays_state(&p, &n);
+    for (int k = 0; k < 5; ++k)
+        echo_step(&p, &n, &w, 0, 2, 100, 0);
+    const ufm_ctl_state_t before = n;
+    echo_step(&p, &n, &w, 0, 7, 130, 1);
+    ck_assert_int_eq(n.n_shifts, before.n_shifts);
+    ck_assert_int_eq(n.shift_next, before.shift_next);
+    ck_assert_int_eq(n.base, before.base);
+    ck_assert_int_eq(n.lag, before.lag);
+    ck_assert_int_eq(n.since, before.since + 1);
+}
+END_TEST
+
+/* The command that acted over each period back from the sample (observer.c): r = 0 and the
+ * held_j periods before it the echo's (lag), older ones base + r, less the releases the plant
+ * held the newest command over (periods - 1), at least 0. Worked by hand. */
+START_TEST(test_age_before_sample)
+{
+    ufm_ctl_state_t n;
+    ufm_step_t w;
+    memset(&n, 0, sizeof n);
+    memset(&w, 0, sizeof w);
+    n.lag = 3;
+    n.base = 2;
+    w.periods = 1;
+    w.held_j = 2; /* the echo two periods older than usual */
+    const int want1[] = {3, 3, 3, 5, 6};
+    for (int r = 0; r < 5; ++r)
+        ck_assert_msg(ufm_age_before_sample(&n, &w, r) == want1[r], "held 2: r %d: %d, want %d", r,
+                      ufm_age_before_sample(&n, &w, r), want1[r]);
+    n.lag = 1;
+    n.base = 1;
+    w.periods = 3; /* two releases skipped */
+    w.held_j = 0;
+    const int want2[] = {1, 0, 1, 2, 3};
+    for (int r = 0; r < 5; ++r)
+        ck_assert_msg(ufm_age_before_sample(&n, &w, r) == want2[r], "2 skipped: r %d: %d, want %d", r,
+                      ufm_age_before_sample(&n, &w, r), want2[r]);
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("ctl_loss");
@@ -316,6 +428,8 @@ int main(void)
     tcase_add_test(tc, test_sample_gap_told);
     tcase_add_test(tc, test_next_rates_one_period_on);
     tcase_add_test(tc, test_history_slots);
+    tcase_add_test(tc, test_step_delays);
+    tcase_add_test(tc, test_age_before_sample);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);
 }

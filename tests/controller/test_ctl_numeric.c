@@ -419,6 +419,19 @@ START_TEST(test_clear_unsets_every_key)
                 ck_assert_int_eq(ufm_ctl_params_set(&p, key, v, k), k == nv ? UFM_CTL_OK : UFM_CTL_E_ARITY);
         }
     }
+    /* cleared: every value of every key unset, each element of a per-joint gain too */
+    ufm_ctl_params_t c;
+    ufm_ctl_params_clear(&c);
+    for (size_t i = 0; i < ufm_ctl_params_count(); ++i) {
+        int nv = 0;
+        const char *key = ufm_ctl_params_key(i, &nv);
+        double v[2];
+        if (key_values(&c, key, nv, v))
+            ck_assert_msg(v[0] == -1.0, "%s cleared: %g", key, v[0]);
+        else
+            for (int k = 0; k < nv; ++k)
+                ck_assert_msg(isnan(v[k]), "%s[%d] cleared: %g", key, k, v[k]);
+    }
     /* a flag beyond an int's range becomes the invalid flag, named */
     ufm_ctl_params_t p;
     fx_params(&p, UFM_CTL_ANFSMC);

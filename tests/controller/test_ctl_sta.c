@@ -9,8 +9,10 @@
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "fixture.h"
+#include "step.h" /* ufm_step_adapt */
 #include "ufm/ctl/sta.h"
 #include "ufm_check.h"
 
@@ -161,6 +163,58 @@ END_TEST
  * off the reference, within +-I_max; nothing integrates while the brakes hold the arm or a
  * joint saturates; the other laws keep them at zero. And for every law: K1 and w stand still
  * while the brakes hold, and |w| does not grow while a joint saturates, but by crossing zero (the anti-windup). */
+/* Conditional integration (laws.c): w_i is held where its increment would push a saturated
+ * joint further out - tau_j moves by M_ji dw_i, dw_i along dir = -sgn(s_i) - or, while any joint
+ * saturates, where it would grow |w_i|. Every saturation pattern, both signs of s and w, on mass
+ * matrices with entries below 1 (the arm's are above: a threshold of 1 would pass there) and
+ * with a negative coupling. */
+START_TEST(test_antiwindup_block)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    static const double Ms[2][2][2] = {{{0.5, 0.2}, {0.2, 0.4}}, {{0.5, -0.2}, {-0.2, 0.4}}};
+    int blocked = 0, free_ = 0;
+    for (int m = 0; m < 2; ++m)
+        for (int d0 = -1; d0 <= 1; ++d0)
+            for (int d1 = -1; d1 <= 1; ++d1)
+                for (int sg = 0; sg < 4; ++sg)
+                    for (int wg = 0; wg < 4; ++wg) {
+                        ufm_slow_terms_t st;
+                        memset(&st, 0, sizeof st);
+                        memcpy(st.M_thth, Ms[m], sizeof st.M_thth);
+                        ufm_step_t w;
+                        memset(&w, 0, sizeof w);
+                        w.st = &st;
+                        w.dsat[0] = d0;
+                        w.dsat[1] = d1;
+                        w.any_sat = d0 != 0 || d1 != 0;
+                        ufm_ctl_state_t n;
+                        ck_assert_int_eq(ufm_ctl_init(&p, &n), UFM_CTL_OK);
+                        for (int i = 0; i < 2; ++i) {
+                            w.s[i] = (sg >> i) & 1 ? 0.1 : -0.1;
+                            n.sta[i].w = (wg >> i) & 1 ? 0.3 : -0.3;
+                        }
+                        ufm_ctl_input_t in;
+                        memset(&in, 0, sizeof in);
+                        ufm_ctl_output_t out;
+                        memset(&out, 0, sizeof out);
+                        ufm_step_adapt(&p, &n, &in, &w, &out);
+                        for (int i = 0; i < 2; ++i) {
+                            const double dir = w.s[i] > 0 ? -1.0 : 1.0, wi = (wg >> i) & 1 ? 0.3 : -0.3;
+                            int want = w.any_sat && dir * wi >= 0.0;
+                            for (int j = 0; j < 2; ++j)
+                                want |= w.dsat[j] * Ms[m][j][i] * dir > 0.0;
+                            ck_assert_msg(out.aw_w[i] == want, "M %d, dsat (%d, %d), s%d %g, w %g: aw_w %d, want %d", m, d0, d1,
+                                          i + 1, w.s[i], wi, out.aw_w[i], want);
+                            blocked += want;
+                            free_ += !want;
+                        }
+                    }
+    ck_assert_int_gt(blocked, 50);
+    ck_assert_int_gt(free_, 50);
+}
+END_TEST
+
 START_TEST(test_iftsmc_integrals)
 {
     const fx_arm_t arm = fx_arm_nominal();
@@ -223,6 +277,7 @@ static Suite *suite(void)
     tcase_add_test(tc, test_clamps_and_freeze);
     tcase_add_test(tc, test_one_step);
     tcase_add_test(tc, test_iftsmc_integrals);
+    tcase_add_test(tc, test_antiwindup_block);
     suite_add_tcase(s, tc);
     return s;
 }

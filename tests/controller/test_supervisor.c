@@ -180,6 +180,13 @@ START_TEST(test_innovation_watch)
     assert_entered(&s, UFM_SUP_EV_ESTIMATE,
                    "observer 0.200 rad from the encoders for 100 cycles (bound 0.100): estimate diverged");
     ck_assert_int_eq(s.innovation_run, 0);
+    /* within the bound, however long: nothing counts */
+    s = running();
+    for (int k = 0; k < 300; ++k) {
+        ck_assert_int_eq(ufm_sup_innovation(&s, k % 2 ? 0.05 : 0.0), 0);
+        ck_assert_int_eq(s.innovation_run, 0);
+    }
+    ck_assert_int_eq(s.mode, UFM_SUP_RUN);
 }
 END_TEST
 

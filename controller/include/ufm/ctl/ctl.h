@@ -155,8 +155,8 @@ ufm_ctl_status_t ufm_ctl_init(const ufm_ctl_params_t *p, ufm_ctl_state_t *x);
 
 /**
  * One control period. p must be the validated parameters x was initialised with (tau_max may be
- * changed between steps). Returns the status also stored in out->status; on error out->tau is
- * zero and x is unchanged.
+ * changed between steps). Returns the status also stored in out->status; on error every field
+ * of out but status is zero (no torque, no stale telemetry) and x is unchanged.
  */
 ufm_ctl_status_t ufm_ctl_step(const ufm_ctl_params_t *p, ufm_ctl_state_t *x,
                               const ufm_ctl_input_t *in, ufm_ctl_output_t *out);
