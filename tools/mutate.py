@@ -1,7 +1,8 @@
 """Mutation testing of the C sources that decide behaviour, against the deterministic tests.
 
     tools/mutate [--out DIR] [--dirs controller/src,protocol/src,common/src] [--files PATTERN]
-                 [--jobs N] [--sample N] [--seed S] [--report-only]
+                 [--jobs N] [--sample N] [--seed S] [--report-only] [--retest-survivors]
+                 [--no-sanitizers]
 
 Mutants come from universalmutator (PyPI, its C rules), one source file at a time. Each is first
 compiled on its own at -O2 without debug information, from the same flags as the build's: a
@@ -12,8 +13,11 @@ A mutant listed in tools/mutate_equivalent.tsv (file, original line, mutant line
 judged equivalent by reading: not tested, listed with that reason.
 The others are built into a copy of the tree, one per job (DIR/slots/K: its own build/), and
 run against the file's tests - the deterministic unit tests of its library, each built just
-before it runs and timed out at 3x its own time and 2 s: a mutant is killed when it does not
-build, a test fails or a test times out; it survives when every test passes.
+before it runs and timed out at 3x its own time and 2 s. One that passes them all is built
+again with the sanitizers and run against the same tests as CI's tools/test-sanitize runs them
+(build-asan/, tools/sanitize.env; --no-sanitizers leaves this out). A mutant is killed when it
+does not build, a test fails or a test times out in either build; it survives when CI's two
+builds pass it.
 
 DIR/results/FILE.jsonl holds each tested mutant (a rerun skips those: resumable); DIR/report.md
 the survivors by file and line with their change, and the equivalent mutants with their reason.
@@ -62,6 +66,7 @@ EQUIVALENT_REASON = "compiles to the original's object code at -O2 (trivial comp
 # Mutants judged equivalent by reading (a different program with the same behaviour, where the
 # compiler cannot see it): file, original line, mutant line, reason; tab-separated.
 JUDGED = ROOT / "tools" / "mutate_equivalent.tsv"
+SANITIZE_ENV = ROOT / "tools" / "sanitize.env"
 
 
 def judged(path: pathlib.Path = JUDGED) -> dict:
@@ -92,7 +97,9 @@ def sh(cmd, **kw):
 
 
 def compile_command(build: pathlib.Path, src: pathlib.Path) -> list:
-    """The build's compiler and flags for src, without its output and input: what TCE compiles with."""
+    """The build's compiler and flags for src, without its output and input, and with CI's -Werror:
+    what TCE compiles with. A mutant CI's build refuses (an error, or a warning under -Werror)
+    cannot land, whatever a local build without -Werror makes of it: it is invalid."""
     for e in json.loads((build / "compile_commands.json").read_text()):
         if pathlib.Path(e["file"]).resolve() == src.resolve():
             args = e["arguments"] if "arguments" in e else shlex.split(e["command"])
@@ -109,15 +116,15 @@ def compile_command(build: pathlib.Path, src: pathlib.Path) -> list:
                 if re.match(r"^-O\d|^-g", a):
                     continue
                 out.append(a)
-            return out
+            return [a for a in out if a != "-Werror"] + ["-Werror"]
     raise SystemExit(f"mutate: {src} is not in {build}/compile_commands.json (build the tree first)")
 
 
 def object_hash(cc: list, src_dir: pathlib.Path, text: str):
-    """SHA-256 of the object code of text compiled as a file of src_dir, or None if it does not compile."""
+    """SHA-256 of the object code of text compiled as a file of src_dir with cc, or None if cc refuses it."""
     with tempfile.TemporaryDirectory() as td:
         o = pathlib.Path(td) / "m.o"
-        r = subprocess.run(cc + ["-O2", "-g0", "-w", "-iquote", str(src_dir), "-x", "c", "-c", "-", "-o", str(o)],
+        r = subprocess.run(cc + ["-O2", "-g0", "-iquote", str(src_dir), "-x", "c", "-c", "-", "-o", str(o)],
                            input=text, capture_output=True, text=True)
         return hashlib.sha256(o.read_bytes()).hexdigest() if r.returncode == 0 else None
 
@@ -147,61 +154,60 @@ def change(orig: str, text: str):
     return (int(m.group(1)) if m else 0), "\n".join(d[2:6])
 
 
-class Slot:
-    """A copy of the tree with its own build/, for one mutant at a time."""
+def sanitize_env(path: pathlib.Path = SANITIZE_ENV) -> dict:
+    """tools/sanitize.env: the sanitizers' options and test selection, as tools/test-sanitize
+    (CI's step) uses them."""
+    out = {}
+    for line in path.read_text().splitlines():
+        m = re.fullmatch(r"(\w+)='([^']*)'", line.strip())
+        if m:
+            out[m.group(1)] = m.group(2)
+    want = {"UFM_ASAN_OPTIONS", "UFM_UBSAN_OPTIONS", "UFM_SANITIZE_LABELS", "UFM_SANITIZE_LABELS_EXCLUDE",
+            "UFM_SANITIZE_EXCLUDE"}
+    if want - out.keys():
+        raise SystemExit(f"mutate: {path} lacks {', '.join(sorted(want - out.keys()))}")
+    return out
 
-    def __init__(self, work: pathlib.Path, k: int):
-        self.root = work / "slots" / str(k)
-        self.build = self.root / "build"
 
-    def prepare(self) -> None:
-        """The tree as it is now (uncommitted changes too): a file is copied when its content
-        differs, with a new time stamp, so that the slot's build sees every change."""
-        top = {"build", ".venv", "out", ".git"}
-        for d, dirs, files in os.walk(ROOT):
-            if pathlib.Path(d) == ROOT:
-                dirs[:] = [n for n in dirs if n not in top and not n.startswith("build-")]
-            dest = self.root / pathlib.Path(d).relative_to(ROOT)
-            dest.mkdir(parents=True, exist_ok=True)
-            for n in files:
-                src, dst = pathlib.Path(d) / n, dest / n
-                if src.is_symlink() or not src.is_file():
-                    continue
-                data = src.read_bytes()
-                if not dst.exists() or dst.read_bytes() != data:
-                    dst.write_bytes(data)
-                    shutil.copymode(src, dst)
-        venv = self.root / ".venv"
-        if not venv.exists():
-            venv.symlink_to(ROOT / ".venv")
-        r = sh(["cmake", "-S", str(self.root), "-B", str(self.build), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Debug"])
+class Build:
+    """One of a slot's builds: its folder, cmake options, the ctest selection and the environment
+    CI runs its tests with."""
+
+    def __init__(self, name: str, path: pathlib.Path, cmake: list, select: list, env: dict):
+        self.name, self.path, self.cmake, self.select, self.env = name, path, cmake, select, env
+
+    def configure(self, src: pathlib.Path) -> None:
+        r = sh(["cmake", "-S", str(src), "-B", str(self.path), "-G", "Ninja"] + self.cmake)
         if r.returncode != 0:
-            raise SystemExit(f"mutate: cmake in {self.root}: {r.stderr.strip()[-400:]}")
+            raise SystemExit(f"mutate: cmake in {self.path}: {r.stderr.strip()[-400:]}")
+
+    def _show(self, pattern: str) -> list:
+        return json.loads(sh(["ctest", "--test-dir", str(self.path), "--show-only=json-v1", "-R", pattern]
+                             + self.select).stdout)["tests"]
 
     def tests(self, pattern: str) -> list:
         """The tests matching the pattern: (name, command, environment, working directory)."""
-        d = json.loads(sh(["ctest", "--test-dir", str(self.build), "--show-only=json-v1", "-R", pattern]).stdout)
         out = []
-        for t in d["tests"]:
+        for t in self._show(pattern):
             props = {p["name"]: p["value"] for p in t.get("properties", [])}
-            env = dict(os.environ) | dict(v.split("=", 1) for v in props.get("ENVIRONMENT", []))
-            out.append((t["name"], t["command"], env, props.get("WORKING_DIRECTORY", str(self.build))))
+            env = dict(os.environ) | self.env | dict(v.split("=", 1) for v in props.get("ENVIRONMENT", []))
+            out.append((t["name"], t["command"], env, props.get("WORKING_DIRECTORY", str(self.path))))
         return out
 
     def targets(self, pattern: str) -> list:
         """What the tests matching the pattern run (ninja targets): a check test's executable is
         named after it, and CTest knows its command only once it is built; a scripted test's
         programs are the arguments of its command under the build folder."""
-        d = json.loads(sh(["ctest", "--test-dir", str(self.build), "--show-only=json-v1", "-R", pattern]).stdout)
-        known = set(re.findall(r"^([^:\s]+):", sh(["ninja", "-C", str(self.build), "-t", "targets", "all"]).stdout, re.M))
-        out = {t["name"] for t in d["tests"] if t["name"] in known}
-        for t in d["tests"]:
-            out |= {str(pathlib.Path(a).relative_to(self.build)) for a in t.get("command", [])[1:]
-                    if a.startswith(str(self.build) + "/")} & known
+        shown = self._show(pattern)
+        known = set(re.findall(r"^([^:\s]+):", sh(["ninja", "-C", str(self.path), "-t", "targets", "all"]).stdout, re.M))
+        out = {t["name"] for t in shown if t["name"] in known}
+        for t in shown:
+            out |= {str(pathlib.Path(a).relative_to(self.path)) for a in t.get("command", [])[1:]
+                    if a.startswith(str(self.path) + "/")} & known
         return sorted(out)
 
     def build_targets(self, targets: list) -> subprocess.CompletedProcess:
-        return sh(["ninja", "-C", str(self.build)] + targets)
+        return sh(["ninja", "-C", str(self.path)] + targets)
 
     def run_tests(self, tests: list, timeout: float) -> tuple:
         """(the first test that failed or timed out, or None; seconds)."""
@@ -224,13 +230,53 @@ class Slot:
                 except ProcessLookupError:
                     pass
                 p.wait()
-                # and whatever of this slot's programs outlived it (a case in its own group)
-                subprocess.run(["pkill", "-9", "-f", f"^{re.escape(str(self.build))}/"], capture_output=True)
+                # and whatever of this build's programs outlived it (a case in its own group)
+                subprocess.run(["pkill", "-9", "-f", f"^{re.escape(str(self.path))}/"], capture_output=True)
             if rc is None:
                 return f"{name} (timeout)", time.monotonic() - t0
             if rc != 0:
                 return name, time.monotonic() - t0
         return None, time.monotonic() - t0
+
+
+class Slot:
+    """A copy of the tree for one mutant at a time, with CI's two builds: build/ (Debug) and,
+    unless left out, build-asan/ (the sanitizers, as tools/test-sanitize runs them). A mutant
+    goes to the second only when the first passes it."""
+
+    def __init__(self, work: pathlib.Path, k: int, sanitize: bool):
+        self.root = work / "slots" / str(k)
+        self.builds = [Build("plain", self.root / "build", ["-DCMAKE_BUILD_TYPE=Debug"], [], {})]
+        if sanitize:
+            e = sanitize_env()
+            self.builds.append(Build("sanitizers", self.root / "build-asan", ["-DUFM_SANITIZE=ON"],
+                                     ["-L", e["UFM_SANITIZE_LABELS"], "-LE", e["UFM_SANITIZE_LABELS_EXCLUDE"],
+                                      "-E", e["UFM_SANITIZE_EXCLUDE"]],
+                                     {"ASAN_OPTIONS": os.environ.get("ASAN_OPTIONS", e["UFM_ASAN_OPTIONS"]),
+                                      "UBSAN_OPTIONS": os.environ.get("UBSAN_OPTIONS", e["UFM_UBSAN_OPTIONS"])}))
+
+    def prepare(self) -> None:
+        """The tree as it is now (uncommitted changes too): a file is copied when its content
+        differs, with a new time stamp, so that the slot's builds see every change."""
+        top = {"build", ".venv", "out", ".git"}
+        for d, dirs, files in os.walk(ROOT):
+            if pathlib.Path(d) == ROOT:
+                dirs[:] = [n for n in dirs if n not in top and not n.startswith("build-")]
+            dest = self.root / pathlib.Path(d).relative_to(ROOT)
+            dest.mkdir(parents=True, exist_ok=True)
+            for n in files:
+                src, dst = pathlib.Path(d) / n, dest / n
+                if src.is_symlink() or not src.is_file():
+                    continue
+                data = src.read_bytes()
+                if not dst.exists() or dst.read_bytes() != data:
+                    dst.write_bytes(data)
+                    shutil.copymode(src, dst)
+        venv = self.root / ".venv"
+        if not venv.exists():
+            venv.symlink_to(ROOT / ".venv")
+        for b in self.builds:
+            b.configure(self.root)
 
 
 def main(argv=None) -> int:
@@ -245,6 +291,8 @@ def main(argv=None) -> int:
     ap.add_argument("--report-only", action="store_true", help="summarise DIR's results without running")
     ap.add_argument("--retest-survivors", action="store_true",
                     help="test the survivors again (after the tests changed)")
+    ap.add_argument("--no-sanitizers", action="store_true",
+                    help="leave out the second build (ASan + UBSan, as tools/test-sanitize): quicker, fewer kills")
     a = ap.parse_args(argv)
     dirs = [d for d in a.dirs.split(",") if d]
     bad = [d for d in dirs if d not in PLAN]
@@ -255,6 +303,12 @@ def main(argv=None) -> int:
     if not (ROOT / ".venv" / "bin" / "mutate").exists():
         print("mutate: no universalmutator in .venv (run ./tools/bootstrap)", file=sys.stderr)
         return 2
+    # the builds a mutant must pass to survive: CI's two (a survivor of fewer is tested again)
+    stages = ["plain"] if a.no_sanitizers else ["plain", "sanitizers"]
+
+    def judge(r):
+        return r.get("tests"), r.get("stages", ["plain"])
+
     work = pathlib.Path(a.out).resolve()
     (work / "results").mkdir(parents=True, exist_ok=True)
     build = ROOT / "build"
@@ -294,7 +348,7 @@ def main(argv=None) -> int:
             # keeps it, marked stale
             if not a.report_only:
                 again = {k for k, r in done.items()
-                         if r["status"] == "survived" and (a.retest_survivors or r.get("tests") != tests)}
+                         if r["status"] == "survived" and (a.retest_survivors or judge(r) != (tests, stages))}
                 retest |= {f"{rel}#{k.split('#')[1]}" for k in again}
                 done = {k: r for k, r in done.items() if k not in again}
             for r in done.values():
@@ -304,7 +358,7 @@ def main(argv=None) -> int:
                           f"({r.get('by')}): the judgement is wrong", file=sys.stderr)
                 if reason and r["status"] == "survived":
                     r |= {"status": "equivalent", "reason": f"judged: {reason}"}
-                elif r["status"] == "survived" and r.get("tests") != tests:
+                elif r["status"] == "survived" and judge(r) != (tests, stages):
                     r["stale"] = True
             ledger[rel] = {"dir": d, "file": res_file, "done": done}
             if a.report_only:
@@ -314,7 +368,23 @@ def main(argv=None) -> int:
             info[rel] = {"orig": orig, "cc": cc, "dir": src.parent, "h0": object_hash(cc, src.parent, orig),
                          "seen": {r.get("object"): r["id"] for r in done.values() if r["status"] in ("killed", "survived")},
                          "tests": tests}
-            pending += [(rel, i, text) for i, text in generate(src, work) if f"{rel}#{i}" not in done]
+            mutants = generate(src, work)
+            # a mutant tested before is classified again, for the rules may have changed since
+            # (CI's -Werror): every record counts under the same rules, kills and survivors alike
+            texts = {f"{rel}#{i}": text for i, text in mutants}
+            for mid, r in list(done.items()):
+                if r["status"] in ("killed", "survived") and mid in texts:
+                    k = hashlib.sha256(("\0".join(cc) + "\0" + texts[mid]).encode()).hexdigest()
+                    if k not in objects:
+                        objects[k] = object_hash(cc, src.parent, texts[mid])
+                        with objects_file.open("a") as fh:
+                            fh.write(json.dumps({"key": k, "object": objects[k]}) + "\n")
+                    if objects[k] is None:
+                        done[mid] = {key: v for key, v in r.items() if key not in ("by", "seconds", "stale")} | {
+                            "status": "invalid", "reason": "CI's build refuses it (-Werror)"}
+                        with res_file.open("a") as fh:
+                            fh.write(json.dumps(done[mid]) + "\n")
+            pending += [(rel, i, text) for i, text in mutants if f"{rel}#{i}" not in done]
         if a.report_only:
             continue
         if a.sample:
@@ -353,7 +423,7 @@ def main(argv=None) -> int:
                         rec |= {"status": "equivalent", "reason": f"judged: {judged_reason(table, rec)}"}
                     elif want > 0:
                         f["seen"][h] = mid
-                        todo.append(rec | {"text": text, "tests": f["tests"]})
+                        todo.append(rec | {"text": text, "tests": f["tests"], "stages": stages})
                         want -= 1
                         continue
                     else:
@@ -366,30 +436,31 @@ def main(argv=None) -> int:
 
     # 2. the distinct valid mutants, built and tested in the slots
     if todo and not a.report_only:
-        slots = [Slot(work, k) for k in range(a.jobs)]
+        slots = [Slot(work, k, "sanitizers" in stages) for k in range(a.jobs)]
         for s in slots:
             s.prepare()
+        # per test set and build: per slot the tests with the slot's own paths, the fastest first;
+        # per test what it runs, built just before it (a mutant the first test kills builds
+        # nothing more); per test its time-out, 3x its own time and 2 s more (a mutant that makes
+        # a real-time test wait forever costs that, not the whole set's time)
         base = {}
         for pat in sorted({r["tests"] for r in todo}):
-            tg = slots[0].targets(pat)
-            for s in slots:
-                r = s.build_targets(tg)
-                if r.returncode != 0:
-                    print(f"mutate: the unmutated tree does not build: {r.stdout[-400:]}", file=sys.stderr)
-                    return 2
-            cost = {}
-            for t in slots[0].tests(pat):
-                bad, cost[t[0]] = slots[0].run_tests([t], 600)
-                if bad:
-                    print(f"mutate: the unmutated tree fails {bad}", file=sys.stderr)
-                    return 2
-            # per slot: the same tests with the slot's own paths, the fastest first; per test what
-            # it runs, built just before it (a mutant the first test kills builds nothing more)
-            per_test = {t[0]: slots[0].targets(f"^{re.escape(t[0])}$") for t in slots[0].tests(pat)}
-            # a test is timed out at 3x its own time and 2 s more: a mutant that makes a real-time
-            # test wait forever costs that, not the whole set's time
-            base[pat] = ({id(s): sorted(s.tests(pat), key=lambda t: cost[t[0]]) for s in slots}, per_test,
-                         {name: 2.0 + 3.0 * c for name, c in cost.items()})
+            for k, b0 in enumerate(slots[0].builds):
+                tg = b0.targets(pat)
+                for s in slots:
+                    r = s.builds[k].build_targets(tg)
+                    if r.returncode != 0:
+                        print(f"mutate: the unmutated tree does not build ({b0.name}): {r.stdout[-400:]}", file=sys.stderr)
+                        return 2
+                cost = {}
+                for t in b0.tests(pat):
+                    bad, cost[t[0]] = b0.run_tests([t], 600)
+                    if bad:
+                        print(f"mutate: the unmutated tree fails {bad} ({b0.name})", file=sys.stderr)
+                        return 2
+                per_test = {t[0]: b0.targets(f"^{re.escape(t[0])}$") for t in b0.tests(pat)}
+                base[pat, k] = ({id(s): sorted(s.builds[k].tests(pat), key=lambda t: cost[t[0]]) for s in slots},
+                                per_test, {name: 2.0 + 3.0 * c for name, c in cost.items()})
         free = queue.Queue()
         for s in slots:
             free.put(s)
@@ -399,16 +470,20 @@ def main(argv=None) -> int:
             try:
                 path = s.root / rec["file"]
                 orig = path.read_text()
-                tests, per_test, timeout = base[rec["tests"]]
                 try:
                     path.write_text(rec["text"])
                     t0 = time.monotonic()
-                    for t in tests[id(s)]:
-                        if s.build_targets(per_test[t[0]]).returncode != 0:
-                            return rec | {"status": "killed", "by": "build", "seconds": round(time.monotonic() - t0, 2)}
-                        bad, _ = s.run_tests([t], timeout[t[0]])
-                        if bad:
-                            return rec | {"status": "killed", "by": bad, "seconds": round(time.monotonic() - t0, 2)}
+                    for k, b in enumerate(s.builds):
+                        tests, per_test, timeout = base[rec["tests"], k]
+                        under = "" if k == 0 else f" ({b.name})"
+                        for t in tests[id(s)]:
+                            if b.build_targets(per_test[t[0]]).returncode != 0:
+                                return rec | {"status": "killed", "by": "build" + under,
+                                              "seconds": round(time.monotonic() - t0, 2)}
+                            bad, _ = b.run_tests([t], timeout[t[0]])
+                            if bad:
+                                return rec | {"status": "killed", "by": bad + under,
+                                              "seconds": round(time.monotonic() - t0, 2)}
                     return rec | {"status": "survived", "seconds": round(time.monotonic() - t0, 2)}
                 finally:
                     path.write_text(orig)

@@ -1,7 +1,8 @@
 """tools/mutate.py's classification of mutants by object code, on a small C file whose answers are
 known: a mutant that changes nothing the compiler keeps (a comment, a redundant parenthesis) is
 equivalent to the original, one that changes the program is not, one that does not compile is
-invalid; a one-line change is located and shown as it is; a mutant listed as judged equivalent is
+invalid, and so is one that CI's build refuses for a warning under -Werror (what the build's flags
+become for the classification); a one-line change is located and shown as it is; a mutant listed as judged equivalent is
 found by its file and lines; and every entry of tools/mutate_equivalent.tsv still names a line of
 its file (an entry whose line changed would otherwise sit there unused).
     check_mutate.py"""
@@ -11,7 +12,9 @@ import tempfile
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
 from checks import report  # noqa: E402
-from mutate import JUDGED, ROOT, change, judged, judged_reason, object_hash  # noqa: E402
+import json  # noqa: E402
+
+from mutate import JUDGED, ROOT, change, compile_command, judged, judged_reason, object_hash  # noqa: E402
 
 SRC = """#include <math.h>
 double f(double x, double k)
@@ -38,6 +41,17 @@ def main() -> int:
             h = object_hash(cc, d, text)
             got = "invalid" if h is None else "equivalent" if h == h0 else "different"
             checks.append((f"{what}: {got} (want {want})", got == want))
+    with tempfile.TemporaryDirectory() as td:
+        d = pathlib.Path(td)
+        (d / "a.c").write_text(SRC)
+        (d / "compile_commands.json").write_text(json.dumps([{
+            "directory": td, "file": str(d / "a.c"),
+            "command": f"cc -DX=1 -Wall -Wextra -O2 -g -MD -MT a.o -MF a.o.d -o a.o -c {d / 'a.c'}"}]))
+        cc = compile_command(d, d / "a.c")
+        checks.append((f"the build's flags for TCE: {' '.join(cc)}", cc == ["cc", "-DX=1", "-Wall", "-Wextra", "-Werror"]))
+        unused = SRC.replace("{\n", "{\n    int unused;\n", 1)
+        checks.append(("with them, a mutant that only adds a warning is invalid (CI's -Werror refuses it)",
+                       object_hash(cc, d, SRC) is not None and object_hash(cc, d, unused) is None))
     line, diff = change(SRC, SRC.replace("k * fabs", "k / fabs"))
     checks.append((f"the change is located at line {line} and shown", line == 4 and diff.startswith("- return k * fabs")
                    and "+ return k / fabs" in diff))
