@@ -581,6 +581,11 @@ ufm_bus_status_t ufm_can_bus_wrap_fault(const char *params, ufm_clock_t *clock, 
     ufm_can_fault_t *fl = ufm_can_bus_state_(b);
     fl->inner = *bus;
     fl->clock = clock;
+    if (!clock && (st = open_poll(fl, err, err_len)) != UFM_BUS_OK) {
+        fl->inner = NULL; /* still the caller's */
+        ufm_can_bus_close(b);
+        return st;
+    }
     snprintf(fl->name, sizeof fl->name, "fault:%s", ufm_can_bus_name(fl->inner));
     *bus = b;
     return UFM_BUS_OK;

@@ -185,6 +185,29 @@ START_TEST(test_loader_edges)
     ck_assert_int_eq(ufm_cfg_load(r, hole, 2, m.err, sizeof m.err), UFM_CFG_E_TABLE);
     ck_assert_ptr_nonnull(strstr(m.err, "entry 1 is incomplete"));
     unlink(r);
+    /* ... a section or key name missing too */
+    ufm_cfg_key_t nosec[1] = {{NULL, "k0", UFM_CFG_DOUBLE, &many[0], 0, 1}}, nokey[1] = {{"sec", NULL, UFM_CFG_DOUBLE, &many[0], 0, 1}};
+    r = write_ini("[sec]\nk0 = 0.5\n");
+    ck_assert_int_eq(ufm_cfg_load(r, nosec, 1, m.err, sizeof m.err), UFM_CFG_E_TABLE);
+    ck_assert_int_eq(ufm_cfg_load(r, nokey, 1, m.err, sizeof m.err), UFM_CFG_E_TABLE);
+    ck_assert_ptr_nonnull(strstr(m.err, "entry 0 is incomplete"));
+    unlink(r);
+    /* a number out of range names the range, low end first; one strtod cannot hold is no number */
+    double dv = 0;
+    ufm_cfg_key_t dk = {"sec", "d", UFM_CFG_DOUBLE, &dv, -2, 10};
+    r = write_ini("[sec]\nd = 11\n");
+    ck_assert_int_eq(ufm_cfg_load(r, &dk, 1, m.err, sizeof m.err), UFM_CFG_E_RANGE);
+    ck_assert_msg(strstr(m.err, "line 2: [sec] d = 11 is outside [-2, 10]") != NULL, "%s", m.err);
+    unlink(r);
+    static const char *const unheld[] = {"1e-400", "-1e-400", "1e400"};
+    for (size_t i = 0; i < sizeof unheld / sizeof *unheld; ++i) {
+        char t2[64];
+        snprintf(t2, sizeof t2, "[sec]\nd = %s\n", unheld[i]);
+        r = write_ini(t2);
+        ck_assert_msg(ufm_cfg_load(r, &dk, 1, m.err, sizeof m.err) == UFM_CFG_E_VALUE, "%s taken: %s", unheld[i], m.err);
+        ck_assert_ptr_nonnull(strstr(m.err, "is not a finite number"));
+        unlink(r);
+    }
     /* INT bounds */
     int iv = 0;
     const char *s = write_ini("[sec]\ni = 1e1\n");

@@ -17,9 +17,12 @@
  * Runs in a private network namespace (NETNS); timing bounds are generous on purpose. */
 #define _GNU_SOURCE
 #include <check.h>
+#include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <poll.h>
 #include <pthread.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -487,13 +490,131 @@ START_TEST(test_send_passes_through)
 }
 END_TEST
 
+/* A held frame (reorder) whose successor never comes: the descriptor turns readable at its hold
+ * deadline, not before (the timer is armed for the held frame too). */
+START_TEST(test_fd_polls_for_a_held_frame)
+{
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault:reorder=1,hold_ms=300,seed=5:%s", inner);
+    ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+    ufm_can_frame_t f;
+    joint_frame(8, &f);
+    const int64_t t0 = mono_ns();
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    struct pollfd p = {.fd = ufm_can_bus_fd(rx), .events = POLLIN};
+    ck_assert_int_eq(poll(&p, 1, 1000), 1);                         /* the inner socket has it */
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT); /* held */
+    ck_assert_int_eq(poll(&p, 1, 10000), 1);
+    ck_assert_int_ge(mono_ns() - t0, 299000000);
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);
+    ufm_can_bus_close(rx);
+    ufm_can_bus_close(tx);
+}
+END_TEST
+
+/* Two frames taken in one fill, one handed out: the other is due, and the descriptor says so
+ * though the inner socket is empty now (the timer, disarmed while the queue was empty, is armed
+ * again for a time already past). */
+START_TEST(test_fd_readable_for_a_queued_frame)
+{
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault::%s", inner);
+    ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+    ufm_can_frame_t f;
+    struct pollfd p = {.fd = ufm_can_bus_fd(rx), .events = POLLIN};
+    for (int round = 0; round < 2; ++round) {
+        for (int i = 0; i < 2; ++i) {
+            joint_frame(10 + i, &f);
+            ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+        }
+        ck_assert_int_eq(poll(&p, 1, 1000), 1);
+        usleep(100000); /* both in the inner socket */
+        ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);
+        ck_assert_int_eq(poll(&p, 1, 2000), 1);
+        ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_OK);
+        ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT); /* empty: disarmed */
+    }
+    ufm_can_bus_close(rx);
+    ufm_can_bus_close(tx);
+}
+END_TEST
+
+/* Descriptor 0 is a descriptor: with stdin closed the wrapper's timer gets it, and the wrapper
+ * works as ever (a daemon runs so). */
+START_TEST(test_timer_on_descriptor_zero)
+{
+    ufm_can_bus_t *b = open_ok(inner), *tx = open_ok(inner);
+    const int saved = dup(0);
+    ck_assert_int_ge(saved, 0);
+    close(0);
+    char err[256] = "";
+    ck_assert_msg(ufm_can_bus_wrap_fault("delay_ms=100", NULL, &b, err, sizeof err) == UFM_BUS_OK, "%s", err);
+    ufm_can_frame_t f;
+    joint_frame(12, &f);
+    const int64_t t0 = mono_ns();
+    ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+    struct pollfd p = {.fd = ufm_can_bus_fd(b), .events = POLLIN};
+    ck_assert_int_eq(poll(&p, 1, 1000), 1);
+    ck_assert_int_eq(ufm_can_bus_recv(b, &f, 0), UFM_BUS_TIMEOUT);
+    ck_assert_int_eq(poll(&p, 1, 10000), 1); /* the timer, on descriptor 0 */
+    ck_assert_int_ge(mono_ns() - t0, 99000000);
+    ck_assert_int_eq(ufm_can_bus_recv(b, &f, 0), UFM_BUS_OK);
+    ufm_can_bus_close(b);
+    ufm_can_bus_close(tx);
+    ck_assert_int_eq(dup2(saved, 0), 0);
+    close(saved);
+}
+END_TEST
+
+static void on_signal(int sig) { (void)sig; }
+
+typedef struct {
+    pthread_t target;
+    ufm_can_bus_t *tx;
+} interrupter_t;
+
+static void *interrupt_then_send(void *arg)
+{
+    const interrupter_t *it = arg;
+    const struct timespec ms100 = {0, 100000000};
+    nanosleep(&ms100, NULL);
+    pthread_kill(it->target, SIGUSR1);
+    nanosleep(&ms100, NULL);
+    ufm_can_frame_t f;
+    joint_frame(13, &f);
+    ufm_can_bus_send(it->tx, &f);
+    return NULL;
+}
+
+/* A signal in the middle of a wait is no error: the receive waits on and gets the frame. */
+START_TEST(test_wait_survives_a_signal)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal; /* no SA_RESTART: the wait returns EINTR */
+    sigaction(SIGUSR1, &sa, NULL);
+    char spec[256];
+    snprintf(spec, sizeof spec, "fault::%s", inner);
+    ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+    interrupter_t it = {pthread_self(), tx};
+    pthread_t th;
+    ck_assert_int_eq(pthread_create(&th, NULL, interrupt_then_send, &it), 0);
+    ufm_can_frame_t f;
+    ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 8000000000LL), UFM_BUS_OK);
+    pthread_join(th, NULL);
+    ufm_can_bus_close(rx);
+    ufm_can_bus_close(tx);
+}
+END_TEST
+
 START_TEST(test_bad_specs)
 {
     static const char *bad[] = {"fault:", "fault:loss=0.1", "fault:loss=0.1:", "fault:loss=2:loopback",
                                 "fault:bogus=1:loopback", "fault:loss:loopback", "fault:burst=0:loopback",
                                 "fault:flood=65:loopback", "fault:flood_id=0x800:loopback",
                                 "fault:delay_ms=-1:loopback", "fault:seed=-3:loopback",
-                                "fault:loss=0.1:nonsense", "fault:dup=0.1x:loopback"};
+                                "fault:loss=0.1:nonsense", "fault:dup=0.1x:loopback",
+                                "fault:counter=-0.5:loopback", "fault:corrupt=-0.01:loopback"};
     for (size_t i = 0; i < sizeof bad / sizeof *bad; ++i) {
         ufm_can_bus_t *b = (ufm_can_bus_t *)1;
         char err[256] = "";
@@ -501,8 +622,25 @@ START_TEST(test_bad_specs)
         ck_assert_ptr_null(b);
         ck_assert_msg(err[0] != '\0', "%s: no message", bad[i]);
     }
-    /* Nested wrappers and the empty fault list are fine. */
+    /* what the refusals say: no inner spec, a parameter list too long (and nothing past it read) */
+    ufm_can_bus_t *b = NULL;
+    char err[512] = "";
+    ck_assert_int_eq(ufm_can_bus_open("fault:loss=0.1:", NULL, 0, &b, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_msg(strstr(err, "expected fault:<key=value,...>:<inner spec>") != NULL, "%s", err);
+    char longspec[1200];
+    memset(longspec, 0, sizeof longspec);
+    memcpy(longspec, "fault:", 6);
+    for (int i = 0; i < 1000; ++i)
+        longspec[6 + i] = i % 10 == 9 ? ',' : 'x';
+    strcat(longspec, ":loopback");
+    ck_assert_int_eq(ufm_can_bus_open(longspec, NULL, 0, &b, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_msg(strstr(err, "parameter list longer than") != NULL, "%s", err);
+    /* a value read by strtoull is judged by its own errno, not one left from before */
     char spec[256];
+    snprintf(spec, sizeof spec, "fault:seed=5,flood_id=0x10:%s", inner);
+    errno = ERANGE;
+    ufm_can_bus_close(open_ok(spec));
+    /* Nested wrappers and the empty fault list are fine. */
     snprintf(spec, sizeof spec, "fault:dup=0.5:fault::%s", inner);
     ufm_can_bus_close(open_ok(spec));
 }
@@ -525,6 +663,10 @@ int main(void)
     tcase_add_test(tc, test_delay_and_jitter);
     tcase_add_test(tc, test_fd_polls_when_due);
     tcase_add_test(tc, test_fd_quiet_until_due);
+    tcase_add_test(tc, test_fd_polls_for_a_held_frame);
+    tcase_add_test(tc, test_fd_readable_for_a_queued_frame);
+    tcase_add_test(tc, test_timer_on_descriptor_zero);
+    tcase_add_test(tc, test_wait_survives_a_signal);
     tcase_add_test(tc, test_recv_waits_for_due);
     tcase_add_test(tc, test_recv_wakes_for_frames);
     tcase_add_test(tc, test_reproducible);

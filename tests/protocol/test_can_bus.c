@@ -10,6 +10,7 @@
 #include <errno.h>
 #include <net/if.h>
 #include <netinet/in.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,6 +21,8 @@
 
 #include "ufm/can_bus.h"
 #include "ufm/can_fault.h"
+#include "ufm/can_mailbox.h"
+#include "ufm/can_protocol.h"
 #include "ufm_check.h"
 
 static char spec[64];
@@ -491,6 +494,7 @@ START_TEST(test_candump_log_parse)
     expect_frame("  (12.5) can0 7FF#abCD  \r\n", 0x7FF, "ABCD", 12500000000LL);
     expect_frame("(3.123456789) mem0 080#01", 0x080, "01", 3123456789LL);
     expect_frame("(3.000000001) x 000#0000000000000000", 0x000, "0000000000000000", 3000000001LL);
+    expect_frame("(4.0) vcan0 0af#ff0a9F", 0x0AF, "FF0A9F", 4000000000LL); /* every edge digit, either case */
     /* frames of other kinds: extended ids, error frames, remote requests, CAN FD */
     const char *other[] = {"(1.0) vcan0 12345678#00", "(1.0) vcan0 20000080#0000000000000000", "(1.0) vcan0 123#R",
                            "(1.0) vcan0 123#r", "(1.0) vcan0 123##1112233"};
@@ -503,7 +507,10 @@ START_TEST(test_candump_log_parse)
                           "(1.0) vcan0 100#000000000000000000", "(1.0) vcan0 10G#00", "(1.0) vcan0 100#0G",
                           "(1.0) vcan0 800#00", "(1.0) vcan0 1000#00", "(1.0) vcan0 10#00", "(1.0) vcan0 1234567G#00",
                           "1.0 vcan0 100#00", "(1) vcan0 100#00", "(1.0000000001) vcan0 100#00", "(-1.0) vcan0 100#00",
-                          "(9000000001.0) vcan0 100#00", "(x.0) vcan0 100#00", "(1.0 vcan0 100#00"};
+                          "(9000000001.0) vcan0 100#00", "(x.0) vcan0 100#00", "(1.0 vcan0 100#00",
+                          /* the neighbours of the hex digits, in the id and in each half of the data */
+                          "(1.0) vcan0 10g#00", "(1.0) vcan0 100#gg", "(1.0) vcan0 100#0`", "(1.0) vcan0 100#@0",
+                          "(1.0) vcan0 100#/0", "(1.0) vcan0 100#:0", "(1.0) vcan0 100#1z22", "(1.0) vcan0 100#0011g2334455"};
     for (size_t i = 0; i < sizeof none / sizeof *none; ++i) {
         ufm_can_frame_t f;
         ck_assert_msg(ufm_can_log_parse(none[i], &f) == UFM_CAN_LOG_NONE, "'%s' is no frame", none[i]);
@@ -529,6 +536,43 @@ START_TEST(test_candump_log_parse)
 }
 END_TEST
 
+typedef struct {
+    ufm_can_bus_t *tx;
+    ufm_can_frame_t f;
+} later_t;
+
+static void *send_later(void *arg)
+{
+    later_t *l = arg;
+    struct timespec ts = {0, 200000000};
+    nanosleep(&ts, NULL);
+    ufm_can_bus_send(l->tx, &l->f);
+    return NULL;
+}
+
+/* A drain waits up to its timeout for the first frame - one sent 200 ms later by another thread
+ * comes in that wait - and takes what follows it without waiting; with timeout 0 it waits for
+ * nothing. */
+START_TEST(test_drain_waits_for_the_first)
+{
+    ufm_can_bus_t *a = open_ok(NULL, 0), *b = open_ok(NULL, 0);
+    ufm_can_mailbox_t mb;
+    ufm_can_mailbox_init(&mb, UFM_MSG_BIT(UFM_MSG_JOINTS), 0);
+    int64_t seen[UFM_MSG_COUNT] = {0};
+    ck_assert_int_eq(ufm_can_mailbox_drain(&mb, b, ufm_clock_real(), 0, seen), 0);
+    later_t l = {a, {0}};
+    const ufm_msg_joints_t j = {{3.0, 0.3}, 0};
+    ck_assert_int_eq(ufm_can_encode_joints(&j, 1, &l.f), UFM_CAN_OK);
+    pthread_t th;
+    ck_assert_int_eq(pthread_create(&th, NULL, send_later, &l), 0);
+    ck_assert_int_eq(ufm_can_mailbox_drain(&mb, b, ufm_clock_real(), 10000000000LL, seen), 1);
+    pthread_join(th, NULL);
+    ck_assert_int_gt(seen[UFM_MSG_JOINTS], 0);
+    ufm_can_bus_close(a);
+    ufm_can_bus_close(b);
+}
+END_TEST
+
 int main(void)
 {
     setup();
@@ -536,6 +580,7 @@ int main(void)
     TCase *tc = tcase_create("loopback");
     tcase_set_timeout(tc, 30);
     tcase_add_test(tc, test_bus_semantics);
+    tcase_add_test(tc, test_drain_waits_for_the_first);
     tcase_add_test(tc, test_filter_and_garbage);
     tcase_add_test(tc, test_timeout_and_bad_frames);
     tcase_add_test(tc, test_bad_specs);

@@ -389,6 +389,106 @@ START_TEST(test_rolling_counter)
     ufm_can_seq_update(&v, 5);
     ck_assert_int_eq(ufm_can_seq_update(&v, 3), -2);
     ck_assert_uint_eq(v.lost, 0);
+    /* ... whichever counter that was: 1, 2, then a 0 never sent before them */
+    memset(&v, 0, sizeof v);
+    ufm_can_seq_update(&v, 1);
+    ufm_can_seq_update(&v, 2);
+    ck_assert_int_eq(ufm_can_seq_update(&v, 0), -2);
+    ck_assert_uint_eq(v.lost, 0);
+}
+END_TEST
+
+/* The counter bookkeeping against a model that knows each frame's true sequence number: a
+ * seeded stream with losses (bursts up to 6), duplicates, frames held back 1-3 places and old
+ * frames repeated within the late window, across many wraps of the 4-bit counter. The model
+ * keeps the lost numbers in a set; the tracker sees counters mod 16 and must agree with it frame
+ * by frame - return value and every count. */
+START_TEST(test_rolling_counter_model)
+{
+    uint64_t rng = 0x9E3779B97F4A7C15ull;
+#define RND() (rng ^= rng << 13, rng ^= rng >> 7, rng ^= rng << 17, rng)
+    enum { N = 20000 };
+    static long long arrivals[2 * N];
+    int n_arr = 0;
+    long long held = -1; /* a frame held back, let out after `held_for` more */
+    int held_for = 0;
+    long long seq = 0, newest_sent = -1;
+    while (n_arr < 2 * N - 8 && seq < N) {
+        const unsigned r = (unsigned)(RND() % 100);
+        /* a burst lost; none while a frame is held (it stays in the window), and the newest frames
+         * at most 12 apart (13 apart is 3 behind mod 16: late, by design) */
+        const long long burst = 1 + (long long)(RND() % 6);
+        if (r < 8 && held < 0 && seq + burst - newest_sent <= 12) {
+            seq += burst;
+            continue;
+        }
+        long long a = seq++;
+        if (r < 13 && held < 0 && newest_sent >= 0) { /* held back */
+            held = a;
+            held_for = 1 + (int)(RND() % 3);
+            continue;
+        }
+        arrivals[n_arr++] = a;
+        newest_sent = a;
+        if (r >= 13 && r < 17)
+            arrivals[n_arr++] = a; /* duplicate */
+        if (r >= 17 && r < 20 && a >= 3)
+            arrivals[n_arr++] = a - 1 - (long long)(RND() % 3); /* an old one again, within the window */
+        if (held >= 0 && --held_for == 0) {
+            arrivals[n_arr++] = held;
+            held = -1;
+        }
+    }
+#undef RND
+    ufm_can_seq_t s = {0};
+    long long newest = -1;
+    uint64_t received = 0, lost = 0, repeated = 0, late = 0;
+    static unsigned char missing[N + 64];
+    int late_found = 0, wraps = 0;
+    for (int i = 0; i < n_arr; ++i) {
+        const long long a = arrivals[i];
+        int want;
+        if (newest < 0) {
+            newest = a;
+            received++;
+            want = 0;
+        } else if (a == newest) {
+            repeated++;
+            want = -1;
+        } else if (a < newest) {
+            ck_assert_msg(newest - a <= UFM_CAN_SEQ_LATE_WINDOW, "the stream put %lld %lld behind", a, newest - a);
+            late++;
+            if (missing[a]) {
+                missing[a] = 0;
+                lost--;
+                late_found++;
+            }
+            want = -2;
+        } else {
+            ck_assert_msg(a - newest <= 12, "the stream skipped %lld", a - newest - 1);
+            want = (int)(a - newest - 1);
+            for (long long k = newest + 1; k < a; ++k)
+                missing[k] = 1;
+            for (long long k = newest - UFM_CAN_SEQ_LATE_WINDOW; k <= a - 1 - UFM_CAN_SEQ_LATE_WINDOW; ++k)
+                if (k >= 0)
+                    missing[k] = 0; /* behind the window of the new newest: never late now */
+            lost += (uint64_t)want;
+            received++;
+            wraps += (a & 0x0F) < (newest & 0x0F);
+            newest = a;
+        }
+        const int got = ufm_can_seq_update(&s, (uint8_t)(a & 0xFF));
+        ck_assert_msg(got == want, "frame %d (sequence %lld, counter %lld): %d, want %d", i, a, a & 0x0F, got, want);
+        ck_assert_msg(s.received == received && s.lost == lost && s.repeated == repeated && s.late == late,
+                      "frame %d: received %llu lost %llu repeated %llu late %llu, want %llu %llu %llu %llu", i,
+                      (unsigned long long)s.received, (unsigned long long)s.lost, (unsigned long long)s.repeated,
+                      (unsigned long long)s.late, (unsigned long long)received, (unsigned long long)lost,
+                      (unsigned long long)repeated, (unsigned long long)late);
+    }
+    printf("rolling counter: %d frames, %llu lost, %d of them late, %llu late, %llu repeated, %d wraps\n", n_arr,
+           (unsigned long long)lost, late_found, (unsigned long long)late, (unsigned long long)repeated, wraps);
+    ck_assert_int_gt(late_found, 100);
+    ck_assert_int_gt(wraps, 1000);
 }
 END_TEST
 
@@ -526,6 +626,7 @@ int main(void)
     tcase_add_test(tc, test_every_codec_edges);
     tcase_add_test(tc, test_status_raw_ranges);
     tcase_add_test(tc, test_rolling_counter);
+    tcase_add_test(tc, test_rolling_counter_model);
     tcase_add_test(tc, test_mailbox_classifies);
     tcase_add_test(tc, test_mailbox_resend);
     tcase_add_test(tc, test_mailbox_accounts_every_frame);

@@ -130,7 +130,7 @@ START_TEST(test_bus_counters_by_kind)
     }
     for (int a = 0; a < UFM_WATCH_COUNT; ++a) {
         const char *wa = ufm_can_watch_what((ufm_can_watch_kind_t)a);
-        ck_assert_msg(strcmp(wa, "?") != 0, "kind %d has no description", a);
+        ck_assert_msg(strcmp(wa, "?") != 0 && strlen(wa) > 8, "kind %d has no description: '%s'", a, wa);
         for (int b = 0; b < a; ++b)
             ck_assert_str_ne(wa, ufm_can_watch_what((ufm_can_watch_kind_t)b));
     }

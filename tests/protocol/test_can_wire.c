@@ -270,6 +270,57 @@ START_TEST(test_errors_and_bus_off)
 }
 END_TEST
 
+/* The frame on the wire as it stands, node 0's too, and none on an idle bus; arbitration over
+ * the whole 11-bit identifier (0x180 beats 0x280, whose low 9 bits are 0x080); a DLC above 8
+ * sends 8 bytes and counts as 8; the bus's busy time after an error: the broken part and the
+ * error frame. */
+START_TEST(test_on_wire_and_arbitration)
+{
+    ufm_can_wire_t w;
+    ufm_can_wire_init(&w, 1000000, 0);
+    ufm_can_wire_tx_t tx;
+    memset(&tx, 0, sizeof tx);
+    ck_assert_int_eq(ufm_can_wire_on_wire(&w, &tx), 0);
+    const ufm_can_frame_t hi = fr(0x280, 0x11), lo = fr(0x180, 0x22);
+    ufm_can_wire_queue(&w, 0, &hi, 1000);
+    ck_assert_int_eq(ufm_can_wire_on_wire(&w, &tx), 1);
+    ck_assert_int_eq(tx.node, 0);
+    ck_assert_uint_eq(tx.f.id, 0x280);
+    ck_assert_int_eq(tx.start_ns, 1000);
+    ck_assert_int_eq(tx.end_ns, 1000 + 1000LL * ufm_can_frame_bits(&hi));
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    ck_assert_int_eq(ufm_can_wire_on_wire(&w, &tx), 0); /* idle again */
+    /* both queued at once: the lower identifier wins, whichever node */
+    ufm_can_wire_queue(&w, 0, &hi, 500000);
+    ufm_can_wire_queue(&w, 2, &lo, 500000);
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    ck_assert_uint_eq(tx.f.id, 0x180);
+    ck_assert_int_eq(tx.node, 2);
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    ck_assert_uint_eq(tx.f.id, 0x280);
+    ufm_can_wire_queue(&w, 0, &lo, 900000);
+    ufm_can_wire_queue(&w, 2, &hi, 900000);
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    ck_assert_uint_eq(tx.f.id, 0x180);
+    ck_assert_int_eq(tx.node, 0);
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    /* DLC 9-15: the DLC field and the data of DLC 8 */
+    ufm_can_frame_t f8 = fr(0x123, 0x5A), f15 = f8;
+    f8.dlc = 8;
+    for (int dlc = 9; dlc <= 15; ++dlc) {
+        f15.dlc = (uint8_t)dlc;
+        ck_assert_int_eq(ufm_can_frame_bits(&f15), ufm_can_frame_bits(&f8));
+    }
+    /* an error 40 us into a frame: 40 us of it and the error frame were busy, the frame again */
+    ufm_can_wire_init(&w, 1000000, 0);
+    ufm_can_wire_queue(&w, 1, &lo, 0);
+    ck_assert_int_eq(ufm_can_wire_error(&w, 40000), 1);
+    ck_assert_uint_eq(w.busy_ns, 40000 + UFM_CAN_WIRE_ERROR_BITS * 1000);
+    ck_assert_int_eq(ufm_can_wire_next(&w, INT64_MAX, &tx), 1);
+    ck_assert_uint_eq(w.busy_ns, 40000 + UFM_CAN_WIRE_ERROR_BITS * 1000 + 1000ULL * (uint64_t)ufm_can_frame_bits(&lo));
+}
+END_TEST
+
 int main(void)
 {
     Suite *s = suite_create("can_wire");
@@ -280,6 +331,7 @@ int main(void)
     tcase_add_test(tc, test_one_period_by_hand);
     tcase_add_test(tc, test_flood_starves_torque);
     tcase_add_test(tc, test_errors_and_bus_off);
+    tcase_add_test(tc, test_on_wire_and_arbitration);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_ENV, CK_FORK_GETENV);
 }

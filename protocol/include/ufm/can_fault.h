@@ -73,7 +73,8 @@ typedef struct {
  * Wrap the open handle @p *bus (any transport; owned by the wrapper from now on) in the faults
  * @p params ("key=value,..." as in a fault: spec, "" for none), on @p clock: the virtual-time
  * harness's way to fault a node's in-memory bus. Delays and the reorder time-out then run on that
- * clock, the handle has no descriptor (ufm_can_bus_fd is -1) and a receive never waits. On
+ * clock, the handle has no descriptor (ufm_can_bus_fd is -1) and a receive never waits. With
+ * @p clock NULL the handle is a fault: spec's, on the real clocks with its descriptor. On
  * failure @p *bus is left as it was, with the reason in @p err.
  */
 ufm_bus_status_t ufm_can_bus_wrap_fault(const char *params, ufm_clock_t *clock, ufm_can_bus_t **bus,
