@@ -369,9 +369,16 @@ def main(argv=None) -> int:
                          "seen": {r.get("object"): r["id"] for r in done.values() if r["status"] in ("killed", "survived")},
                          "tests": tests}
             mutants = generate(src, work)
+            texts = {f"{rel}#{i}": text for i, text in mutants}
+            # a record of an earlier version of the file (its number now names another change, or
+            # none) is dropped: that mutant is drawn and tested again like any other
+            for mid, r in list(done.items()):
+                if mid not in texts or list(change(orig, texts[mid])) != [r.get("line"), r.get("change")]:
+                    del done[mid]
+            ledger[rel]["done"] = done
+            info[rel]["seen"] = {r.get("object"): r["id"] for r in done.values() if r["status"] in ("killed", "survived")}
             # a mutant tested before is classified again, for the rules may have changed since
             # (CI's -Werror): every record counts under the same rules, kills and survivors alike
-            texts = {f"{rel}#{i}": text for i, text in mutants}
             for mid, r in list(done.items()):
                 if r["status"] in ("killed", "survived") and mid in texts:
                     k = hashlib.sha256(("\0".join(cc) + "\0" + texts[mid]).encode()).hexdigest()
