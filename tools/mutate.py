@@ -144,11 +144,18 @@ def generate(src: pathlib.Path, work: pathlib.Path) -> list:
 
 
 def change(orig: str, text: str):
-    """(line, '- old / + new') of a one-line mutant."""
+    """(line, '- old / + new') of a one-line mutant. A line put in shows as the line before it
+    gaining it, a line taken out as that line becoming nothing."""
     a, b = orig.splitlines(), text.splitlines()
-    for i, (x, y) in enumerate(zip(a, b)):
-        if x != y:
-            return i + 1, f"- {x.strip()}\n+ {y.strip()}"
+    ops = [o for o in difflib.SequenceMatcher(None, a, b, autojunk=False).get_opcodes() if o[0] != "equal"]
+    if len(ops) == 1:
+        tag, i1, i2, j1, j2 = ops[0]
+        if tag == "replace" and i2 - i1 == 1 and j2 - j1 == 1:
+            return i1 + 1, f"- {a[i1].strip()}\n+ {b[j1].strip()}"
+        if tag == "insert" and i1 > 0 and j2 - j1 == 1:
+            return i1, f"- {a[i1 - 1].strip()}\n+ {a[i1 - 1].strip()} {b[j1].strip()}"
+        if tag == "delete" and i2 - i1 == 1:
+            return i1 + 1, f"- {a[i1].strip()}\n+ "
     d = list(difflib.unified_diff(a, b, lineterm="", n=0))
     m = re.search(r"@@ -(\d+)", "\n".join(d))
     return (int(m.group(1)) if m else 0), "\n".join(d[2:6])

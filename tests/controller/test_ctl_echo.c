@@ -223,6 +223,13 @@ START_TEST(test_echo_names_the_command)
     ufm_echo_t e;
     ufm_echo_init(&e, 1);
     ck_assert_int_eq(e.acted, UFM_ECHO_UNKNOWN);
+    /* an echo of any counter before a command was sent names none */
+    for (int c = 0; c < 16; ++c) {
+        ufm_echo_t none = e;
+        ufm_echo_cycle(&none, 0);
+        ufm_echo_frame(&none, 1, 0, (uint8_t)c, 2);
+        ck_assert_int_eq(none.acted, UFM_ECHO_UNKNOWN);
+    }
     for (int i = 0; i < 5; ++i)
         ufm_echo_sent(&e, (uint8_t)(i + 16)); /* counters taken mod 16: 0..4 */
     /* the very first command is command 0, not unknown */

@@ -634,6 +634,10 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
             /* from the estimate at the sample's time over the step's horizon, period r under the
              * forcing of the command of age horizon - 1 - r (older than any step: this step's
              * quasi-steady one); eta'_mean over the period after */
+            if (k == 0) /* seeded by the first gauges: eta = l . q / eps^2 at rest */
+                ck_assert(fabs(out.zeta1_hat[0] - (m.l[0] * in.q[0] + m.l[1] * in.q[1]) / eps2) <=
+                              1e-12 * fabs(out.zeta1_hat[0]) &&
+                          out.zeta2_hat[0] == 0.0 && out.zeta3_hat[0] == 0.0);
             if (k > 0) {
                 /* the mode's observer, one period (a sample each period): from its estimate at the
                  * last sample, corrected by that sample's gauges (if fresh), predicted under the

@@ -205,6 +205,9 @@ START_TEST(test_slow_law_equations)
             ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
             ufm_ctl_state_t x0 = before; /* M_scaled off, from the same state */
             ck_assert_int_eq(ufm_ctl_step(&p0, &x0, &in, &out0), UFM_CTL_OK);
+            if (law == UFM_CTL_NFSMC || law == UFM_CTL_CTPD) /* no adaptive gain: none shown */
+                for (int i = 0; i < 2; ++i)
+                    ck_assert(out.K1[i] == 0.0 && out.K2[i] == 0.0 && out.w[i] == 0.0);
             double a[2], s_want[2], r[2] = {0.0, 0.0};
             for (int i = 0; i < 2; ++i) {
                 const double e = out.e[i], ed = out.edot[i];

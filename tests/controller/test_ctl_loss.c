@@ -345,6 +345,12 @@ START_TEST(test_step_delays)
     echo_step(&p, &n, &w, 0, 2, 100, 0);
     ck_assert_int_eq(n.base, 2);
     ck_assert_int_eq(n.unsteady, UFM_CTL_STEADY_MIN);
+    /* usual 84 (LAG_MAX below) three times, this one 100 with lag 5: base 5 - 16, at least 0 */
+    delays_state(&p, &n);
+    for (int k = 0; k < 3; ++k)
+        echo_step(&p, &n, &w, 0, 5, 100 - UFM_CTL_LAG_MAX, 0);
+    echo_step(&p, &n, &w, 0, 5, 100, 0);
+    ck_assert_int_eq(n.base, 0);
     /* usual 99 twice, this one 100 with lag 0: base 0 - 1, at least 0 */
     delays_state(&p, &n);
     echo_step(&p, &n, &w, 0, 0, 99, 0);

@@ -180,6 +180,13 @@ START_TEST(test_innovation_watch)
     assert_entered(&s, UFM_SUP_EV_ESTIMATE,
                    "observer 0.200 rad from the encoders for 100 cycles (bound 0.100): estimate diverged");
     ck_assert_int_eq(s.innovation_run, 0);
+    /* an innovation of any size: its message fills the event's text as far as it goes */
+    s = running();
+    for (int k = 0; k < 100; ++k)
+        ufm_sup_innovation(&s, 1e200);
+    ck_assert_int_eq(s.mode, UFM_SUP_SAFE);
+    ck_assert_int_eq((int)strlen(s.ev[0].text), (int)sizeof s.ev[0].text - 1);
+    ck_assert(strncmp(s.ev[0].text, "observer 99999999999999", 23) == 0);
     /* within the bound, however long: nothing counts */
     s = running();
     for (int k = 0; k < 300; ++k) {

@@ -55,6 +55,12 @@ def main() -> int:
     line, diff = change(SRC, SRC.replace("k * fabs", "k / fabs"))
     checks.append((f"the change is located at line {line} and shown", line == 4 and diff.startswith("- return k * fabs")
                    and "+ return k / fabs" in diff))
+    ins = SRC.replace("    return k", "    k = k;\n    return k")
+    checks.append((f"a line put in shows as the line before it gaining it: {change(SRC, ins)}",
+                   change(SRC, ins) == (3, "- {\n+ { k = k;")))
+    dele = SRC.replace("    return k * fabs(x) + 1.0; /* the original */\n", "")
+    checks.append((f"a line taken out shows as that line becoming nothing: {change(SRC, dele)}",
+                   change(SRC, dele) == (4, "- return k * fabs(x) + 1.0; /* the original */\n+ ")))
     with tempfile.TemporaryDirectory() as td:
         t = pathlib.Path(td) / "eq.tsv"
         t.write_text("# comment\nsrc/a.c\tx = y;\tx = (y);\tthe same\n")
