@@ -199,6 +199,19 @@ START_TEST(test_loader_edges)
     ck_assert_int_eq(ufm_cfg_load(r, &dk, 1, m.err, sizeof m.err), UFM_CFG_E_RANGE);
     ck_assert_msg(strstr(m.err, "line 2: [sec] d = 11 is outside [-2, 10]") != NULL, "%s", m.err);
     unlink(r);
+    /* the first line garbage: a syntax error at line 1; two errors: the first is the one told */
+    r = write_ini("garbage\n[sec]\nd = 1\n");
+    ck_assert_int_eq(ufm_cfg_load(r, &dk, 1, m.err, sizeof m.err), UFM_CFG_E_SYNTAX);
+    ck_assert_msg(strstr(m.err, "line 1: not 'key = value'") != NULL, "%s", m.err);
+    unlink(r);
+    r = write_ini("[sec]\nd = 11\nd = x\nzz = 1\n");
+    ck_assert_int_eq(ufm_cfg_load(r, &dk, 1, m.err, sizeof m.err), UFM_CFG_E_RANGE);
+    ck_assert_msg(strstr(m.err, "line 2: [sec] d = 11 is outside") != NULL, "%s", m.err);
+    unlink(r);
+    /* a number with a byte after it that is not ASCII (UTF-8 here) is no number */
+    r = write_ini("[sec]\nd = 0.5\xc3\xa9\n");
+    ck_assert_int_eq(ufm_cfg_load(r, &dk, 1, m.err, sizeof m.err), UFM_CFG_E_VALUE);
+    unlink(r);
     static const char *const unheld[] = {"1e-400", "-1e-400", "1e400"};
     for (size_t i = 0; i < sizeof unheld / sizeof *unheld; ++i) {
         char t2[64];

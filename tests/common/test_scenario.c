@@ -60,19 +60,22 @@ END_TEST
 
 START_TEST(test_window_after_end_refused)
 {
+    for (int at = 0; at < 2; ++at) { /* window_start after the end, and at it */
     char path[] = "/tmp/ufm_scn_XXXXXX", err[256];
     int fd = mkstemp(path);
     FILE *f = fdopen(fd, "w");
-    fprintf(f, "[scenario]\nduration = 1\nwindow_start = 2\ntask_y_joint1 = 0.6\ncircle_x = 0\n"
+    fprintf(f, "[scenario]\nduration = 1\nwindow_start = %d\ntask_y_joint1 = 0.6\ncircle_x = 0\n"
                "circle_y = 0\ncircle_r = 0.1\ncircle_rate = 1\ncircle_phase = 0\n"
                "theta0_offset1 = 0\ntheta0_offset2 = 0\n[carrier]\nx0 = 0\ny0 = 0\nalpha0 = 0\n"
                "vx = 0\nvy = 0\nvalpha = 0\n[disturbance]\nx_amp = 0\nx_freq = 0\ny_amp = 0\n"
-               "y_freq = 0\nalpha_amp = 0\nalpha_freq = 0\nimpulse_t = -1\nimpulse_Ns = 0\nimpulse_angle = 0\nimpulse_width = 0.001\n");
+               "y_freq = 0\nalpha_amp = 0\nalpha_freq = 0\nimpulse_t = -1\nimpulse_Ns = 0\nimpulse_angle = 0\nimpulse_width = 0.001\n",
+            2 - at);
     fclose(f);
     ufm_scenario_t s;
     ck_assert_int_eq(ufm_scenario_load(path, &s, err, sizeof err), UFM_CFG_E_RANGE);
     ck_assert_ptr_nonnull(strstr(err, "window_start"));
     unlink(path);
+    }
 }
 END_TEST
 

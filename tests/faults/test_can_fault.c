@@ -439,6 +439,22 @@ START_TEST(test_recv_wakes_for_frames)
         ufm_can_bus_close(rx);
         ufm_can_bus_close(tx);
     }
+    /* without a deadline, a delayed frame already taken in: handed out at its due time */
+    snprintf(spec, sizeof spec, "fault:delay_ms=200:%s", inner);
+    {
+        ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
+        ufm_can_frame_t f;
+        joint_frame(14, &f);
+        const int64_t t0 = mono_ns();
+        ck_assert_int_eq(ufm_can_bus_send(tx, &f), UFM_BUS_OK);
+        struct pollfd p = {.fd = ufm_can_bus_fd(rx), .events = POLLIN};
+        ck_assert_int_eq(poll(&p, 1, 1000), 1);
+        ck_assert_int_eq(ufm_can_bus_recv(rx, &f, 0), UFM_BUS_TIMEOUT); /* taken, not due */
+        ck_assert_int_eq(ufm_can_bus_recv(rx, &f, -1), UFM_BUS_OK);
+        ck_assert_int_ge(mono_ns() - t0, 199000000);
+        ufm_can_bus_close(rx);
+        ufm_can_bus_close(tx);
+    }
     snprintf(spec, sizeof spec, "fault:delay_ms=5000:%s", inner);
     ufm_can_bus_t *rx = open_ok(spec), *tx = open_ok(inner);
     ufm_can_frame_t f;

@@ -267,6 +267,9 @@ START_TEST(test_errors_and_bus_off)
     ck_assert_int_eq(ufm_can_wire_queue(&w, 1, &a, t + 10), 0);
     ck_assert_int_eq(ufm_can_wire_queue(&w, 1, &a, t), -3); /* earlier than its last */
     ck_assert_int_eq(ufm_can_wire_init(&w, 0, 0), -1);
+    ck_assert_int_eq(ufm_can_wire_init(&w, 1, 0), 0); /* 1 bit/s: slow, but a bus */
+    ck_assert_int_eq(ufm_can_frame_ns(&a, 1), 1000000000LL * ufm_can_frame_bits(&a));
+    ck_assert_int_eq(ufm_can_frame_ns(&a, 0), -1);
 }
 END_TEST
 
