@@ -41,6 +41,8 @@ ufm_ctl_status_t ufm_step_inputs(const ufm_ctl_params_t *p, const ufm_ctl_state_
         return UFM_CTL_E_NOT_INIT;
     if (!isfinite(in->t) || !finite2(in->theta) || !finite2(in->q))
         return UFM_CTL_E_INPUT;
+    if (in->delay.skipped < 0 || in->delay.sample_gap < 0) /* counts; applied_lag -1 means not known */
+        return UFM_CTL_E_INPUT;
     if (!slow_terms_ok(in->slow))
         return UFM_CTL_E_SLOW_TERMS;
     if (in->ref && !(finite2(in->ref->theta) && finite2(in->ref->dtheta) && finite2(in->ref->ddtheta)))

@@ -97,7 +97,7 @@ const char *ufm_ctl_strerror(ufm_ctl_status_t st)
     case UFM_CTL_E_PARAMS: return "invalid controller parameters";
     case UFM_CTL_E_UNKNOWN_KEY: return "unknown controller parameter";
     case UFM_CTL_E_ARITY: return "wrong number of values for a controller parameter";
-    case UFM_CTL_E_INPUT: return "non-finite measurement or time";
+    case UFM_CTL_E_INPUT: return "non-finite measurement or time, or a negative delay count";
     case UFM_CTL_E_SLOW_TERMS: return "non-finite or invalid model terms (slow_terms)";
     case UFM_CTL_E_SINGULAR: return "singular model matrix (M_thth, N_qq or N_qtheta)";
     case UFM_CTL_E_NONFINITE: return "non-finite torque or controller state";

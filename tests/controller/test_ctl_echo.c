@@ -202,7 +202,8 @@ START_TEST(test_frame_gaps)
         {18, 4, 2, 3},  /* 3 counters in 2 cycles: within the slack, the counters */
         {28, 5, 8, 17}, /* 1 counter (or 17) in 10 cycles, slack 8: 17 is nearer */
         {38, 6, 2, 10}, /* the same, slack 2: neither fits, the cycles (10) */
-        {138, 7, 2, UFM_CTL_MAX_SKIP}, /* 100 cycles: capped */
+        {49, 8, 8, 18}, /* 2 counters (or 18) in 11 cycles, slack 8: 18 is nearer */
+        {149, 9, 2, UFM_CTL_MAX_SKIP}, /* 100 cycles: capped */
     };
     ufm_echo_t e;
     ufm_echo_init(&e, 1);
@@ -215,6 +216,25 @@ START_TEST(test_frame_gaps)
         ck_assert_int_eq(e.sample, index);
         ck_assert_int_eq(ufm_echo_delay(&e).sample_gap, seq[k].gap);
     }
+}
+END_TEST
+
+/* ufm_echo_sample: the gap is the indices' difference, 0 (not known) for the very first. */
+START_TEST(test_sample_by_index)
+{
+    ufm_echo_t e;
+    ufm_echo_init(&e, 1);
+    ufm_echo_cycle(&e, 0);
+    ufm_echo_sample(&e, 7, UFM_ECHO_NONE);
+    ck_assert_int_eq(e.gap, 0);
+    ck_assert_int_eq(ufm_echo_delay(&e).sample_gap, 0);
+    ufm_echo_cycle(&e, 0);
+    ufm_echo_sample(&e, 10, UFM_ECHO_NONE);
+    ck_assert_int_eq(e.gap, 3);
+    ck_assert_int_eq(e.sample, 10);
+    ufm_echo_cycle(&e, 0);
+    ufm_echo_sample(&e, 11, UFM_ECHO_NONE);
+    ck_assert_int_eq(ufm_echo_delay(&e).sample_gap, 1);
 }
 END_TEST
 
@@ -242,6 +262,11 @@ START_TEST(test_echo_names_the_command)
     ck_assert_int_eq(first.fresh, 0);
     ck_assert_int_eq(first.gap, 0);
     ck_assert_int_eq(first.acted, UFM_ECHO_UNKNOWN);
+    /* the echo is a 4-bit counter too: its high bits name nothing */
+    ufm_echo_t high = e;
+    ufm_echo_cycle(&high, 0);
+    ufm_echo_frame(&high, 1, 0, 0x12, 2);
+    ck_assert_int_eq(high.acted, 2);
     /* the plant says command 2 acted: 3 commands sent after it... */
     ufm_echo_cycle(&e, 0);
     ufm_echo_frame(&e, 1, 0, 2, 2);
@@ -313,6 +338,7 @@ int main(void)
     tcase_add_test(tc, test_by_hand);
     tcase_add_test(tc, test_lost_commands);
     tcase_add_test(tc, test_frame_gaps);
+    tcase_add_test(tc, test_sample_by_index);
     tcase_add_test(tc, test_echo_names_the_command);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);

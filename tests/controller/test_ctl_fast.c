@@ -546,18 +546,23 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
     const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
     const double eps2 = st.eps * st.eps, Kt[2] = {eps2 * st.K_q[0], eps2 * st.K_q[1]};
     double Nqq_inv[2][2], Nqth_inv[2][2];
-    ck_assert_int_eq(ufm_inv2(st.N_qq, Nqq_inv, 1e-12), 0);
     ck_assert_int_eq(ufm_inv2(st.N_qth, Nqth_inv, 1e-12), 0);
-    int clamped = 0, nonzero = 0, both = 0, horizons = 0, ds = 0;
+    const double Nqq00 = st.N_qq[0][0];
+    int clamped = 0, nonzero = 0, both = 0, horizons = 0, ds = 0, gaps2 = 0;
+    double prev_q[2] = {0.0, 0.0}; /* the last sample's gauges, and whether they were fresh */
+    int prev_fresh = 0;
     for (int k = 0; k < 400; ++k) {
+        /* the model moves from step to step (as the arm does): the mode's shape l with it */
+        st.N_qq[0][0] = Nqq00 * (1.0 + 0.02 * sin(0.3 * k));
+        ck_assert_int_eq(ufm_inv2(st.N_qq, Nqq_inv, 1e-12), 0);
         ufm_ctl_input_t in = {.t = k * p.dt, .slow = &st, .ref = &ref};
         in.theta[0] = 3.0 + 0.02 * sin(0.05 * k);
         in.theta[1] = 0.3 - 0.01 * cos(0.04 * k);
         in.q[0] = 4e-4 * sin(0.9 * k) + 1e-4;
         in.q[1] = 2e-5 * cos(1.7 * k);
         in.q_stale = k % 7 == 3; /* a held gauge sample now and then */
-        if (form == UFM_FAST_DAMPING) /* a steady delay: the command acts 2 periods on (horizon > 0) */
-            in.delay = (ufm_ctl_delay_t){0, 1, 2, 1000};
+        if (form == UFM_FAST_DAMPING) /* a steady delay: the command acts 2 periods on (horizon > 0); */
+            in.delay = (ufm_ctl_delay_t){0, k % 11 == 5 ? 2 : 1, 2, 1000}; /* now and then a sample lost */
         ufm_ctl_output_t out;
         const ufm_ctl_state_t before = x;
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
@@ -639,18 +644,23 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
                               1e-12 * fabs(out.zeta1_hat[0]) &&
                           out.zeta2_hat[0] == 0.0 && out.zeta3_hat[0] == 0.0);
             if (k > 0) {
-                /* the mode's observer, one period (a sample each period): from its estimate at the
-                 * last sample, corrected by that sample's gauges (if fresh), predicted under the
-                 * command that acted (age lag); stored with its rate and d clamped; then corrected
-                 * by this sample's gauges, it is the estimate at this sample's time */
+                /* the mode's observer, over the periods since the last sample: from its estimate
+                 * there, corrected once by that sample's gauges (if fresh), each period predicted
+                 * under the command that acted over it (the echo's, age lag, over the last; one
+                 * step older for each period before: a steady delay); stored with its rate and d
+                 * clamped; then corrected by this sample's gauges, it is the estimate at this
+                 * sample's time */
                 double xo[3] = {before.fobs[0].z0, before.fobs[0].z1, before.fobs[0].z2};
-                if (before.q_s_fresh) {
-                    const double innov = (m.l[0] * before.q_s[0] + m.l[1] * before.q_s[1]) / eps2 - xo[0];
+                if (prev_fresh) {
+                    const double innov = (m.l[0] * prev_q[0] + m.l[1] * prev_q[1]) / eps2 - xo[0];
                     for (int c = 0; c < 3; ++c)
                         xo[c] += m.K[c] * innov;
                 }
-                const int slot = ufm_hist_slot(&before, out.lag);
-                ufm_fast_mode_predict(&m, xo, slot >= 0 ? before.f_hist[slot] : f_none);
+                for (int back = in.delay.sample_gap - 1; back >= 0; --back) {
+                    const int slot = ufm_hist_slot(&before, out.lag + back);
+                    ufm_fast_mode_predict(&m, xo, slot >= 0 ? before.f_hist[slot] : f_none);
+                }
+                gaps2 += in.delay.sample_gap == 2;
                 xo[1] = clamp_sym(xo[1], p.fast.zeta2_max);
                 xo[2] = clamp_sym(xo[2], p.fast.zeta3_max);
                 ck_assert_msg(fabs(x.fobs[0].z0 - xo[0]) <= 1e-9 * (1 + fabs(xo[0])) &&
@@ -667,6 +677,9 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
                           fabs(out.zeta3_hat[0] - xo[2]) <= 1e-9 * (1 + fabs(xo[2])));
                 ds += fabs(xo[2]) > 1e-9 * (1 + fabs(xo[0]));
             }
+            prev_q[0] = in.q[0];
+            prev_q[1] = in.q[1];
+            prev_fresh = !in.q_stale;
             double xp[3] = {out.zeta1_hat[0], out.zeta2_hat[0], out.zeta3_hat[0]};
             for (int h = 0; h < out.horizon; ++h) {
                 const int slot = ufm_hist_slot(&before, out.horizon - 1 - h);
@@ -701,6 +714,7 @@ static void check_fast_equations(int form, int n_modes, double tau_f_max)
     if (form == UFM_FAST_DAMPING) {
         ck_assert_int_gt(horizons, 2 * 300); /* predicted over 2 periods or more, once warm */
         ck_assert_int_gt(ds, 300);           /* and the model's lack d estimated */
+        ck_assert_int_gt(gaps2, 30);         /* over two periods now and then */
     }
 }
 
@@ -743,6 +757,42 @@ START_TEST(test_fast_row_vanishes)
     }
     ck_assert_int_gt(refused, 10);
     ck_assert_int_gt(taken, 10);
+    /* at the edge itself, in powers of two (exact): |row|^2 = 2^-24 = det_tol 8^2 is refused,
+     * one ulp-ish above it is taken */
+    for (int above = 0; above <= 1; ++above) {
+        ufm_slow_terms_t st;
+        build_model(&st);
+        st.N_qth[0][0] = ldexp(1.0, -12) * (above ? 1.0 + ldexp(1.0, -20) : 1.0);
+        st.N_qth[0][1] = st.N_qth[1][0] = 0.0;
+        st.N_qth[1][1] = 8.0;
+        ufm_ctl_params_t p;
+        fx_params(&p, UFM_CTL_ANFSMC);
+        p.det_tol = ldexp(1.0, -30);
+        p.fast.enabled = 1;
+        p.fast.form = UFM_FAST_PAPER;
+        p.fast.n_modes = 1;
+        ufm_ctl_state_t x;
+        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+        const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+        ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
+        ufm_ctl_output_t out;
+        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), above ? UFM_CTL_OK : UFM_CTL_E_SINGULAR);
+    }
+}
+END_TEST
+
+/* ufm_fast_mode's eigenvector sign: l[1] > 0, or l[0] > 0 where l[1] = 0. Here NK is lower
+ * triangular with its smaller eigenvalue first (lambda = 1, left eigenvector (c, 0)/|c|). */
+START_TEST(test_fast_mode_sign_on_an_axis)
+{
+    const double Nqth[2][2] = {{1.0, 0.0}, {0.0, 1.0}};
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+        const double NK[2][2] = {{1.0, 0.0}, {5.0 * sgn, 3.0}};
+        ufm_fast_mode_t m;
+        ck_assert_int_eq(ufm_fast_mode(NK, Nqth, 0.01, 0.7, &m), 0);
+        ck_assert(m.lambda == 1.0);
+        ck_assert_msg(m.l[0] == 1.0 && m.l[1] == 0.0, "c = %d: l = (%g, %g), want (1, 0)", 5 * sgn, m.l[0], m.l[1]);
+    }
 }
 END_TEST
 
@@ -753,11 +803,16 @@ START_TEST(test_fast_for_the_laws_it_names)
     build_model(&st);
     const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
     for (int law = 0; law < UFM_CTL_N_LAWS; ++law)
-        for (int mask = 0; mask < 2; ++mask) {
+        for (int mask = 0; mask < 4; ++mask) {
             ufm_ctl_params_t p;
             fx_params(&p, law);
             p.fast.enabled = 1;
-            p.fast.laws = mask ? (1 << law) : ((1 << UFM_CTL_N_LAWS) - 1) & ~(1 << law);
+            p.fast.form = mask / 2 ? UFM_FAST_PAPER : UFM_FAST_DAMPING;
+            p.fast.C3[0] = p.fast.C3[1] = 1.0;
+            p.fast.C4[0] = p.fast.C4[1] = 0.5;
+            p.fast.laws = mask % 2 ? (1 << law) : ((1 << UFM_CTL_N_LAWS) - 1) & ~(1 << law);
+            if (mask % 2 == 0) /* saturated: the applied torque differs from the slow law's */
+                p.tau_max[0] = p.tau_max[1] = 0.5;
             ufm_ctl_state_t x;
             ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
             ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
@@ -767,14 +822,18 @@ START_TEST(test_fast_for_the_laws_it_names)
                 in.t = k * p.dt;
                 ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
                 nonzero += out.tau_fast[0] != 0.0 || out.tau_fast[1] != 0.0;
-                if (!mask) /* no fast law: none of its quantities */
+                if (mask % 2 == 0) { /* no fast law: none of its quantities, its observers at rest */
                     for (int i = 0; i < 2; ++i)
                         ck_assert(out.tau_fast[i] == 0.0 && out.zeta1[i] == 0.0 && out.xi_bar[i] == 0.0 &&
                                   out.s_f[i] == 0.0 && out.zeta1_hat[i] == 0.0 && out.zeta2_hat[i] == 0.0 &&
-                                  out.zeta3_hat[i] == 0.0);
+                                  out.zeta3_hat[i] == 0.0 && x.fobs[i].z0 == 0.0 && x.fobs[i].z1 == 0.0 &&
+                                  x.fobs[i].z2 == 0.0);
+                    for (int h = 0; h < UFM_CTL_HIST; ++h)
+                        ck_assert(x.f_hist[h] == 0.0);
+                }
             }
-            ck_assert_msg(mask ? nonzero > 0 : nonzero == 0, "law %d, its bit %s: %d steps with a fast torque", law,
-                          mask ? "set" : "clear", nonzero);
+            ck_assert_msg(mask % 2 ? nonzero > 0 : nonzero == 0, "law %d form %d, its bit %s: %d steps with a fast torque", law,
+                          p.fast.form, mask % 2 ? "set" : "clear", nonzero);
         }
 }
 END_TEST
@@ -786,6 +845,7 @@ static Suite *suite(void)
     tcase_set_timeout(tc, 120);
     tcase_add_test(tc, test_fast_damps_mode1);
     tcase_add_test(tc, test_fast_row_vanishes);
+    tcase_add_test(tc, test_fast_mode_sign_on_an_axis);
     tcase_add_test(tc, test_damping_form_damps_mode1);
     tcase_add_test(tc, test_damping_form_through_a_delay);
     tcase_add_test(tc, test_damping_form_waits_for_a_steady_delay);

@@ -143,7 +143,8 @@ START_TEST(test_nonfinite)
                  {"t NaN", UFM_CTL_E_INPUT},     {"M NaN", UFM_CTL_E_SLOW_TERMS},
                  {"C_r inf", UFM_CTL_E_SLOW_TERMS}, {"eps 0", UFM_CTL_E_SLOW_TERMS},
                  {"M singular", UFM_CTL_E_SINGULAR}, {"N_qq singular", UFM_CTL_E_SINGULAR},
-                 {"huge C_r", UFM_CTL_E_NONFINITE}};
+                 {"huge C_r", UFM_CTL_E_NONFINITE}, {"skipped -1", UFM_CTL_E_INPUT},
+                 {"sample_gap -1", UFM_CTL_E_INPUT}};
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
         one_step_inputs(&in, &st);
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK); /* out full of a step's values */
@@ -158,6 +159,8 @@ START_TEST(test_nonfinite)
         case 6: st.M_thth[0][0] = st.M_thth[0][1] = st.M_thth[1][0] = st.M_thth[1][1] = 1.0; break;
         case 7: memset(st.N_qq, 0, sizeof st.N_qq); break;
         case 8: st.C_r[0] = 1e308; st.F_theta[0] = -1e308; break; /* C_r - F_theta = inf */
+        case 9: in.delay.skipped = -1; break;
+        case 10: in.delay.sample_gap = -1; break;
         }
         before = x;
         const ufm_ctl_status_t s = ufm_ctl_step(&p, &x, &in, &out);

@@ -339,6 +339,23 @@ START_TEST(test_step_delays)
     ck_assert_int_eq(w.held_j, 0);
     ck_assert_int_eq(w.periods, 1);
     ck_assert_int_eq(n.unsteady, 0); /* every shift the same since init */
+    echo_step(&p, &n, &w, 0, 2, 100, 0);
+    ck_assert_int_eq(n.unsteady, 0); /* and stays 0 */
+    /* the usual shift LAG_MAX above this one (twice, this once): base = lag + LAG_MAX */
+    delays_state(&p, &n);
+    echo_step(&p, &n, &w, 0, 2, 100 + UFM_CTL_LAG_MAX, 0);
+    echo_step(&p, &n, &w, 0, 2, 100 + UFM_CTL_LAG_MAX, 0);
+    echo_step(&p, &n, &w, 0, 2, 100, 0);
+    ck_assert_int_eq(n.base, 2 + UFM_CTL_LAG_MAX);
+    /* ... with lag 15: base 31, the oldest command the history holds (UFM_CTL_HIST - 1) */
+    echo_step(&p, &n, &w, 0, 15, 100, 0);
+    ck_assert_int_eq(n.base, UFM_CTL_HIST - 1);
+    /* one shift further off than the echo's range is not counted: the usual one is this */
+    delays_state(&p, &n);
+    echo_step(&p, &n, &w, 0, 2, 101 + UFM_CTL_LAG_MAX, 0);
+    echo_step(&p, &n, &w, 0, 2, 101 + UFM_CTL_LAG_MAX, 0);
+    echo_step(&p, &n, &w, 0, 2, 100, 0);
+    ck_assert_int_eq(n.base, 2);
     /* a tie between shifts 84 and 100 (LAG_MAX apart): the larger, this one; base = lag */
     delays_state(&p, &n);
     echo_step(&p, &n, &w, 0, 2, 100 - UFM_CTL_LAG_MAX, 0);
@@ -392,6 +409,47 @@ START_TEST(test_step_delays)
 }
 END_TEST
 
+/* The told sample gap rules over the cycles counted since the last sample (observer.c): a
+ * sample that came 2 cycles after the one before but is told 1 period after it runs the
+ * observer over 1 period; told 0 (not known) the cycles count. */
+static ufm_ctl_state_t after_a_stale_cycle(int told_gap)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    ufm_ctl_state_t x;
+    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+    const fx_arm_t arm = fx_arm_nominal();
+    const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    for (int k = 0; k < 4; ++k) {
+        const double th[2] = {3.01 + 0.002 * k, 0.29 - 0.001 * k}, dth[2] = {0.0, 0.0};
+        ufm_slow_terms_t st;
+        fx_slow_terms(&arm, th, dth, &st);
+        ufm_ctl_input_t in;
+        memset(&in, 0, sizeof in);
+        in.t = k * p.dt;
+        in.slow = &st;
+        in.ref = &ref;
+        in.theta[0] = th[0];
+        in.theta[1] = th[1];
+        in.theta_stale = k == 2;
+        in.delay = (ufm_ctl_delay_t){0, k == 3 ? told_gap : 1, -1, 0};
+        ufm_ctl_output_t out;
+        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
+    }
+    return x;
+}
+
+START_TEST(test_told_gap_rules)
+{
+    const ufm_ctl_state_t one = after_a_stale_cycle(1), two = after_a_stale_cycle(2), unknown = after_a_stale_cycle(0);
+    for (int i = 0; i < 2; ++i) {
+        ck_assert(one.obs[i].z0 != two.obs[i].z0 || one.obs[i].z1 != two.obs[i].z1);
+        ck_assert(unknown.obs[i].z0 == two.obs[i].z0 && unknown.obs[i].z1 == two.obs[i].z1 &&
+                  unknown.obs[i].z2 == two.obs[i].z2);
+    }
+}
+END_TEST
+
 /* The command that acted over each period back from the sample (observer.c): r = 0 and the
  * held_j periods before it the echo's (lag), older ones base + r, less the releases the plant
  * held the newest command over (periods - 1), at least 0. Worked by hand. */
@@ -435,6 +493,7 @@ int main(void)
     tcase_add_test(tc, test_next_rates_one_period_on);
     tcase_add_test(tc, test_history_slots);
     tcase_add_test(tc, test_step_delays);
+    tcase_add_test(tc, test_told_gap_rules);
     tcase_add_test(tc, test_age_before_sample);
     suite_add_tcase(s, tc);
     return ufm_check_run(s, CK_NORMAL, CK_FORK_GETENV);

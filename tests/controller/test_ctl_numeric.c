@@ -172,6 +172,26 @@ START_TEST(test_validation)
     p = p0; p.law = UFM_CTL_NFSMC; p.nfsmc.Gamma9 = 0.0; expect_reject(&p, "nfsmc.Gamma9");
     /* the bound of (67) itself: (mu + 4 kappa^2 + 2 kappa delta)^2 / (8 mu kappa) */
     ck_assert_double_eq_tol(ufm_ctl_K1_bound67(&p0.sta), 5.4 * 5.4 / 8.0, 1e-12);
+    {
+        char m[256];
+        p = p0; p.sta.K1_0 = 3.0;
+        ck_assert_int_eq(ufm_ctl_params_validate(&p, m, sizeof m), UFM_CTL_E_PARAMS);
+        ck_assert_str_eq(m, "controller parameter sta.K1_0 = 3 violates condition (67): must exceed "
+                            "(mu + 4 kappa^2 + 2 kappa delta)^2 / (8 mu kappa) = 3.645");
+        p = p0; p.sta.K_m = 0.5;
+        ck_assert_int_eq(ufm_ctl_params_validate(&p, m, sizeof m), UFM_CTL_E_PARAMS);
+        ck_assert_str_eq(m, "controller parameter sta.K_m = 0.5 violates condition (67): must exceed "
+                            "(mu + 4 kappa^2 + 2 kappa delta)^2 / (8 mu kappa) = 3.645");
+        /* taken: the message is empty; a buffer of length 0 is never written */
+        strcpy(m, "x");
+        ck_assert_int_eq(ufm_ctl_params_validate(&p0, m, sizeof m), UFM_CTL_OK);
+        ck_assert_str_eq(m, "");
+        strcpy(m, "x");
+        ck_assert_int_eq(ufm_ctl_params_validate(&p0, m, 0), UFM_CTL_OK);
+        ck_assert_str_eq(m, "x");
+        ck_assert_int_eq(ufm_ctl_params_validate(&p, m, 0), UFM_CTL_E_PARAMS);
+        ck_assert_str_eq(m, "x");
+    }
     /* a cleared struct names the first missing field */
     ufm_ctl_params_clear(&p);
     char msg[256];
@@ -324,10 +344,17 @@ START_TEST(test_every_key_domain)
                     break;
                 case D_FINITE: bad[nb++] = NAN; bad[nb++] = INFINITY; bad[nb++] = -INFINITY; break;
                 case D_NONNEG: bad[nb++] = -1e-9; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
-                case D_GT1: bad[nb++] = 1.0; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
+                case D_GT1: bad[nb++] = 1.0; bad[nb++] = 0.5; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
                 case D_GE1: bad[nb++] = 0.999; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
                 case D_INT: bad[nb++] = lo - 1; bad[nb++] = hi + 1; bad[nb++] = 0.5 + lo; bad[nb++] = 1e7; break;
-                case D_ELBOW: bad[nb++] = 0.0; bad[nb++] = 0.5; bad[nb++] = NAN; break;
+                case D_ELBOW:
+                    for (int e = -1; e <= 1; e += 2) { /* either elbow is taken */
+                        p = p0;
+                        set_key(&p, key, e, 0, 1);
+                        ck_assert_msg(ufm_ctl_params_validate(&p, msg, sizeof msg) == UFM_CTL_OK, "elbow %d: %s", e, msg);
+                    }
+                    bad[nb++] = 0.0; bad[nb++] = 0.5; bad[nb++] = -1.5; bad[nb++] = NAN;
+                    break;
                 case D_POS2: bad[nb++] = 0.0; bad[nb++] = -1.0; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
                 case D_NONNEG2: bad[nb++] = -1e-9; bad[nb++] = NAN; bad[nb++] = INFINITY; break;
                 }

@@ -106,6 +106,12 @@ START_TEST(test_clamps)
     ufm_hosm_gains(10.0, &g);
     const ufm_hosm_limits_t lim = {2.0, 3.0};
     ufm_hosm_t x = {0.0, 0.0, 0.0};
+    ufm_hosm_step(&g, &lim, &x, 1e-3, 1e6, 0.0); /* z0 1e6 away: held at f - 2 pi exactly */
+    ck_assert(x.z0 == 1e6 - 6.283185307179586);
+    x = (ufm_hosm_t){0.0, 0.0, 0.0};
+    ufm_hosm_step(&g, &lim, &x, 1e-3, -1e6, 0.0);
+    ck_assert(x.z0 == -1e6 + 6.283185307179586);
+    x = (ufm_hosm_t){0.0, 0.0, 0.0};
     for (int k = 0; k < 100000; ++k)
         ufm_hosm_step(&g, &lim, &x, 1e-3, 1e6, 1e6); /* absurd inputs */
     ck_assert(fabs(x.z1) <= 2.0 && fabs(x.z2) <= 3.0 && isfinite(x.z0));

@@ -27,6 +27,7 @@ static ufm_sup_t running(void)
     ck_assert_int_eq(s.mode, UFM_SUP_RUN);
     ck_assert_int_eq(s.n_events, 1);
     ck_assert_int_eq(s.ev[0].code, UFM_SUP_EV_STARTED);
+    ck_assert(s.ev[0].value == 0.0); /* no figure goes with it */
     s.n_events = 0;
     ufm_sup_plant_status(&s, 0); /* brakes off */
     ck_assert_int_eq(ufm_sup_held(&s), 0);
@@ -42,6 +43,7 @@ static void assert_entered(const ufm_sup_t *s, ufm_sup_event_code_t why, const c
     ck_assert_str_eq(s->ev[0].text, text);
     ck_assert_int_eq(s->ev[1].code, UFM_SUP_EV_SAFE_ENTERED);
     ck_assert_int_eq(s->ev[1].severity, UFM_SUP_WARN);
+    ck_assert(s->ev[0].value == 0.0 && s->ev[1].value == 0.0); /* no figure goes with them */
     ck_assert_int_eq(ufm_sup_held(s), 1); /* the plant brakes now */
 }
 
@@ -143,9 +145,20 @@ START_TEST(test_recovery)
     ck_assert_int_eq(s.n_events, 1);
     ck_assert_int_eq(s.ev[0].code, UFM_SUP_EV_SAFE_LEFT);
     ck_assert_str_eq(s.ev[0].text, "sensors back: running again");
+    ck_assert(s.ev[0].value == 0.0);
     ufm_sup_frames(&s, &f);
     ck_assert_int_eq(s.restart, 0);
     ck_assert_int_eq(ufm_sup_held(&s), 1); /* until the plant says brakes off again */
+    /* the next safe state counts its good sets afresh */
+    ufm_sup_frames_t gone = frames(30.0, 1);
+    ufm_sup_frames(&s, &gone);
+    ck_assert_int_eq(s.mode, UFM_SUP_SAFE);
+    for (int k = 0; k < 9; ++k) {
+        ufm_sup_frames(&s, &f);
+        ck_assert_int_eq(s.mode, UFM_SUP_SAFE);
+    }
+    ufm_sup_frames(&s, &f);
+    ck_assert_int_eq(s.mode, UFM_SUP_RUN);
 }
 END_TEST
 

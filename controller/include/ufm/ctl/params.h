@@ -130,7 +130,7 @@ typedef enum {
     UFM_CTL_E_PARAMS,        /**< parameters fail validation */
     UFM_CTL_E_UNKNOWN_KEY,   /**< ufm_ctl_params_set: no such parameter */
     UFM_CTL_E_ARITY,         /**< ufm_ctl_params_set: wrong number of values */
-    UFM_CTL_E_INPUT,         /**< a non-finite measurement or time */
+    UFM_CTL_E_INPUT,         /**< a non-finite measurement or time, or a negative count in delay */
     UFM_CTL_E_SLOW_TERMS,    /**< non-finite model terms, or eps <= 0 / K_q <= 0 */
     UFM_CTL_E_SINGULAR,      /**< M_thth, N_qq or N_qtheta singular to working accuracy */
     UFM_CTL_E_NONFINITE,     /**< the law produced a non-finite torque or state */
