@@ -105,6 +105,8 @@ START_TEST(test_missing_file)
     char tiny[8];
     ck_assert_int_eq(ufm_cfg_load("/nonexistent/ufm.ini", keys, 1, tiny, sizeof tiny), UFM_CFG_E_OPEN);
     ck_assert_int_eq((int)strlen(tiny), 7);
+    /* No buffer, whatever its stated length: nothing written, the status still told. */
+    ck_assert_int_eq(ufm_cfg_load("/nonexistent/ufm.ini", keys, 1, NULL, sizeof err), UFM_CFG_E_OPEN);
 }
 END_TEST
 

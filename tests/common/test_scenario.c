@@ -60,6 +60,17 @@ END_TEST
 
 START_TEST(test_window_after_end_refused)
 {
+    { /* a file the loader refuses keeps the loader's message: the window is not judged */
+        char path[] = "/tmp/ufm_scn_XXXXXX", err[256];
+        int fd = mkstemp(path);
+        FILE *f = fdopen(fd, "w");
+        fprintf(f, "[scenario]\nwindow_start = 0\n");
+        fclose(f);
+        ufm_scenario_t s;
+        ck_assert_int_eq(ufm_scenario_load(path, &s, err, sizeof err), UFM_CFG_E_MISSING);
+        ck_assert_msg(strstr(err, "is missing") && !strstr(err, "must be below"), "%s", err);
+        unlink(path);
+    }
     for (int at = 0; at < 2; ++at) { /* window_start after the end, and at it */
     char path[] = "/tmp/ufm_scn_XXXXXX", err[256];
     int fd = mkstemp(path);

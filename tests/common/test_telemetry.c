@@ -349,6 +349,38 @@ END_TEST
 /* A full ring refuses records (push returns 0) and counts them; the first record that finds room
  * again brings an event saying how many were lost, stamped with that record's times. Every push
  * is either published or counted dropped; whether the publisher thread keeps up is the host's. */
+/* An event's text is cut at 159 characters (its record's 160 bytes); every node but the plant
+ * times itself on the controller's timing channel, whatever its name. */
+START_TEST(test_long_text_and_timing_channel)
+{
+    char err[256], text[220];
+    memset(text, 'x', sizeof text - 1);
+    text[sizeof text - 1] = '\0';
+    for (int k = 0; k < 2; ++k) {
+        seen_t s = {0};
+        logfile_t lf;
+        logfile_open(&lf);
+        ufm_tel_t *t = ufm_tel_start(k == 0 ? "controller" : "zz-replay", lf.url, 16, err, sizeof err);
+        ck_assert_msg(t != NULL, "%s", err);
+        if (k == 0)
+            ck_assert_int_eq(ufm_tel_event(t, 1, 0.0, UFM_EVENT_T_SEV_INFO, UFM_EVENT_T_EV_STARTED, 0, 0.0, text), 1);
+        else {
+            ufm_loop_timing_t l = {0};
+            ck_assert_int_eq(ufm_tel_timing(t, &l), 1);
+        }
+        ufm_tel_stop(t);
+        read_back(lf.path, &s);
+        logfile_remove(&lf);
+        ck_assert_int_eq(s.bad, 0);
+        if (k == 0) {
+            ck_assert_int_eq(s.n_events, 1);
+            ck_assert_uint_eq(strlen(s.last_text), 159);
+        } else
+            ck_assert_int_eq(s.next_timing, 1);
+    }
+}
+END_TEST
+
 START_TEST(test_full_ring_says_so)
 {
     logfile_t lf;
@@ -436,6 +468,7 @@ int main(void)
     tcase_add_test(tc, test_burst_arrives_without_gaps);
     tcase_add_test(tc, test_bad_url_is_refused);
     tcase_add_test(tc, test_plant_channels_field_by_field);
+    tcase_add_test(tc, test_long_text_and_timing_channel);
     tcase_add_test(tc, test_full_ring_says_so);
     tcase_add_test(tc, test_publish_errors_counted);
     suite_add_tcase(su, tc);

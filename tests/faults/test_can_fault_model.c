@@ -580,7 +580,7 @@ START_TEST(test_params_edges)
                                  "reorder=1", "burst=1", "burst=1000", "flood=0", "flood=64", "flood_id=0",
                                  "flood_id=0x7FF", "flood_id=2047", "delay_ms=0", "delay_ms=10000",
                                  "jitter_ms=10000", "hold_ms=0", "hold_ms=10000", "seed=0",
-                                 "seed=0xFFFFFFFFFFFFFFFF", "loss=0.5,burst=2,seed=3"};
+                                 "seed=0xFFFFFFFFFFFFFFFF", "seed=+3", "loss=0.5,burst=2,seed=3"};
     static const char *bad[] = {"loss=1.0001", "loss=-0.1", "counter=2", "corrupt=-1", "unknown=1.5",
                                 "dup=1.0000001", "reorder=2", "burst=0", "burst=1001", "burst=1.5",
                                 "flood=65", "flood=2.5", "flood=-1", "flood_id=0x800", "flood_id=",

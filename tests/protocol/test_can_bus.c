@@ -496,7 +496,8 @@ START_TEST(test_candump_log_parse)
     expect_frame("(3.000000001) x 000#0000000000000000", 0x000, "0000000000000000", 3000000001LL);
     expect_frame("(4.0) vcan0 0af#ff0a9F", 0x0AF, "FF0A9F", 4000000000LL); /* every edge digit, either case */
     /* frames of other kinds: extended ids, error frames, remote requests, CAN FD */
-    const char *other[] = {"(1.0) vcan0 12345678#00", "(1.0) vcan0 20000080#0000000000000000", "(1.0) vcan0 123#R",
+    const char *other[] = {"(1.0) vcan0 12345678#00", "(1.0) vcan0 20000080#0000000000000000",
+                           "(1.0) vcan0 00000000#00", /* extended id 0 */ "(1.0) vcan0 123#R",
                            "(1.0) vcan0 123#r", "(1.0) vcan0 123##1112233"};
     for (size_t i = 0; i < sizeof other / sizeof *other; ++i) {
         ufm_can_frame_t f;

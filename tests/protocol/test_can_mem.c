@@ -558,7 +558,9 @@ START_TEST(test_open_errors)
     ufm_can_bus_t *b = (ufm_can_bus_t *)&vc; /* must be set to NULL on failure */
     ck_assert_int_eq(ufm_can_bus_open_mem(NULL, &vc.base, "x", NULL, 0, &b, err, sizeof err), UFM_BUS_E_SPEC);
     ck_assert_ptr_null(b);
+    ck_assert_msg(strstr(err, "mem: the wire is NULL"), "%s", err);
     ck_assert_int_eq(ufm_can_bus_open_mem(w, NULL, "x", NULL, 0, &b, err, sizeof err), UFM_BUS_E_SPEC);
+    ck_assert_msg(strstr(err, "mem: the clock is NULL"), "%s", err);
     ck_assert_int_eq(ufm_can_bus_open_mem(w, &vc.base, "x", NULL, 0, NULL, err, sizeof err), UFM_BUS_E_SPEC);
     ck_assert_int_eq(ufm_can_bus_open_mem(w, &vc.base, "x", NULL, 1, &b, err, sizeof err), UFM_BUS_E_SPEC);
     uint32_t many[UFM_CAN_MEM_MAX_FILTER + 1] = {0};

@@ -536,6 +536,28 @@ START_TEST(test_mailbox_classifies)
     ck_assert_uint_eq(mb.fresh, 0);
     ck_assert_uint_eq(ufm_can_mailbox_late(&mb), 1);
     ck_assert_uint_eq(ufm_can_mailbox_lost(&mb), 1);
+
+    /* every message of the protocol to a node that takes them all: each in its own slot */
+    ufm_can_mailbox_t all;
+    ufm_can_mailbox_init(&all, (1u << UFM_MSG_COUNT) - 1, 0);
+    ufm_msg_strain_t sg = {{1e-4, -2e-5}, 0};
+    ufm_msg_carrier_pose_t cp = {0.1, -0.2, 0.03, 0};
+    ufm_msg_carrier_rate_t cr = {0.01, 0.02, -0.003, 0};
+    ufm_msg_ctrl_status_t cs = {UFM_NODE_RUN, 0, 0, 1, 2};
+    ufm_msg_plant_status_t ps = {UFM_NODE_RUN, 0, 0, 1.5};
+    ufm_can_frame_t fs[UFM_MSG_COUNT];
+    ck_assert_int_eq(ufm_can_encode_torque(&t, 1, &fs[UFM_MSG_TORQUE]), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_encode_joints(&j, 1, &fs[UFM_MSG_JOINTS]), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_encode_strain(&sg, 1, &fs[UFM_MSG_STRAIN]), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_encode_carrier_pose(&cp, 1, &fs[UFM_MSG_CARRIER_POSE]), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_encode_carrier_rate(&cr, 1, &fs[UFM_MSG_CARRIER_RATE]), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_encode_ctrl_status(&cs, 1, &fs[UFM_MSG_CTRL_STATUS]), UFM_CAN_OK);
+    ck_assert_int_eq(ufm_can_encode_plant_status(&ps, 1, &fs[UFM_MSG_PLANT_STATUS]), UFM_CAN_OK);
+    for (int k = 0; k < UFM_MSG_COUNT; ++k)
+        ck_assert_int_eq(ufm_can_mailbox_put(&all, &fs[k]), k);
+    ck_assert_uint_eq(all.unknown_id, 0);
+    ck_assert_uint_eq(all.fresh, (1u << UFM_MSG_COUNT) - 1);
+    ck_assert_double_eq_tol(all.plant_status.sim_time, 1.5, 1e-3);
 }
 END_TEST
 

@@ -270,6 +270,16 @@ START_TEST(test_errors_and_bus_off)
     ck_assert_int_eq(ufm_can_wire_init(&w, 1, 0), 0); /* 1 bit/s: slow, but a bus */
     ck_assert_int_eq(ufm_can_frame_ns(&a, 1), 1000000000LL * ufm_can_frame_bits(&a));
     ck_assert_int_eq(ufm_can_frame_ns(&a, 0), -1);
+    /* node 0's frame is hit as any other's, up to its last bit; at its end it is through */
+    for (int at_end = 0; at_end <= 1; ++at_end) {
+        ufm_can_wire_t z;
+        ufm_can_wire_init(&z, 500000, 0);
+        ck_assert_int_eq(ufm_can_wire_queue(&z, 0, &a, 0), 0);
+        ck_assert_int_eq(ufm_can_wire_on_wire(&z, &tx), 1);
+        ck_assert_int_eq(tx.node, 0);
+        ck_assert_int_eq(ufm_can_wire_error(&z, at_end ? tx.end_ns : tx.end_ns - 1), !at_end);
+        ck_assert_int_eq(z.node[0].tec, at_end ? 0 : 8);
+    }
 }
 END_TEST
 
