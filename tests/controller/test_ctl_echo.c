@@ -203,7 +203,8 @@ START_TEST(test_frame_gaps)
         {28, 5, 8, 17}, /* 1 counter (or 17) in 10 cycles, slack 8: 17 is nearer */
         {38, 6, 2, 10}, /* the same, slack 2: neither fits, the cycles (10) */
         {49, 8, 8, 18}, /* 2 counters (or 18) in 11 cycles, slack 8: 18 is nearer */
-        {149, 9, 2, UFM_CTL_MAX_SKIP}, /* 100 cycles: capped */
+        {58, 9, 8, 1},  /* 1 counter (or 17) in 9 cycles, slack 8: a tie, the fewer */
+        {158, 10, 2, UFM_CTL_MAX_SKIP}, /* 100 cycles: capped */
     };
     ufm_echo_t e;
     ufm_echo_init(&e, 1);

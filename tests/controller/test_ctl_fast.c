@@ -793,6 +793,42 @@ START_TEST(test_fast_mode_sign_on_an_axis)
         ck_assert(m.lambda == 1.0);
         ck_assert_msg(m.l[0] == 1.0 && m.l[1] == 0.0, "c = %d: l = (%g, %g), want (1, 0)", 5 * sgn, m.l[0], m.l[1]);
     }
+    /* c small (1/16), however small: still l[0] > 0 (exact in binary: lambda = 1) */
+    const double NKs[2][2] = {{1.0, 0.0}, {0.0625, 1.03125}};
+    ufm_fast_mode_t m;
+    ck_assert_int_eq(ufm_fast_mode(NKs, Nqth, 0.01, 0.7, &m), 0);
+    ck_assert(m.lambda == 1.0);
+    ck_assert_msg(m.l[0] == 1.0 && m.l[1] == 0.0, "c = 1/16: l = (%g, %g), want (1, 0)", m.l[0], m.l[1]);
+}
+END_TEST
+
+/* The damping form's row is l . N_qth, refused against N_qth's largest entry wherever that
+ * stands: with l = (0, 1) the row is N_qth's second, and N_qth[0][0] is the scale. */
+START_TEST(test_damping_row_against_the_largest_entry)
+{
+    for (int small = 0; small <= 1; ++small) {
+        ufm_slow_terms_t st;
+        build_model(&st);
+        const double e2 = st.eps * st.eps;
+        memset(st.N_qq, 0, sizeof st.N_qq);
+        st.N_qq[0][0] = st.N_qq[1][1] = 1.0;
+        st.K_q[0] = 2.0 / e2; /* NK = diag(2, 1): lambda = 1, l = (0, 1) */
+        st.K_q[1] = 1.0 / e2;
+        memset(st.N_qth, 0, sizeof st.N_qth);
+        st.N_qth[0][0] = 10.0;
+        st.N_qth[1][1] = small ? 1e-8 : 1.0;
+        ufm_ctl_params_t p;
+        fx_params(&p, UFM_CTL_ANFSMC);
+        p.fast.enabled = 1;
+        p.fast.form = UFM_FAST_DAMPING;
+        p.fast.n_modes = 1;
+        ufm_ctl_state_t x;
+        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+        const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+        ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
+        ufm_ctl_output_t out;
+        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), small ? UFM_CTL_E_SINGULAR : UFM_CTL_OK);
+    }
 }
 END_TEST
 
@@ -846,6 +882,7 @@ static Suite *suite(void)
     tcase_add_test(tc, test_fast_damps_mode1);
     tcase_add_test(tc, test_fast_row_vanishes);
     tcase_add_test(tc, test_fast_mode_sign_on_an_axis);
+    tcase_add_test(tc, test_damping_row_against_the_largest_entry);
     tcase_add_test(tc, test_damping_form_damps_mode1);
     tcase_add_test(tc, test_damping_form_through_a_delay);
     tcase_add_test(tc, test_damping_form_waits_for_a_steady_delay);

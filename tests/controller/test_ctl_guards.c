@@ -144,7 +144,9 @@ START_TEST(test_nonfinite)
                  {"C_r inf", UFM_CTL_E_SLOW_TERMS}, {"eps 0", UFM_CTL_E_SLOW_TERMS},
                  {"M singular", UFM_CTL_E_SINGULAR}, {"N_qq singular", UFM_CTL_E_SINGULAR},
                  {"huge C_r", UFM_CTL_E_NONFINITE}, {"skipped -1", UFM_CTL_E_INPUT},
-                 {"sample_gap -1", UFM_CTL_E_INPUT}};
+                 {"sample_gap -1", UFM_CTL_E_INPUT}, {"K_q2 0", UFM_CTL_E_SLOW_TERMS},
+                 {"K_q2 -1", UFM_CTL_E_SLOW_TERMS}, {"K_q1 0", UFM_CTL_E_SLOW_TERMS},
+                 {"no slow terms", UFM_CTL_E_NULL}};
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
         one_step_inputs(&in, &st);
         ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK); /* out full of a step's values */
@@ -161,6 +163,10 @@ START_TEST(test_nonfinite)
         case 8: st.C_r[0] = 1e308; st.F_theta[0] = -1e308; break; /* C_r - F_theta = inf */
         case 9: in.delay.skipped = -1; break;
         case 10: in.delay.sample_gap = -1; break;
+        case 11: st.K_q[1] = 0.0; break;
+        case 12: st.K_q[1] = -1.0; break;
+        case 13: st.K_q[0] = 0.0; break;
+        case 14: in.slow = NULL; break;
         }
         before = x;
         const ufm_ctl_status_t s = ufm_ctl_step(&p, &x, &in, &out);
@@ -174,9 +180,14 @@ START_TEST(test_nonfinite)
         ck_assert_msg(memcmp(&out, &zero, sizeof out) == 0, "%s: out holds more than its status", cases[c].what);
         ck_assert_msg(memcmp(&before, &x, sizeof x) == 0, "%s: state changed", cases[c].what);
     }
+    /* a stiffness that is positive, however small, is a model like any other */
+    one_step_inputs(&in, &st);
+    st.K_q[1] = 0.5;
+    ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), UFM_CTL_OK);
     /* every status has its own text */
     for (int a = 0; a < UFM_CTL_N_STATUS; ++a) {
         ck_assert_str_ne(ufm_ctl_strerror((ufm_ctl_status_t)a), "unknown status");
+        ck_assert_uint_gt(strlen(ufm_ctl_strerror((ufm_ctl_status_t)a)), 0);
         for (int b = 0; b < a; ++b)
             ck_assert_str_ne(ufm_ctl_strerror((ufm_ctl_status_t)a), ufm_ctl_strerror((ufm_ctl_status_t)b));
     }

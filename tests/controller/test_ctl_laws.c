@@ -113,6 +113,13 @@ START_TEST(test_acquisition_schedule)
     ck_assert_double_eq(ufm_obs_L(&o, 7.0), 2.0);
     const ufm_ctl_obs_params_t off = {.L = 2.0, .k_acq = 11.0, .t_acq = 0.0, .x2_max = 1, .x3_max = 1};
     ck_assert_double_eq(ufm_obs_L(&off, 0.0), 2.0);
+    const ufm_ctl_obs_params_t brief = {.L = 2.0, .k_acq = 11.0, .t_acq = 0.05, .x2_max = 1, .x3_max = 1};
+    ck_assert_double_eq_tol(ufm_obs_L(&brief, 0.0), 22.0, 1e-12); /* however short the acquisition */
+    ck_assert_double_eq_tol(ufm_obs_L(&brief, 0.025), 12.0, 1e-12);
+    /* a law out of range runs as IFTSMC (with the STA term); validation refuses it first */
+    ck_assert_int_eq(ufm_law_uses_sta(-1), ufm_law_uses_sta(UFM_CTL_IFTSMC));
+    ck_assert_int_eq(ufm_law_uses_sta(UFM_CTL_N_LAWS), ufm_law_uses_sta(UFM_CTL_IFTSMC));
+    ck_assert(ufm_law_uses_sta(UFM_CTL_IFTSMC) && !ufm_law_uses_sta(UFM_CTL_CTPD));
     /* the schedule's clock starts at the priming step's time */
     ufm_ctl_params_t p;
     fx_params(&p, UFM_CTL_ANFSMC);

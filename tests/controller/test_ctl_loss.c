@@ -395,6 +395,9 @@ START_TEST(test_step_delays)
     ck_assert_int_eq(n.lag, 2);
     ck_assert_int_eq(w.held_j, -3);
     ck_assert_int_eq(n.unsteady, UFM_CTL_STEADY_MIN);
+    /* skipped releases beyond UFM_CTL_MAX_SKIP count as that many */
+    echo_step(&p, &n, &w, 100, -1, 0, 0);
+    ck_assert_int_eq(w.periods, 1 + UFM_CTL_MAX_SKIP);
     /* a stale sample: the window, base and lag as they were */
     delays_state(&p, &n);
     for (int k = 0; k < 5; ++k)

@@ -182,6 +182,14 @@ START_TEST(test_validation)
         ck_assert_int_eq(ufm_ctl_params_validate(&p, m, sizeof m), UFM_CTL_E_PARAMS);
         ck_assert_str_eq(m, "controller parameter sta.K_m = 0.5 violates condition (67): must exceed "
                             "(mu + 4 kappa^2 + 2 kappa delta)^2 / (8 mu kappa) = 3.645");
+        p = p0; p.anfsmc.sigma = 0.37; /* above 1/e: the value, then the interval */
+        ck_assert_int_eq(ufm_ctl_params_validate(&p, m, sizeof m), UFM_CTL_E_PARAMS);
+        ck_assert_str_eq(m, "controller parameter anfsmc.sigma = 0.37 must lie in (0, 0.367879)");
+        p = p0; p.sta.K1_0 = p0.sta.K_max + 1.0;
+        char want[160];
+        snprintf(want, sizeof want, "controller parameter sta.K1_0 = %g exceeds sta.K_max = %g", p.sta.K1_0, p.sta.K_max);
+        ck_assert_int_eq(ufm_ctl_params_validate(&p, m, sizeof m), UFM_CTL_E_PARAMS);
+        ck_assert_str_eq(m, want);
         /* taken: the message is empty; a buffer of length 0 is never written */
         strcpy(m, "x");
         ck_assert_int_eq(ufm_ctl_params_validate(&p0, m, sizeof m), UFM_CTL_OK);

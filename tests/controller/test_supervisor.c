@@ -257,6 +257,11 @@ START_TEST(test_law_error)
     ufm_sup_t s = running();
     ufm_sup_law_error(&s, "non-finite value");
     assert_entered(&s, UFM_SUP_EV_LAW_ERROR, "control law: non-finite value");
+    /* already safe: a second error says nothing more and the mode stays */
+    s.n_events = 0;
+    ufm_sup_law_error(&s, "again");
+    ck_assert_int_eq(s.n_events, 0);
+    ck_assert_int_eq(s.mode, UFM_SUP_SAFE);
 }
 END_TEST
 
