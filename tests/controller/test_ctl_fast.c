@@ -726,6 +726,25 @@ END_TEST
 START_TEST(test_fast_equations_damping) { check_fast_equations(UFM_FAST_DAMPING, 1, 30.0); }
 END_TEST
 
+/* The status of a first step of ANFSMC with one mode of the fast law in @p form on @p st
+ * (det_tol as given, or the fixture's where it is 0). */
+static ufm_ctl_status_t first_fast_step(const ufm_slow_terms_t *st, int form, double det_tol)
+{
+    ufm_ctl_params_t p;
+    fx_params(&p, UFM_CTL_ANFSMC);
+    if (det_tol > 0.0)
+        p.det_tol = det_tol;
+    p.fast.enabled = 1;
+    p.fast.form = form;
+    p.fast.n_modes = 1;
+    ufm_ctl_state_t x;
+    ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
+    const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
+    ufm_ctl_input_t in = {.t = 0.0, .slow = st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
+    ufm_ctl_output_t out;
+    return ufm_ctl_step(&p, &x, &in, &out);
+}
+
 /* The one-mode torque is refused where its row vanishes against its matrix: |row|^2 <=
  * det_tol max|N_qth|^2 (the paper's form: row = N_qth's first); here row = (s, 0) in
  * N_qth = [[s, 0], [0, 10]], s from 1e-8 to 1, 20 a decade, across the edge. */
@@ -741,16 +760,8 @@ START_TEST(test_fast_row_vanishes)
         st.N_qth[1][1] = 10.0;
         ufm_ctl_params_t p;
         fx_params(&p, UFM_CTL_ANFSMC);
-        p.fast.enabled = 1;
-        p.fast.form = UFM_FAST_PAPER;
-        p.fast.n_modes = 1;
-        ufm_ctl_state_t x;
-        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
-        const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
-        ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
-        ufm_ctl_output_t out;
         const int want_ok = sc * sc > p.det_tol * 100.0;
-        const ufm_ctl_status_t got = ufm_ctl_step(&p, &x, &in, &out);
+        const ufm_ctl_status_t got = first_fast_step(&st, UFM_FAST_PAPER, 0.0);
         ck_assert_msg(got == (want_ok ? UFM_CTL_OK : UFM_CTL_E_SINGULAR), "row (%g, 0): %s", sc, ufm_ctl_strerror(got));
         refused += !want_ok;
         taken += want_ok;
@@ -765,18 +776,7 @@ START_TEST(test_fast_row_vanishes)
         st.N_qth[0][0] = ldexp(1.0, -12) * (above ? 1.0 + ldexp(1.0, -20) : 1.0);
         st.N_qth[0][1] = st.N_qth[1][0] = 0.0;
         st.N_qth[1][1] = 8.0;
-        ufm_ctl_params_t p;
-        fx_params(&p, UFM_CTL_ANFSMC);
-        p.det_tol = ldexp(1.0, -30);
-        p.fast.enabled = 1;
-        p.fast.form = UFM_FAST_PAPER;
-        p.fast.n_modes = 1;
-        ufm_ctl_state_t x;
-        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
-        const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
-        ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
-        ufm_ctl_output_t out;
-        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), above ? UFM_CTL_OK : UFM_CTL_E_SINGULAR);
+        ck_assert_int_eq(first_fast_step(&st, UFM_FAST_PAPER, ldexp(1.0, -30)), above ? UFM_CTL_OK : UFM_CTL_E_SINGULAR);
     }
 }
 END_TEST
@@ -817,17 +817,7 @@ START_TEST(test_damping_row_against_the_largest_entry)
         memset(st.N_qth, 0, sizeof st.N_qth);
         st.N_qth[0][0] = 10.0;
         st.N_qth[1][1] = small ? 1e-8 : 1.0;
-        ufm_ctl_params_t p;
-        fx_params(&p, UFM_CTL_ANFSMC);
-        p.fast.enabled = 1;
-        p.fast.form = UFM_FAST_DAMPING;
-        p.fast.n_modes = 1;
-        ufm_ctl_state_t x;
-        ck_assert_int_eq(ufm_ctl_init(&p, &x), UFM_CTL_OK);
-        const ufm_ref_t ref = {{3.0, 0.3}, {0.0, 0.0}, {0.0, 0.0}};
-        ufm_ctl_input_t in = {.t = 0.0, .slow = &st, .ref = &ref, .theta = {3.01, 0.29}, .q = {3e-4, 1e-5}};
-        ufm_ctl_output_t out;
-        ck_assert_int_eq(ufm_ctl_step(&p, &x, &in, &out), small ? UFM_CTL_E_SINGULAR : UFM_CTL_OK);
+        ck_assert_int_eq(first_fast_step(&st, UFM_FAST_DAMPING, 0.0), small ? UFM_CTL_E_SINGULAR : UFM_CTL_OK);
     }
 }
 END_TEST
